@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.22)
+project(fleetrhc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FLEETRHC_BUILD_TESTS "Build the test suite" ON)
+option(FLEETRHC_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
+option(FLEETRHC_WERROR "Treat warnings in fleetrhc's own code as errors" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Warnings for our own targets only; third-party headers come in as SYSTEM.
+add_library(fleetrhc_warnings INTERFACE)
+target_compile_options(fleetrhc_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual)
+# GCC 12 reports false -Wrestrict positives inside libstdc++'s std::string (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(fleetrhc_warnings INTERFACE -Wno-restrict)
+endif()
+if(FLEETRHC_WERROR)
+  target_compile_options(fleetrhc_warnings INTERFACE -Werror)
+endif()
+
+# Core library: models, discretization, problem. No I/O, no global state.
+add_library(fleetrhc_core
+  src/models/vehicle_model.cc
+  src/models/unicycle.cc
+  src/models/double_integrator.cc
+  src/models/kinematic_bicycle.cc
+  src/models/fixed_wing.cc
+  src/discretization/time_grid.cc
+  src/discretization/fleet.cc
+  src/discretization/rollout.cc
+  src/problem/partials.cc
+  src/problem/separation.cc
+  src/problem/constraints.cc
+  src/problem/costs.cc
+  src/problem/fleet_problem.cc
+  src/testing/gradient_check.cc
+)
+target_include_directories(fleetrhc_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(fleetrhc_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fleetrhc_core PUBLIC Eigen3::Eigen PRIVATE fleetrhc_warnings)
+
+# I/O: YAML configs and JSON documents.
+add_library(fleetrhc_io
+  src/io/yaml_reader.cc
+  src/io/config.cc
+  src/io/json_io.cc
+)
+target_include_directories(fleetrhc_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core nlohmann_json::nlohmann_json
+                      PRIVATE yaml-cpp fleetrhc_warnings)
+
+add_subdirectory(apps/fleetrhc)
+
+if(FLEETRHC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FLEETRHC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

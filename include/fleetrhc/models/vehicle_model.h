@@ -1,0 +1,68 @@
+// The vehicle model interface: dynamics h(x, u) of (1), its Jacobians, and the bounds the
+// problem must keep. Models are immutable after construction and hold no per-evaluation
+// state, so one model object may be shared by every thread.
+#ifndef FLEETRHC_MODELS_VEHICLE_MODEL_H_
+#define FLEETRHC_MODELS_VEHICLE_MODEL_H_
+
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace fleetrhc {
+
+using VectorRef = Eigen::Ref<Eigen::VectorXd>;
+using ConstVectorRef = Eigen::Ref<const Eigen::VectorXd>;
+using MatrixRef = Eigen::Ref<Eigen::MatrixXd>;
+
+// A scalar function s(x) of the state that must stay in [lower, upper] (e.g. the speed
+// bounds (53)-(54) and the speed range of S (50)). Infinite bounds are allowed.
+struct StateBound {
+  std::string name;  // e.g. "speed"; used in messages and reports
+  double lower = -std::numeric_limits<double>::infinity();
+  double upper = std::numeric_limits<double>::infinity();
+};
+
+class VehicleModel {
+ public:
+  virtual ~VehicleModel() = default;
+
+  // Short identifier used in configs ("unicycle", "double_integrator_2d", ...).
+  virtual std::string Name() const = 0;
+  // Names of the state and input entries, in order (e.g. {"px","py","v","theta"}).
+  virtual std::vector<std::string> StateNames() const = 0;
+  virtual std::vector<std::string> InputNames() const = 0;
+
+  // n and m of (1).
+  virtual int StateDim() const = 0;
+  virtual int InputDim() const = 0;
+  // Indices of the state entries that are the Cartesian position x_P (49); d = 2 or 3.
+  virtual std::vector<int> PositionIndices() const = 0;
+  int PositionDim() const { return static_cast<int>(PositionIndices().size()); }
+
+  // Per-component box on the input: lower <= u <= upper (the paper's ||u||_inf <= alpha).
+  virtual const Eigen::VectorXd& InputLower() const = 0;
+  virtual const Eigen::VectorXd& InputUpper() const = 0;
+
+  // Scalar state functions the problem must keep within bounds, and their evaluation.
+  virtual std::vector<StateBound> StateBounds() const { return {}; }
+  // Value of state-bound function `index` at x; if grad is non-null, writes ds/dx (size n).
+  virtual double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const;
+
+  // xdot = h(x, u).
+  virtual void Dynamics(const ConstVectorRef& x, const ConstVectorRef& u,
+                        VectorRef xdot) const = 0;
+  // dfdx = dh/dx (n x n), dfdu = dh/du (n x m); exact. Must not allocate.
+  virtual void Jacobians(const ConstVectorRef& x, const ConstVectorRef& u, MatrixRef dfdx,
+                         MatrixRef dfdu) const = 0;
+
+  // Entries (row, col) of dh/dx that can be nonzero anywhere; the rollout propagates
+  // sensitivities through these only. Default: dense.
+  virtual std::vector<std::pair<int, int>> StateJacobianPattern() const;
+};
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_MODELS_VEHICLE_MODEL_H_

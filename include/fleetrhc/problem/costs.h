@@ -1,0 +1,82 @@
+// Cost terms f^0 of the optimal control problem: (20), (21), (23), (55). Integrals over
+// [0, T] of piecewise-constant controls are exact; integrals of state functions use the
+// right-endpoint rule sigma * sum_{k=1..N} (z(0) is fixed by zeta, so every step's control
+// is weighted).
+#ifndef FLEETRHC_PROBLEM_COSTS_H_
+#define FLEETRHC_PROBLEM_COSTS_H_
+
+#include <Eigen/Core>
+
+#include "fleetrhc/problem/fleet_function.h"
+
+namespace fleetrhc {
+
+// weight * sum_i int_0^T |u_i(t)|^2 dt = weight * sigma * sum_i sum_k |u_i(k)|^2  (21).
+class ControlEnergyCost : public FleetFunction {
+ public:
+  explicit ControlEnergyCost(double weight) : weight_(weight) {}
+  std::string Kind() const override { return "control_energy"; }
+  std::vector<int> Vehicles() const override { return {}; }
+  int LastStateStep() const override { return 0; }
+  double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
+
+ private:
+  double weight_;
+};
+
+// weight * sum_i int_0^T (|p_i(t) - c|^2 - radius^2)^2 dt, by sigma * sum_{k=1..N}: the
+// penalty for straying from the holding circle in (23) and (55).
+class CircleTrackingCost : public FleetFunction {
+ public:
+  CircleTrackingCost(double weight, Eigen::VectorXd center, double radius)
+      : weight_(weight), center_(std::move(center)), radius_(radius) {}
+  std::string Kind() const override { return "circle_tracking"; }
+  std::vector<int> Vehicles() const override { return {}; }
+  int LastStateStep() const override;  // kAllSteps
+  double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
+
+ private:
+  double weight_;
+  Eigen::VectorXd center_;
+  double radius_;
+};
+
+// weight * (T - T*)^2 of (20), with T the grid's horizon. It does not depend on the controls
+// at a fixed horizon; its derivative in T is 2 weight (T - T*).
+class ArrivalTimeCost : public FleetFunction {
+ public:
+  ArrivalTimeCost(double weight, double target) : weight_(weight), target_(target) {}
+  std::string Kind() const override { return "arrival_time"; }
+  std::vector<int> Vehicles() const override { return {}; }
+  int LastStateStep() const override { return 0; }
+  double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
+  double HorizonDerivative(double horizon) const { return 2.0 * weight_ * (horizon - target_); }
+
+ private:
+  double weight_, target_;
+};
+
+// Sum of terms.
+class SumCost : public FleetFunction {
+ public:
+  explicit SumCost(FunctionList terms) : terms_(std::move(terms)) {}
+  std::string Kind() const override { return "cost"; }
+  std::vector<int> Vehicles() const override { return {}; }
+  int LastStateStep() const override;
+  double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
+  const FunctionList& terms() const { return terms_; }
+
+ private:
+  FunctionList terms_;
+};
+
+// The paper's named costs. `center` has the fleet's position dimension.
+std::unique_ptr<FleetFunction> MakeFuelCost();  // (21)
+std::unique_ptr<FleetFunction> MakeArrivalCost(double weight, double target_time);  // (20)
+std::unique_ptr<FleetFunction> MakeJoinHoldingCost(double weight, const Eigen::VectorXd& center,
+                                                   double radius);  // (23)
+std::unique_ptr<FleetFunction> MakeFormationCost(int position_dim, double radius);  // (55)
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_PROBLEM_COSTS_H_

@@ -1,0 +1,101 @@
+// The problem description shared by phi3 (42), psi (43) and OCP 2.1, and the assembly of its
+// functions from the fleet and grid. Also the independent feasibility check of a rollout.
+#ifndef FLEETRHC_PROBLEM_FLEET_PROBLEM_H_
+#define FLEETRHC_PROBLEM_FLEET_PROBLEM_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "fleetrhc/problem/fleet_function.h"
+#include "fleetrhc/problem/separation.h"
+
+namespace fleetrhc {
+
+// The terminal set S (18)/(50): positions in the disk (2-D) or ball (3-D) of `radius` about
+// `center`; every model state bound (e.g. the speed range) also holds at N_Delta.
+struct TerminalSet {
+  Eigen::VectorXd center;  // m, size d
+  double radius = 150.0;   // m, rho of (50)
+};
+
+struct SafetySpec {
+  double rho_min = 4.0;  // m, minimum separation over [0, Delta] (16)
+  double r = 23.0;       // m, separation at Delta (17); r >= rho_min
+  SeparationKind separation = SeparationKind::kGrid;
+  TerminalSet terminal_set;
+};
+
+// The holding-pattern constraint (22)/(38), enforced at every grid point when present.
+struct HoldingPattern {
+  Eigen::VectorXd center;  // m, x_c
+  double radius = 0.0;     // m
+};
+
+enum class CostType {
+  kNone,         // feasibility only (phi3 needs no cost)
+  kFuel,         // (21)
+  kArrival,      // (20) at the grid's horizon
+  kJoinHolding,  // (23)
+  kFormation,    // (55)
+};
+std::string ToString(CostType type);
+bool FromString(const std::string& name, CostType* type);
+
+struct CostSpec {
+  CostType type = CostType::kNone;
+  double weight = 1.0;       // w of (20) and (23)
+  double target_time = 0.0;  // s, T* of (20)
+  Eigen::VectorXd center;    // m, x_c of (23) (the origin for (55))
+  double radius = 100.0;     // m, rho of (23), r_hat of (55)
+};
+
+struct ProblemSpec {
+  SafetySpec safety;
+  std::optional<HoldingPattern> holding_pattern;
+  CostSpec cost;
+};
+
+// The functions of one problem instance (42)/(44)/(45)/OCP 2.1.
+struct ProblemFunctions {
+  // Pieces whose minimum is phi2 (41) (separation kGrid: d^2_ij(k), k = 0..N_Delta) or its
+  // continuous counterpart (segments of steps 0..N_Delta-1).
+  FunctionList separations;
+  // g(u) <= 0: terminal separation (17), terminal set (18)/(50), state bounds (53)-(54) at
+  // k = first_state_step..N, and the holding pattern (38) if configured.
+  FunctionList constraints;
+  // f^0, or null for CostType::kNone.
+  std::unique_ptr<FleetFunction> cost;
+};
+
+// Assembles the functions. State bounds and the holding pattern start at `first_state_step`:
+// 1 for solvers (z(0) = zeta does not depend on the controls), 0 for the checker.
+ProblemFunctions BuildProblemFunctions(const Fleet& fleet, const TimeGrid& grid,
+                                       const ProblemSpec& spec, int first_state_step = 1);
+
+// Checks a problem's parts that are independent of a fleet (r >= rho_min > 0, S's radius > 0,
+// dimensions); false with a message naming the field otherwise.
+bool ValidateProblemSpec(const ProblemSpec& spec, int position_dim, std::string* error);
+
+// One violated constraint found by CheckTrajectory.
+struct Violation {
+  std::string constraint;     // e.g. "terminal_separation[0,1]@35", "min_separation[2,3]@17"
+  std::string kind;           // e.g. "terminal_separation"
+  std::vector<int> vehicles;
+  int step = -1;
+  double value = 0.0;         // g > 0 (in the constraint's units, e.g. m^2)
+};
+
+// Every constraint of OCP 2.1 on [0, Delta] checked on a rollout, independently of any
+// solver: input bounds at every step, rho_min over [0, Delta] (16) by the separation in
+// force, terminal separation r (17), terminal set S (18), state bounds (53)-(54) at
+// k = 0..N, the holding pattern if configured. A constraint is violated when g > tolerance
+// (for the input box: beyond the bound by more than tolerance).
+std::vector<Violation> CheckTrajectory(const FleetTrajectory& trajectory,
+                                       const ProblemSpec& spec, double tolerance = 1e-9);
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_PROBLEM_FLEET_PROBLEM_H_

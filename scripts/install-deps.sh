@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs the Debian packages fleetrhc needs to build and test. Idempotent: when every
+# package is already present it prints nothing and exits 0. Needs root (or sudo) only when
+# something is missing.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config
+  libeigen3-dev          # dense linear algebra, AutoDiff for model Jacobians
+  libyaml-cpp-dev        # configs
+  nlohmann-json3-dev     # JSON inputs and results
+  libcli11-dev           # command-line parsing
+  libgtest-dev libgmock-dev  # tests
+  libbenchmark-dev       # bench/
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "install-deps: installing ${missing[*]}" >&2
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install-deps: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+  sudo="sudo"
+fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq >/dev/null
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

@@ -1,0 +1,129 @@
+#include "fleetrhc/discretization/rollout.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace fleetrhc {
+
+FleetTrajectory::FleetTrajectory(const Fleet& fleet, const TimeGrid& grid,
+                                 const RolloutOptions& options)
+    : fleet_(&fleet), grid_(grid), options_(options) {
+  const int N = grid_.steps();
+  sensitivity_steps_ = options_.sensitivity_steps < 0 ? N : options_.sensitivity_steps;
+  if (sensitivity_steps_ > N) {
+    throw std::invalid_argument("rollout: sensitivity_steps = " +
+                                std::to_string(options_.sensitivity_steps) +
+                                " exceeds the number of steps N = " + std::to_string(N));
+  }
+  const bool any_sensitivity =
+      options_.control_sensitivities || options_.initial_state_sensitivities;
+  vehicles_.resize(fleet.size());
+  for (int i = 0; i < fleet.size(); ++i) {
+    Vehicle& v = vehicles_[i];
+    v.n = fleet.state_dim(i);
+    v.m = fleet.input_dim(i);
+    v.position = fleet.position_indices(i);
+    v.pattern = fleet.model(i).StateJacobianPattern();
+    v.states.assign(static_cast<size_t>(N + 1) * v.n, 0.0);
+    v.controls.assign(static_cast<size_t>(N) * v.m, 0.0);
+    v.zeta_columns = options_.initial_state_sensitivities ? v.n : 0;
+    const int control_m = options_.control_sensitivities ? v.m : 0;
+    size_t offset = 0;
+    if (any_sensitivity) {
+      for (int k = 0; k <= sensitivity_steps_; ++k) {
+        v.block_offset.push_back(offset);
+        offset += static_cast<size_t>(v.n) * (v.zeta_columns + k * control_m);
+      }
+    }
+    v.sensitivity.assign(offset, 0.0);
+    v.dfdx.setZero(v.n, v.n);
+    v.dfdu.setZero(v.n, v.m);
+    v.xdot.setZero(v.n);
+  }
+}
+
+void FleetTrajectory::Compute(const ConstVectorRef& zeta, const ConstVectorRef& controls) {
+  const int N = grid_.steps();
+  if (zeta.size() != fleet_->total_state_dim()) {
+    throw std::invalid_argument("rollout: initial state has " + std::to_string(zeta.size()) +
+                                " entries: expected " +
+                                std::to_string(fleet_->total_state_dim()));
+  }
+  if (controls.size() != fleet_->total_control_dim(N)) {
+    throw std::invalid_argument("rollout: controls have " + std::to_string(controls.size()) +
+                                " entries: expected " +
+                                std::to_string(fleet_->total_control_dim(N)));
+  }
+  for (int i = 0; i < fleet_->size(); ++i) {
+    ComputeVehicle(i, zeta.data() + fleet_->state_offset(i),
+                   controls.data() + fleet_->control_offset(i, N));
+  }
+}
+
+void FleetTrajectory::ComputeVehicle(int i, const double* zeta, const double* controls) {
+  Vehicle& v = vehicles_[i];
+  const VehicleModel& model = fleet_->model(i);
+  const int N = grid_.steps();
+  const int n = v.n, m = v.m;
+  const double sigma = grid_.step();
+  const bool sensitivities = !v.block_offset.empty();
+  const int control_m = options_.control_sensitivities ? m : 0;
+
+  std::copy(zeta, zeta + n, v.states.begin());
+  std::copy(controls, controls + static_cast<size_t>(N) * m, v.controls.begin());
+  if (sensitivities && v.zeta_columns > 0) {
+    double* block0 = v.sensitivity.data();  // dz(0)/dzeta = I
+    for (int c = 0; c < n; ++c) {
+      for (int r = 0; r < n; ++r) block0[c * n + r] = (r == c) ? 1.0 : 0.0;
+    }
+  }
+
+  for (int k = 0; k < N; ++k) {
+    Eigen::Map<const Eigen::VectorXd> z(v.states.data() + k * n, n);
+    Eigen::Map<const Eigen::VectorXd> u(v.controls.data() + k * m, m);
+    model.Dynamics(z, u, v.xdot);
+    double* next = v.states.data() + (k + 1) * n;
+    for (int r = 0; r < n; ++r) next[r] = z(r) + sigma * v.xdot(r);  // (37)
+
+    if (!sensitivities || k >= sensitivity_steps_) continue;
+    model.Jacobians(z, u, v.dfdx, v.dfdu);
+    const double* in = v.sensitivity.data() + v.block_offset[k];
+    double* out = v.sensitivity.data() + v.block_offset[k + 1];
+    const int columns = v.zeta_columns + k * control_m;
+    // out = A_k in, with A_k = I + sigma dh/dx applied through its nonzeros only.
+    for (int c = 0; c < columns; ++c) {
+      const double* in_c = in + c * n;
+      double* out_c = out + c * n;
+      for (int r = 0; r < n; ++r) out_c[r] = in_c[r];
+      for (const auto& [r, s] : v.pattern) out_c[r] += sigma * v.dfdx(r, s) * in_c[s];
+    }
+    // New columns dz(k+1)/du(k) = B_k.
+    if (control_m > 0) {
+      double* out_new = out + columns * n;
+      for (int c = 0; c < m; ++c) {
+        for (int r = 0; r < n; ++r) out_new[c * n + r] = sigma * v.dfdu(r, c);
+      }
+    }
+  }
+}
+
+Eigen::Map<const Eigen::MatrixXd> FleetTrajectory::ControlSensitivity(int vehicle, int k) const {
+  const Vehicle& v = vehicles_[vehicle];
+  if (!options_.control_sensitivities || k > sensitivity_steps_) {
+    throw std::logic_error("rollout: control sensitivities at step " + std::to_string(k) +
+                           " were not computed");
+  }
+  return Eigen::Map<const Eigen::MatrixXd>(ControlSensitivityData(vehicle, k), v.n, k * v.m);
+}
+
+Eigen::Map<const Eigen::MatrixXd> FleetTrajectory::InitialStateSensitivity(int vehicle,
+                                                                           int k) const {
+  const Vehicle& v = vehicles_[vehicle];
+  if (v.zeta_columns == 0 || k > sensitivity_steps_) {
+    throw std::logic_error("rollout: initial-state sensitivities at step " + std::to_string(k) +
+                           " were not computed");
+  }
+  return Eigen::Map<const Eigen::MatrixXd>(v.sensitivity.data() + v.block_offset[k], v.n, v.n);
+}
+
+}  // namespace fleetrhc

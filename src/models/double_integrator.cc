@@ -1,0 +1,71 @@
+#include "fleetrhc/models/builtin_models.h"
+#include "models/model_util.h"
+#include "models/param_checks.h"
+
+namespace fleetrhc {
+
+bool DoubleIntegratorParams::Validate(std::string* error) const {
+  using namespace internal;
+  if (!CheckFinite("v_min", v_min, error)) return false;
+  if (v_min < 0.0) return Fail(error, "v_min = " + Num(v_min) + ": expected a speed >= 0");
+  return CheckOrdered("v_min", v_min, "v_max", v_max, error) &&
+         CheckPositive("v_max", v_max, error) && CheckPositive("accel_max", accel_max, error);
+}
+
+template <int D>
+DoubleIntegratorModel<D>::DoubleIntegratorModel(const DoubleIntegratorParams& params)
+    : params_(params) {
+  internal::RequireValid(D == 2 ? "double_integrator_2d" : "double_integrator_3d", params_);
+  upper_ = Eigen::VectorXd::Constant(D, params_.accel_max);
+  lower_ = -upper_;
+}
+
+template <int D>
+std::vector<std::string> DoubleIntegratorModel<D>::StateNames() const {
+  if (D == 2) return {"px", "py", "vx", "vy"};
+  return {"px", "py", "pz", "vx", "vy", "vz"};
+}
+
+template <int D>
+std::vector<std::string> DoubleIntegratorModel<D>::InputNames() const {
+  if (D == 2) return {"ax", "ay"};
+  return {"ax", "ay", "az"};
+}
+
+template <int D>
+std::vector<int> DoubleIntegratorModel<D>::PositionIndices() const {
+  if (D == 2) return {0, 1};
+  return {0, 1, 2};
+}
+
+template <int D>
+std::vector<StateBound> DoubleIntegratorModel<D>::StateBounds() const {
+  return {{"speed_squared", params_.v_min * params_.v_min, params_.v_max * params_.v_max}};
+}
+
+template <int D>
+double DoubleIntegratorModel<D>::EvaluateStateBound(int index, const ConstVectorRef& x,
+                                                    double* grad) const {
+  if (index != 0) return VehicleModel::EvaluateStateBound(index, x, grad);
+  double s = 0.0;
+  for (int i = 0; i < D; ++i) s += x(D + i) * x(D + i);
+  if (grad != nullptr) {
+    for (int i = 0; i < D; ++i) {
+      grad[i] = 0.0;
+      grad[D + i] = 2.0 * x(D + i);
+    }
+  }
+  return s;
+}
+
+template <int D>
+std::vector<std::pair<int, int>> DoubleIntegratorModel<D>::StateJacobianPattern() const {
+  std::vector<std::pair<int, int>> pattern;
+  for (int i = 0; i < D; ++i) pattern.emplace_back(i, D + i);
+  return pattern;
+}
+
+template class DoubleIntegratorModel<2>;
+template class DoubleIntegratorModel<3>;
+
+}  // namespace fleetrhc

@@ -1,0 +1,44 @@
+#include <cmath>
+
+#include "fleetrhc/models/builtin_models.h"
+#include "models/model_util.h"
+#include "models/param_checks.h"
+
+namespace fleetrhc {
+
+bool KinematicBicycleParams::Validate(std::string* error) const {
+  using namespace internal;
+  if (!CheckPositive("wheelbase", wheelbase, error) ||
+      !CheckOrdered("v_min", v_min, "v_max", v_max, error) ||
+      !CheckPositive("accel_max", accel_max, error) ||
+      !CheckPositive("steer_max", steer_max, error)) {
+    return false;
+  }
+  if (steer_max >= M_PI / 2) {
+    return Fail(error, "steer_max = " + Num(steer_max) + ": expected an angle < pi/2 rad");
+  }
+  return true;
+}
+
+KinematicBicycleModel::KinematicBicycleModel(const KinematicBicycleParams& params)
+    : params_(params) {
+  internal::RequireValid("kinematic_bicycle", params_);
+  upper_ = internal::SymmetricBox({params_.accel_max, params_.steer_max}, 1.0);
+  lower_ = -upper_;
+}
+
+std::vector<StateBound> KinematicBicycleModel::StateBounds() const {
+  return {{"speed", params_.v_min, params_.v_max}};
+}
+
+double KinematicBicycleModel::EvaluateStateBound(int index, const ConstVectorRef& x,
+                                                 double* grad) const {
+  if (index != 0) return VehicleModel::EvaluateStateBound(index, x, grad);
+  return internal::StateEntryBound(x, 3, grad);
+}
+
+std::vector<std::pair<int, int>> KinematicBicycleModel::StateJacobianPattern() const {
+  return {{0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+}
+
+}  // namespace fleetrhc

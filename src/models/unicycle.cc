@@ -1,0 +1,55 @@
+#include <cmath>
+
+#include "fleetrhc/models/builtin_models.h"
+#include "models/model_util.h"
+#include "models/param_checks.h"
+
+namespace fleetrhc {
+
+bool UnicycleParams::Validate(std::string* error) const {
+  using namespace internal;
+  return CheckOrdered("v_min", v_min, "v_max", v_max, error) &&
+         CheckPositive("accel_max", accel_max, error) &&
+         CheckPositive("yaw_rate_max", yaw_rate_max, error);
+}
+
+UnicycleModel::UnicycleModel(const UnicycleParams& params) : params_(params) {
+  internal::RequireValid("unicycle", params_);
+  upper_ = internal::SymmetricBox({params_.accel_max, params_.yaw_rate_max}, 1.0);
+  lower_ = -upper_;
+}
+
+std::vector<StateBound> UnicycleModel::StateBounds() const {
+  return {{"speed", params_.v_min, params_.v_max}};
+}
+
+double UnicycleModel::EvaluateStateBound(int index, const ConstVectorRef& x,
+                                         double* grad) const {
+  if (index != 0) return VehicleModel::EvaluateStateBound(index, x, grad);
+  return internal::StateEntryBound(x, 2, grad);
+}
+
+std::vector<std::pair<int, int>> UnicycleModel::StateJacobianPattern() const {
+  return {{0, 2}, {0, 3}, {1, 2}, {1, 3}};
+}
+
+void UnicycleModel::Jacobians(const ConstVectorRef& x, const ConstVectorRef& /*u*/,
+                              MatrixRef dfdx, MatrixRef dfdu) const {
+  const double c = std::cos(x(3));
+  const double s = std::sin(x(3));
+  dfdx.setZero();
+  dfdx(0, 2) = c;
+  dfdx(0, 3) = -x(2) * s;
+  dfdx(1, 2) = s;
+  dfdx(1, 3) = x(2) * c;
+  dfdu.setZero();
+  dfdu(2, 0) = 1.0;
+  dfdu(3, 1) = 1.0;
+}
+
+std::vector<std::string> BuiltinModelNames() {
+  return {"unicycle", "double_integrator_2d", "double_integrator_3d", "kinematic_bicycle",
+          "fixed_wing"};
+}
+
+}  // namespace fleetrhc

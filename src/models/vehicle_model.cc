@@ -1,0 +1,21 @@
+#include "fleetrhc/models/vehicle_model.h"
+
+#include <stdexcept>
+
+namespace fleetrhc {
+
+double VehicleModel::EvaluateStateBound(int index, const ConstVectorRef& /*x*/,
+                                        double* /*grad*/) const {
+  throw std::out_of_range(Name() + ": no state bound with index " + std::to_string(index));
+}
+
+std::vector<std::pair<int, int>> VehicleModel::StateJacobianPattern() const {
+  std::vector<std::pair<int, int>> pattern;
+  const int n = StateDim();
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) pattern.emplace_back(r, c);
+  }
+  return pattern;
+}
+
+}  // namespace fleetrhc

@@ -1,0 +1,93 @@
+#include "fleetrhc/problem/costs.h"
+
+#include <algorithm>
+
+namespace fleetrhc {
+
+double ControlEnergyCost::Evaluate(const FleetTrajectory& t, Partials* partials) const {
+  const double sigma = t.grid().step();
+  double value = 0.0;
+  for (int i = 0; i < t.fleet().size(); ++i) {
+    for (int k = 0; k < t.steps(); ++k) {
+      const auto u = t.Control(i, k);
+      value += u.squaredNorm();
+      if (partials != nullptr) {
+        for (int c = 0; c < u.size(); ++c) {
+          partials->AddControl(i, k, c, 2.0 * weight_ * sigma * u(c));
+        }
+      }
+    }
+  }
+  return weight_ * sigma * value;
+}
+
+int CircleTrackingCost::LastStateStep() const { return kAllSteps; }
+
+double CircleTrackingCost::Evaluate(const FleetTrajectory& t, Partials* partials) const {
+  const double sigma = t.grid().step();
+  const int d = t.fleet().position_dim();
+  double value = 0.0;
+  for (int i = 0; i < t.fleet().size(); ++i) {
+    for (int k = 1; k <= t.steps(); ++k) {
+      double r2 = 0.0;
+      for (int a = 0; a < d; ++a) {
+        const double diff = t.Position(i, k, a) - center_(a);
+        r2 += diff * diff;
+      }
+      const double e = r2 - radius_ * radius_;
+      value += e * e;
+      if (partials != nullptr) {
+        for (int a = 0; a < d; ++a) {
+          const double diff = t.Position(i, k, a) - center_(a);
+          partials->AddState(i, k, t.fleet().position_indices(i)[a],
+                             weight_ * sigma * 4.0 * e * diff);
+        }
+      }
+    }
+  }
+  return weight_ * sigma * value;
+}
+
+double ArrivalTimeCost::Evaluate(const FleetTrajectory& t, Partials* /*partials*/) const {
+  const double e = t.grid().horizon() - target_;
+  return weight_ * e * e;
+}
+
+int SumCost::LastStateStep() const {
+  int last = 0;
+  for (const auto& term : terms_) last = std::max(last, term->LastStateStep());
+  return last;
+}
+
+double SumCost::Evaluate(const FleetTrajectory& t, Partials* partials) const {
+  double value = 0.0;
+  for (const auto& term : terms_) value += term->Evaluate(t, partials);
+  return value;
+}
+
+std::unique_ptr<FleetFunction> MakeFuelCost() { return std::make_unique<ControlEnergyCost>(1.0); }
+
+std::unique_ptr<FleetFunction> MakeArrivalCost(double weight, double target_time) {
+  FunctionList terms;
+  terms.push_back(std::make_unique<ControlEnergyCost>(1.0));
+  terms.push_back(std::make_unique<ArrivalTimeCost>(weight, target_time));
+  return std::make_unique<SumCost>(std::move(terms));
+}
+
+std::unique_ptr<FleetFunction> MakeJoinHoldingCost(double weight, const Eigen::VectorXd& center,
+                                                   double radius) {
+  FunctionList terms;
+  terms.push_back(std::make_unique<ControlEnergyCost>(1.0));
+  terms.push_back(std::make_unique<CircleTrackingCost>(weight, center, radius));
+  return std::make_unique<SumCost>(std::move(terms));
+}
+
+std::unique_ptr<FleetFunction> MakeFormationCost(int position_dim, double radius) {
+  FunctionList terms;  // (55): 1/2 sum_i int (|u_i|^2 + (|p_i|^2 - r_hat^2)^2)
+  terms.push_back(std::make_unique<ControlEnergyCost>(0.5));
+  terms.push_back(
+      std::make_unique<CircleTrackingCost>(0.5, Eigen::VectorXd::Zero(position_dim), radius));
+  return std::make_unique<SumCost>(std::move(terms));
+}
+
+}  // namespace fleetrhc

@@ -1,0 +1,21 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable per layer keeps link time low on two cores; one *_test.cc per unit.
+function(fleetrhc_test name)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(${name} PRIVATE fleetrhc_io GTest::gtest GTest::gtest_main fleetrhc_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+fleetrhc_test(models_test models/builtin_models_test.cc)
+fleetrhc_test(discretization_test discretization/time_grid_test.cc discretization/rollout_test.cc)
+fleetrhc_test(problem_test problem/separation_test.cc problem/constraints_test.cc
+              problem/costs_test.cc problem/fleet_problem_test.cc)
+fleetrhc_test(io_test io/config_test.cc io/json_io_test.cc)
+fleetrhc_test(cli_test apps/cli_test.cc)
+target_compile_definitions(cli_test PRIVATE
+  FLEETRHC_CLI="$<TARGET_FILE:fleetrhc>"
+  FLEETRHC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(cli_test fleetrhc)
