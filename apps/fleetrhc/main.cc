@@ -1,0 +1,49 @@
+// fleetrhc: certified-separation receding-horizon control of vehicle fleets.
+// Exit codes: 0 success, 2 bad input (message names the file/key/argument), 1 internal error.
+#include <exception>
+#include <iostream>
+#include <map>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+#include "fleetrhc/io/input_error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "fleetrhc " FLEETRHC_VERSION
+      ": centralized receding-horizon control of vehicle fleets with perpetual collision "
+      "avoidance (Gonzalez & Polak, 2010)."};
+  app.set_version_flag("--version", "fleetrhc " FLEETRHC_VERSION);
+  app.require_subcommand(1);
+  std::map<const CLI::App*, fleetrhc::cli::Runner> runners;
+  auto add = [&](const char* name, const char* help, auto registrar) {
+    CLI::App* sub = app.add_subcommand(name, help);
+    runners[sub] = registrar(*sub);
+  };
+  add("rollout", "Simulate given controls from given initial states and check every constraint "
+      "(the independent checker).", fleetrhc::cli::RegisterRollout);
+  add("validate", "Read and validate a config; print what it describes.",
+      fleetrhc::cli::RegisterValidate);
+  add("models", "List the built-in vehicle models with their states, inputs and bounds.",
+      fleetrhc::cli::RegisterModels);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help/version, or the parse error
+    return code == 0 ? 0 : 2;
+  }
+  try {
+    for (const auto& [sub, run] : runners) {
+      if (sub->parsed()) return run();
+    }
+    return 2;
+  } catch (const fleetrhc::InputError& e) {
+    std::cerr << "fleetrhc: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "fleetrhc: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,244 @@
+#include "fleetrhc/io/config.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "fleetrhc/models/builtin_models.h"
+#include "io/yaml_reader.h"
+
+namespace fleetrhc {
+
+namespace {
+using internal::YamlReader;
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+std::string Num(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+double Positive(const YamlReader& r, const std::string& key) {
+  const double v = r.Number(key);
+  if (v <= 0.0) r.FailKey(key, "found " + Num(v) + ": expected a number > 0");
+  return v;
+}
+
+// An angle (rate) given either in radians under `key` or in degrees under `key_deg`.
+double Angle(const YamlReader& r, const std::string& key, const std::string& key_deg) {
+  const bool rad = r.Has(key), deg = r.Has(key_deg);
+  if (rad == deg) {
+    r.Fail("expected exactly one of '" + key + "' (rad) or '" + key_deg + "' (degrees)" +
+           (rad ? ", found both" : ", found neither"));
+  }
+  return rad ? Positive(r, key) : Positive(r, key_deg) * kDegToRad;
+}
+
+// Builds a model and turns a parameter error ("v_min = 17 exceeds ...") into an InputError
+// pointing at the offending key.
+template <class Model, class Params>
+std::shared_ptr<const VehicleModel> Build(const YamlReader& r, const Params& params) {
+  std::string error;
+  if (!params.Validate(&error)) {
+    const std::string field = error.substr(0, error.find(' '));
+    r.FailKey(field, error);
+  }
+  return std::make_shared<Model>(params);
+}
+
+std::shared_ptr<const VehicleModel> ParseModel(const YamlReader& r, const std::string& model) {
+  const std::vector<std::string> common = {"model", "count", "name"};
+  auto keys = [&](std::vector<std::string> extra) {
+    extra.insert(extra.end(), common.begin(), common.end());
+    r.RequireOnlyKeys(extra);
+  };
+  if (model == "unicycle") {
+    keys({"v_min", "v_max", "accel_max", "yaw_rate_max", "yaw_rate_max_deg_s"});
+    UnicycleParams p;
+    p.v_min = r.Number("v_min");
+    p.v_max = r.Number("v_max");
+    p.accel_max = Positive(r, "accel_max");
+    p.yaw_rate_max = Angle(r, "yaw_rate_max", "yaw_rate_max_deg_s");
+    return Build<UnicycleModel>(r, p);
+  }
+  if (model == "double_integrator_2d" || model == "double_integrator_3d") {
+    keys({"v_min", "v_max", "accel_max"});
+    DoubleIntegratorParams p;
+    p.v_min = r.Number("v_min", 0.0);
+    p.v_max = Positive(r, "v_max");
+    p.accel_max = Positive(r, "accel_max");
+    if (model == "double_integrator_2d") return Build<DoubleIntegrator2dModel>(r, p);
+    return Build<DoubleIntegrator3dModel>(r, p);
+  }
+  if (model == "kinematic_bicycle") {
+    keys({"wheelbase", "v_min", "v_max", "accel_max", "steer_max", "steer_max_deg"});
+    KinematicBicycleParams p;
+    p.wheelbase = Positive(r, "wheelbase");
+    p.v_min = r.Number("v_min");
+    p.v_max = r.Number("v_max");
+    p.accel_max = Positive(r, "accel_max");
+    p.steer_max = Angle(r, "steer_max", "steer_max_deg");
+    return Build<KinematicBicycleModel>(r, p);
+  }
+  if (model == "fixed_wing") {
+    keys({"v_min", "v_max", "accel_max", "yaw_rate_max", "yaw_rate_max_deg_s", "climb_rate_max",
+          "altitude_min", "altitude_max"});
+    FixedWingParams p;
+    p.v_min = r.Number("v_min");
+    p.v_max = r.Number("v_max");
+    p.accel_max = Positive(r, "accel_max");
+    p.yaw_rate_max = Angle(r, "yaw_rate_max", "yaw_rate_max_deg_s");
+    p.climb_rate_max = Positive(r, "climb_rate_max");
+    p.altitude_min = r.Number("altitude_min", -INFINITY);
+    p.altitude_max = r.Number("altitude_max", INFINITY);
+    return Build<FixedWingModel>(r, p);
+  }
+  std::string names;
+  for (const auto& n : BuiltinModelNames()) names += (names.empty() ? "" : ", ") + n;
+  r.FailKey("model", "unknown model '" + model + "': expected one of " + names);
+}
+
+Eigen::VectorXd Point(const YamlReader& r, const std::string& key, int d, bool required) {
+  if (!required && !r.Has(key)) return Eigen::VectorXd::Zero(d);
+  const std::vector<double> v = r.NumberList(key);
+  if (static_cast<int>(v.size()) != d) {
+    r.FailKey(key, "found " + std::to_string(v.size()) + " coordinates: expected " +
+                       std::to_string(d) + " (the fleet's position dimension)");
+  }
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), d);
+}
+
+void ParseFleet(const YamlReader& root, Config* config) {
+  std::vector<std::shared_ptr<const VehicleModel>> models;
+  const std::vector<YamlReader> groups = root.MapList("fleet");
+  if (groups.empty()) root.FailKey("fleet", "found an empty list: expected at least one vehicle");
+  for (const YamlReader& g : groups) {
+    const std::string model = g.String("model");
+    const int count = g.Has("count") ? g.Integer("count") : 1;
+    if (count < 1) g.FailKey("count", "found " + std::to_string(count) + ": expected >= 1");
+    const std::string name = g.String("name", model);
+    auto m = ParseModel(g, model);
+    for (int c = 0; c < count; ++c) {
+      models.push_back(m);
+      config->vehicle_names.push_back(count == 1 ? name : name + "_" + std::to_string(c));
+    }
+  }
+  const int d = models.front()->PositionDim();
+  for (size_t i = 0; i < models.size(); ++i) {
+    if (models[i]->PositionDim() != d) {
+      root.FailKey("fleet", "vehicle " + std::to_string(i) + " (" + models[i]->Name() + ") is " +
+                                std::to_string(models[i]->PositionDim()) + "-D but vehicle 0 is " +
+                                std::to_string(d) + "-D: expected one position dimension");
+    }
+  }
+  config->fleet = std::make_unique<Fleet>(std::move(models));
+}
+
+void ParseGrid(const YamlReader& root, Config* config) {
+  const YamlReader g = root.Map("grid");
+  g.RequireOnlyKeys({"horizon", "steps", "step", "sample_time"});
+  const double horizon = Positive(g, "horizon");
+  const double sample_time = Positive(g, "sample_time");
+  if (g.Has("steps") == g.Has("step")) {
+    g.Fail("expected exactly one of 'steps' (N) or 'step' (sigma, s)");
+  }
+  int steps = 0;
+  if (g.Has("steps")) {
+    steps = g.Integer("steps");
+    if (steps < 1) g.FailKey("steps", "found " + std::to_string(steps) + ": expected >= 1");
+  } else {
+    const double step = Positive(g, "step");
+    const double n = horizon / step;
+    if (std::abs(n - std::round(n)) > 1e-9 * n) {
+      g.FailKey("step", "found " + Num(step) + ": expected horizon / step = " + Num(n) +
+                            " to be an integer");
+    }
+    steps = static_cast<int>(std::round(n));
+  }
+  std::string error;
+  if (!TimeGrid::Create(horizon, steps, sample_time, &config->grid, &error)) {
+    g.FailKey("sample_time", error);
+  }
+}
+
+void ParseProblem(const YamlReader& root, Config* config) {
+  const int d = config->fleet->position_dim();
+  ProblemSpec& spec = config->problem;
+
+  const YamlReader s = root.Map("safety");
+  s.RequireOnlyKeys({"rho_min", "r", "separation", "terminal_set"});
+  spec.safety.rho_min = Positive(s, "rho_min");
+  spec.safety.r = Positive(s, "r");
+  if (spec.safety.r < spec.safety.rho_min) {
+    s.FailKey("r", "found " + Num(spec.safety.r) + ": expected r >= rho_min = " +
+                       Num(spec.safety.rho_min));
+  }
+  const std::string separation = s.String("separation", "grid");
+  if (!FromString(separation, &spec.safety.separation)) {
+    s.FailKey("separation", "found '" + separation + "': expected 'grid' or 'continuous'");
+  }
+  const YamlReader ts = s.Map("terminal_set");
+  ts.RequireOnlyKeys({"center", "radius"});
+  spec.safety.terminal_set.center = Point(ts, "center", d, false);
+  spec.safety.terminal_set.radius = Positive(ts, "radius");
+
+  if (const auto h = root.OptionalMap("holding_pattern")) {
+    h->RequireOnlyKeys({"center", "radius"});
+    spec.holding_pattern = HoldingPattern{Point(*h, "center", d, false), Positive(*h, "radius")};
+  }
+
+  spec.cost.center = Eigen::VectorXd::Zero(d);
+  if (const auto c = root.OptionalMap("cost")) {
+    c->RequireOnlyKeys({"type", "weight", "target_time", "center", "radius"});
+    const std::string type = c->String("type");
+    if (!FromString(type, &spec.cost.type)) {
+      c->FailKey("type", "found '" + type +
+                             "': expected one of none, fuel, arrival, join_holding, formation");
+    }
+    spec.cost.weight = c->Number("weight", 1.0);
+    if (spec.cost.weight < 0.0) {
+      c->FailKey("weight", "found " + Num(spec.cost.weight) + ": expected a weight >= 0");
+    }
+    spec.cost.target_time = c->Number("target_time", config->grid.horizon());
+    spec.cost.center = Point(*c, "center", d, false);
+    if (spec.cost.type == CostType::kJoinHolding || spec.cost.type == CostType::kFormation) {
+      spec.cost.radius = Positive(*c, "radius");
+    }
+  }
+  std::string error;
+  if (!ValidateProblemSpec(spec, d, &error)) root.Fail(error);
+}
+}  // namespace
+
+Config ParseConfig(const std::string& text, const std::string& source) {
+  Config config;
+  config.source = source;
+  try {
+    const YamlReader root = internal::ParseYamlRoot(text, source);
+    root.RequireOnlyKeys({"name", "fleet", "grid", "safety", "holding_pattern", "cost"});
+    config.name = root.String("name", "");
+    ParseFleet(root, &config);
+    ParseGrid(root, &config);
+    ParseProblem(root, &config);
+  } catch (const YAML::Exception& e) {  // e.g. a key that is not a scalar
+    throw InputError(source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+  return config;
+}
+
+Config LoadConfig(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path + ": cannot read the config file: expected an existing regular file");
+  }
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot read the config file (does it exist?)");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return ParseConfig(buffer.str(), path);
+}
+
+}  // namespace fleetrhc

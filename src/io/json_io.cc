@@ -1,0 +1,227 @@
+#include "fleetrhc/io/json_io.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fleetrhc {
+
+using nlohmann::json;
+
+json ReadJsonFile(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(path + ": cannot read the JSON file: expected an existing regular file");
+  }
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the JSON file for reading");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw InputError(path + ": malformed JSON at byte " + std::to_string(e.byte) + ": " +
+                     e.what());
+  }
+}
+
+void WriteJsonFile(const std::string& path, const json& doc) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw InputError(path + ": cannot write the output file");
+    out << doc.dump(2) << "\n";
+    if (!out) throw InputError(path + ": writing the output file failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    throw InputError(path + ": cannot replace the output file");
+  }
+}
+
+namespace {
+// A JSON array of `size` finite numbers at `where`.
+void ReadNumbers(const json& j, int size, const std::string& where, double* out) {
+  if (!j.is_array() || static_cast<int>(j.size()) != size) {
+    throw InputError(where + ": found " + (j.is_array() ? std::to_string(j.size()) + " entries"
+                                                          : std::string(j.type_name())) +
+                     ": expected a list of " + std::to_string(size) + " numbers");
+  }
+  for (int i = 0; i < size; ++i) {
+    if (!j[i].is_number()) {
+      throw InputError(where + "[" + std::to_string(i) + "]: found " + j[i].dump() +
+                       ": expected a number");
+    }
+    out[i] = j[i].get<double>();
+    if (!std::isfinite(out[i])) {
+      throw InputError(where + "[" + std::to_string(i) + "]: expected a finite number");
+    }
+  }
+}
+
+const json& RequireArray(const json& doc, const char* key, int size, const std::string& source,
+                         const std::string& what) {
+  if (!doc.is_object() || !doc.contains(key)) {
+    throw InputError(source + ": missing key '" + key + "': expected " + what);
+  }
+  const json& a = doc[key];
+  if (!a.is_array() || static_cast<int>(a.size()) != size) {
+    throw InputError(source + ": " + key + ": found " +
+                     (a.is_array() ? std::to_string(a.size()) + " entries" : a.type_name()) +
+                     ": expected " + what);
+  }
+  return a;
+}
+
+json Vector(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  json out = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) out.push_back(v(i));
+  return out;
+}
+}  // namespace
+
+InitialStates ParseInitialStates(const json& doc, const Fleet& fleet, const std::string& source) {
+  InitialStates out;
+  const json& states = RequireArray(doc, "states", fleet.size(), source,
+                                    "one state per vehicle (" + std::to_string(fleet.size()) +
+                                        " vehicles)");
+  out.zeta.resize(fleet.total_state_dim());
+  for (int i = 0; i < fleet.size(); ++i) {
+    ReadNumbers(states[i], fleet.state_dim(i),
+                source + ": states[" + std::to_string(i) + "] (" + fleet.model(i).Name() + ")",
+                out.zeta.data() + fleet.state_offset(i));
+  }
+  if (doc.contains("r")) {
+    if (!doc["r"].is_number() || !std::isfinite(doc["r"].get<double>()) ||
+        doc["r"].get<double>() <= 0.0) {
+      throw InputError(source + ": r: found " + doc["r"].dump() + ": expected a distance > 0 m");
+    }
+    out.r = doc["r"].get<double>();
+  }
+  return out;
+}
+
+json InitialStatesToJson(const Fleet& fleet, const Eigen::VectorXd& zeta, std::optional<double> r) {
+  json doc;
+  if (r) doc["r"] = *r;
+  doc["states"] = json::array();
+  for (int i = 0; i < fleet.size(); ++i) {
+    doc["states"].push_back(Vector(zeta.segment(fleet.state_offset(i), fleet.state_dim(i))));
+  }
+  return doc;
+}
+
+Eigen::VectorXd ParseControls(const json& doc, const Fleet& fleet, int steps,
+                              const std::string& source) {
+  const json& controls = RequireArray(doc, "controls", fleet.size(), source,
+                                      "controls for each of the " + std::to_string(fleet.size()) +
+                                          " vehicles");
+  Eigen::VectorXd out(fleet.total_control_dim(steps));
+  for (int i = 0; i < fleet.size(); ++i) {
+    const std::string where = source + ": controls[" + std::to_string(i) + "]";
+    const json& per_vehicle = controls[i];
+    if (!per_vehicle.is_array() || static_cast<int>(per_vehicle.size()) != steps) {
+      throw InputError(where + ": found " +
+                       (per_vehicle.is_array() ? std::to_string(per_vehicle.size()) + " steps"
+                                               : std::string(per_vehicle.type_name())) +
+                       ": expected one input per step, N = " + std::to_string(steps));
+    }
+    const int m = fleet.input_dim(i);
+    for (int k = 0; k < steps; ++k) {
+      ReadNumbers(per_vehicle[k], m, where + "[" + std::to_string(k) + "]",
+                  out.data() + fleet.control_offset(i, steps) + k * m);
+    }
+  }
+  return out;
+}
+
+json ControlsToJson(const Fleet& fleet, int steps, const Eigen::VectorXd& controls) {
+  json doc;
+  doc["controls"] = json::array();
+  for (int i = 0; i < fleet.size(); ++i) {
+    json per_vehicle = json::array();
+    const int m = fleet.input_dim(i);
+    for (int k = 0; k < steps; ++k) {
+      per_vehicle.push_back(Vector(controls.segment(fleet.control_offset(i, steps) + k * m, m)));
+    }
+    doc["controls"].push_back(per_vehicle);
+  }
+  return doc;
+}
+
+json RolloutReport(const FleetTrajectory& t, const ProblemSpec& spec,
+                   const std::vector<std::string>& vehicle_names, double tolerance) {
+  const Fleet& fleet = t.fleet();
+  const int N = t.steps();
+  const int nd = t.grid().sample_steps();
+  json doc;
+  doc["vehicles"] = vehicle_names;
+  doc["step"] = t.grid().step();
+  doc["steps"] = N;
+  doc["sample_steps"] = nd;
+  doc["separation"] = ToString(spec.safety.separation);
+  json positions = json::array(), states = json::array();
+  for (int i = 0; i < fleet.size(); ++i) {
+    json p = json::array(), s = json::array();
+    for (int k = 0; k <= N; ++k) {
+      json pk = json::array();
+      for (int a = 0; a < fleet.position_dim(); ++a) pk.push_back(t.Position(i, k, a));
+      p.push_back(pk);
+      s.push_back(Vector(t.State(i, k)));
+    }
+    positions.push_back(p);
+    states.push_back(s);
+  }
+  doc["positions"] = positions;
+  doc["states"] = states;
+
+  if (fleet.size() >= 2) {
+    const SeparationSummary grid = SummarizeSeparation(t, nd, SeparationKind::kGrid);
+    const SeparationSummary continuous =
+        nd >= 1 ? SummarizeSeparation(t, nd, SeparationKind::kContinuous) : grid;
+    const SeparationSummary& used =
+        spec.safety.separation == SeparationKind::kGrid ? grid : continuous;
+    doc["min_distance"] = std::sqrt(used.distance_squared);
+    doc["min_distance_grid"] = std::sqrt(grid.distance_squared);
+    doc["min_distance_continuous"] = std::sqrt(continuous.distance_squared);
+    doc["binding_pair"] = {used.vehicle_i, used.vehicle_j};
+    doc["binding_step"] = used.step;
+    if (spec.safety.separation == SeparationKind::kContinuous) {
+      doc["binding_time"] = (used.step + used.segment_parameter) * t.grid().step();
+    } else {
+      doc["binding_time"] = used.step * t.grid().step();
+    }
+    json terminal = json::array();
+    for (int i = 0; i < fleet.size(); ++i) {
+      for (int j = i + 1; j < fleet.size(); ++j) {
+        double d2 = 0.0;
+        for (int a = 0; a < fleet.position_dim(); ++a) {
+          const double diff = t.Position(i, nd, a) - t.Position(j, nd, a);
+          d2 += diff * diff;
+        }
+        terminal.push_back({{"pair", {i, j}}, {"distance", std::sqrt(d2)}});
+      }
+    }
+    doc["terminal_distances"] = terminal;
+  } else {
+    doc["min_distance"] = nullptr;
+    doc["min_distance_grid"] = nullptr;
+    doc["min_distance_continuous"] = nullptr;
+    doc["binding_pair"] = nullptr;
+    doc["binding_step"] = nullptr;
+    doc["terminal_distances"] = json::array();
+  }
+  json violations = json::array();
+  for (const Violation& v : CheckTrajectory(t, spec, tolerance)) {
+    violations.push_back({{"constraint", v.constraint},
+                          {"kind", v.kind},
+                          {"vehicles", v.vehicles},
+                          {"step", v.step},
+                          {"value", v.value}});
+  }
+  doc["feasible"] = violations.empty();
+  doc["violations"] = violations;
+  doc["tolerance"] = tolerance;
+  return doc;
+}
+
+}  // namespace fleetrhc

@@ -1,0 +1,19 @@
+// Bad user input: a config, JSON document or argument that is missing, malformed or out of
+// range. The message names the file, the key and what was expected; the CLI turns it into
+// exit code 2.
+#ifndef FLEETRHC_IO_INPUT_ERROR_H_
+#define FLEETRHC_IO_INPUT_ERROR_H_
+
+#include <stdexcept>
+#include <string>
+
+namespace fleetrhc {
+
+class InputError : public std::runtime_error {
+ public:
+  explicit InputError(const std::string& message) : std::runtime_error(message) {}
+};
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_IO_INPUT_ERROR_H_

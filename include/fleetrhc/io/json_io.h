@@ -1,0 +1,48 @@
+// JSON documents of the user contract (DESIGN.md): initial states (ZETA.json), controls
+// (U.json) and the rollout checker's report.
+#ifndef FLEETRHC_IO_JSON_IO_H_
+#define FLEETRHC_IO_JSON_IO_H_
+
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "fleetrhc/discretization/rollout.h"
+#include "fleetrhc/io/input_error.h"
+#include "fleetrhc/problem/fleet_problem.h"
+
+namespace fleetrhc {
+
+// Reads and parses a JSON file; throws InputError naming the file on failure.
+nlohmann::json ReadJsonFile(const std::string& path);
+// Writes `doc` (pretty-printed) atomically: to a temporary file, then renamed over `path`.
+void WriteJsonFile(const std::string& path, const nlohmann::json& doc);
+
+// ZETA.json: {"r": 23.0, "states": [[px, py, v, theta], ...]}, one state per vehicle in the
+// model's state order; "r" is optional.
+struct InitialStates {
+  std::optional<double> r;
+  Eigen::VectorXd zeta;  // stacked (fleet.h)
+};
+InitialStates ParseInitialStates(const nlohmann::json& doc, const Fleet& fleet,
+                                 const std::string& source);
+nlohmann::json InitialStatesToJson(const Fleet& fleet, const Eigen::VectorXd& zeta,
+                                   std::optional<double> r);
+
+// U.json: {"controls": [[[a, delta], ...], ...]}: per vehicle, per step k = 0..N-1, the input.
+Eigen::VectorXd ParseControls(const nlohmann::json& doc, const Fleet& fleet, int steps,
+                              const std::string& source);
+nlohmann::json ControlsToJson(const Fleet& fleet, int steps, const Eigen::VectorXd& controls);
+
+// The rollout checker's report: positions (per vehicle, k = 0..N), states, min_distance
+// (m, over k = 0..N_Delta, by the separation in force), min_distance_grid,
+// min_distance_continuous, binding_pair, binding_step, terminal_distances, violations,
+// feasible.
+nlohmann::json RolloutReport(const FleetTrajectory& trajectory, const ProblemSpec& spec,
+                             const std::vector<std::string>& vehicle_names, double tolerance);
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_IO_JSON_IO_H_

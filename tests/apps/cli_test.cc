@@ -1,0 +1,183 @@
+// Runs the fleetrhc binary as a user would: exit codes, messages, and the rollout report
+// checked against the library.
+#include <sys/wait.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "fleetrhc/io/config.h"
+#include "fleetrhc/io/json_io.h"
+#include "io/bad_configs.h"
+
+namespace fleetrhc {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("fleetrhc_cli_test_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  CliRun Cli(const std::string& args) {
+    const fs::path out = dir_ / "stdout", err = dir_ / "stderr";
+    const std::string cmd = std::string(FLEETRHC_CLI) + " " + args + " >" + out.string() +
+                            " 2>" + err.string() + " </dev/null";
+    const int status = std::system(cmd.c_str());
+    CliRun r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    r.out = Slurp(out);
+    r.err = Slurp(err);
+    return r;
+  }
+  std::string Write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p.string();
+  }
+  static std::string Example(const std::string& name) {
+    return std::string(FLEETRHC_SOURCE_DIR) + "/examples/" + name;
+  }
+  std::string PaperRolloutArgs() {
+    return "rollout " + Example("paper_drones.yaml") + " --zeta " + Example("paper_zeta.json") +
+           " --controls " + Example("paper_controls.json");
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(CliTest, HelpListsSubcommandsAndExitsZero) {
+  const CliRun r = Cli("--help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("rollout"), std::string::npos);
+  EXPECT_NE(r.out.find("validate"), std::string::npos);
+  for (const char* sub : {"rollout", "validate", "models"}) {
+    const CliRun s = Cli(std::string(sub) + " --help");
+    EXPECT_EQ(s.code, 0) << sub;
+    EXPECT_NE(s.out.find("Usage"), std::string::npos) << sub;
+  }
+}
+
+TEST_F(CliTest, ArgumentErrorsExitTwo) {
+  EXPECT_EQ(Cli("").code, 2);
+  EXPECT_EQ(Cli("no-such-command").code, 2);
+  const CliRun missing = Cli("rollout " + Example("paper_drones.yaml"));
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("--zeta"), std::string::npos) << missing.err;
+  const CliRun sep = Cli(PaperRolloutArgs() + " --separation sometimes");
+  EXPECT_EQ(sep.code, 2);
+  EXPECT_NE(sep.err.find("--separation: found 'sometimes'"), std::string::npos) << sep.err;
+  const CliRun r = Cli(PaperRolloutArgs() + " --r 2");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--r: r = 2: expected a finite distance >= rho_min = 4"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST_F(CliTest, EveryBadConfigExitsTwoWithOneClearMessage) {
+  for (const testing::BadCase& c : testing::BadConfigCases()) {
+    const std::string path = Write("bad.yaml", c.text);
+    const CliRun r = Cli("validate " + path);
+    EXPECT_EQ(r.code, 2) << c.label << "\n" << r.err;
+    EXPECT_EQ(r.err.rfind("fleetrhc: error: " + path, 0), 0u) << c.label << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.label << ": " << r.err;
+    for (const std::string& s : c.expected) {
+      EXPECT_NE(r.err.find(s), std::string::npos) << c.label << ": '" << s << "' not in "
+                                                  << r.err;
+    }
+  }
+  const CliRun missing = Cli("validate " + (dir_ / "nope.yaml").string());
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("nope.yaml"), std::string::npos);
+}
+
+TEST_F(CliTest, BadJsonInputsExitTwo) {
+  const std::string zeta = Write("z.json", R"({"states": [[0, 0, 13, 0]]})");
+  CliRun r = Cli("rollout " + Example("paper_drones.yaml") + " --zeta " + zeta + " --controls " +
+              Example("paper_controls.json"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(zeta + ": states: found 1 entries"), std::string::npos) << r.err;
+  const std::string broken = Write("u.json", "{\"controls\": [");
+  r = Cli("rollout " + Example("paper_drones.yaml") + " --zeta " + Example("paper_zeta.json") +
+          " --controls " + broken);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(broken + ": malformed JSON"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, RolloutReportMatchesTheLibrary) {
+  const std::string out = (dir_ / "report.json").string();
+  const CliRun r = Cli(PaperRolloutArgs() + " --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json report = ReadJsonFile(out);
+  for (const char* key : {"positions", "min_distance", "binding_pair", "binding_step",
+                          "terminal_distances", "violations", "min_distance_grid",
+                          "min_distance_continuous"}) {
+    EXPECT_TRUE(report.contains(key)) << key;
+  }
+  // Recompute independently with the library.
+  const Config config = LoadConfig(Example("paper_drones.yaml"));
+  const InitialStates zeta =
+      ParseInitialStates(ReadJsonFile(Example("paper_zeta.json")), *config.fleet, "z");
+  const Eigen::VectorXd u = ParseControls(ReadJsonFile(Example("paper_controls.json")),
+                                          *config.fleet, config.grid.steps(), "u");
+  FleetTrajectory t(*config.fleet, config.grid);
+  t.Compute(zeta.zeta, u);
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k <= 35; ++k) {
+      for (int a = 0; a < 2; ++a) {
+        EXPECT_DOUBLE_EQ(report["positions"][i][k][a].get<double>(), t.Position(i, k, a));
+      }
+    }
+  }
+  const SeparationSummary s = SummarizeSeparation(t, 35, SeparationKind::kGrid);
+  EXPECT_DOUBLE_EQ(report["min_distance"].get<double>(), std::sqrt(s.distance_squared));
+  EXPECT_EQ(report["binding_pair"][0].get<int>(), s.vehicle_i);
+  EXPECT_EQ(report["binding_pair"][1].get<int>(), s.vehicle_j);
+  EXPECT_EQ(report["binding_step"].get<int>(), s.step);
+  EXPECT_TRUE(report["violations"].empty()) << report["violations"].dump();
+  EXPECT_NE(r.out.find("violations: none"), std::string::npos) << r.out;
+}
+
+TEST_F(CliTest, ContinuousSeparationExposesTheGridsOverstatement) {
+  // The demo manoeuvre keeps >= rho_min = 4 m at grid points but not between them.
+  const std::string out = (dir_ / "report.json").string();
+  const CliRun r = Cli(PaperRolloutArgs() + " --separation continuous --fail-on-violation --json " +
+                    out);
+  EXPECT_EQ(r.code, 3) << r.out << r.err;
+  const nlohmann::json report = ReadJsonFile(out);
+  EXPECT_LT(report["min_distance"].get<double>(), 4.0);
+  EXPECT_GE(report["min_distance_grid"].get<double>(), 4.0);
+  ASSERT_FALSE(report["violations"].empty());
+  EXPECT_EQ(report["violations"][0]["kind"], "min_separation");
+}
+
+}  // namespace
+}  // namespace fleetrhc

@@ -1,0 +1,92 @@
+#include "fleetrhc/io/config.h"
+
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "fleetrhc/models/builtin_models.h"
+#include "io/bad_configs.h"
+
+namespace fleetrhc {
+namespace {
+
+using testing::BadCase;
+using testing::kValidConfig;
+using testing::Mutate;
+
+
+
+TEST(ConfigTest, PaperExampleEncodesSection5) {
+  const Config c = LoadConfig(std::string(FLEETRHC_SOURCE_DIR) + "/examples/paper_drones.yaml");
+  ASSERT_EQ(c.fleet->size(), 4);
+  for (int i = 0; i < 4; ++i) {
+    const auto* m = dynamic_cast<const UnicycleModel*>(&c.fleet->model(i));
+    ASSERT_NE(m, nullptr);
+    EXPECT_EQ(m->params().v_min, 13.0);
+    EXPECT_EQ(m->params().v_max, 16.0);
+    EXPECT_EQ(m->params().accel_max, 0.5);
+    EXPECT_NEAR(m->params().yaw_rate_max, 30.0 * M_PI / 180.0, 1e-15);
+  }
+  EXPECT_EQ(c.grid.steps(), 35);
+  EXPECT_NEAR(c.grid.step(), 0.2, 1e-15);
+  EXPECT_EQ(c.grid.sample_steps(), 35);
+  EXPECT_EQ(c.grid.sample_time(), 7.0);
+  EXPECT_EQ(c.problem.safety.rho_min, 4.0);
+  EXPECT_EQ(c.problem.safety.r, 23.0);
+  EXPECT_EQ(c.problem.safety.terminal_set.radius, 150.0);
+  EXPECT_EQ(c.problem.safety.separation, SeparationKind::kGrid);
+  EXPECT_EQ(c.vehicle_names[3], "drone_3");
+}
+
+TEST(ConfigTest, ParsesEverySection) {
+  const Config c = ParseConfig(kValidConfig, "valid.yaml");
+  ASSERT_EQ(c.fleet->size(), 3);
+  EXPECT_EQ(c.fleet->model(2).Name(), "kinematic_bicycle");
+  EXPECT_EQ(c.grid.steps(), 70);
+  EXPECT_EQ(c.grid.sample_steps(), 35);
+  EXPECT_EQ(c.problem.safety.separation, SeparationKind::kContinuous);
+  EXPECT_EQ(c.problem.safety.terminal_set.center(1), 2.0);
+  ASSERT_TRUE(c.problem.holding_pattern.has_value());
+  EXPECT_EQ(c.problem.holding_pattern->radius, 120.0);
+  EXPECT_EQ(c.problem.holding_pattern->center.size(), 2);
+  EXPECT_EQ(c.problem.cost.type, CostType::kFormation);
+  EXPECT_EQ(c.problem.cost.radius, 100.0);
+}
+
+class BadConfigTest : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadConfigTest, RejectedWithAMessageNamingFileKeyAndExpectation) {
+  const BadCase& c = GetParam();
+  try {
+    ParseConfig(c.text, "bad.yaml");
+    FAIL() << c.label << ": accepted";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_EQ(message.rfind("bad.yaml", 0), 0u) << message;  // names the file first
+    for (const std::string& s : c.expected) {
+      EXPECT_NE(message.find(s), std::string::npos) << c.label << ": '" << s << "' not in: "
+                                                    << message;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, BadConfigTest, ::testing::ValuesIn(testing::BadConfigCases()));
+
+TEST(ConfigTest, LineNumbersPointAtTheKey) {
+  try {
+    ParseConfig(Mutate("v_max: 16", "v_max: fast"), "bad.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    // v_max is on line 7 of kValid (line 1 is empty).
+    EXPECT_EQ(std::string(e.what()).rfind("bad.yaml:7:", 0), 0u) << e.what();
+  }
+}
+
+TEST(ConfigTest, MissingFileIsAnInputError) {
+  EXPECT_THROW(LoadConfig("/nonexistent/config.yaml"), InputError);
+  EXPECT_THROW(LoadConfig("/tmp"), InputError);
+}
+
+}  // namespace
+}  // namespace fleetrhc
