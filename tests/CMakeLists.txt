@@ -20,3 +20,4 @@ target_compile_definitions(cli_test PRIVATE
   FLEETRHC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cli_test fleetrhc)
 target_compile_definitions(io_test PRIVATE FLEETRHC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fleetrhc_test(allocation_test discretization/allocation_test.cc)

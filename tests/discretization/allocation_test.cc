@@ -1,0 +1,62 @@
+// The hot loops allocate nothing once their buffers exist: a rollout with sensitivities, and
+// the evaluation of every separation function with its gradient. Counted by replacing the
+// global operator new in this test executable.
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "fleetrhc/models/builtin_models.h"
+#include "fleetrhc/problem/fleet_problem.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace fleetrhc {
+namespace {
+
+TEST(AllocationTest, RolloutAndSeparationGradientsDoNotAllocate) {
+  std::vector<std::shared_ptr<const VehicleModel>> models = {
+      std::make_shared<UnicycleModel>(), std::make_shared<UnicycleModel>(),
+      std::make_shared<KinematicBicycleModel>(), std::make_shared<DoubleIntegrator2dModel>()};
+  const Fleet fleet(models);
+  const TimeGrid grid(7.0, 35, 7.0);
+  RolloutOptions options;
+  options.initial_state_sensitivities = true;
+  const long at_start = g_allocations.load();
+  FleetTrajectory trajectory(fleet, grid, options);
+  ASSERT_GT(g_allocations.load(), at_start);  // the counter sees the workspace's buffers
+  Eigen::VectorXd zeta = Eigen::VectorXd::Zero(fleet.total_state_dim());
+  zeta << 0, 0, 14, 0.1, 30, 5, 15, 2.0, -20, 10, 0.3, 3, 5, -40, 1, 2;
+  Eigen::VectorXd u = Eigen::VectorXd::Constant(fleet.total_control_dim(35), 0.1);
+  const FunctionList pieces = MakeSeparationPieces(4, 35, SeparationKind::kContinuous);
+  const FunctionList grid_pieces = MakeSeparationPieces(4, 35, SeparationKind::kGrid);
+  Partials partials;
+  Eigen::VectorXd grad(u.size());
+
+  trajectory.Compute(zeta, u);  // warm up
+  const long before = g_allocations.load();
+  double sum = 0.0;
+  for (int rep = 0; rep < 3; ++rep) {
+    u *= -1.0;
+    trajectory.Compute(zeta, u);
+    for (const FunctionList* list : {&pieces, &grid_pieces}) {
+      for (const auto& f : *list) sum += EvaluateWithGradient(*f, trajectory, &partials, grad);
+    }
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
+}  // namespace
+}  // namespace fleetrhc
