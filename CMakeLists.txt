@@ -52,6 +52,34 @@ target_include_directories(fleetrhc_core PUBLIC
 target_include_directories(fleetrhc_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fleetrhc_core PUBLIC Eigen3::Eigen PRIVATE fleetrhc_warnings)
 
+# Problem-independent min-max solvers.
+add_library(fleetrhc_optimization
+  src/optimization/solver.cc
+  src/optimization/simplex_qp.cc
+  src/optimization/polak_he.cc
+)
+target_include_directories(fleetrhc_optimization PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(fleetrhc_optimization PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fleetrhc_optimization PUBLIC Eigen3::Eigen PRIVATE fleetrhc_warnings)
+
+# The IPOPT backend, in its own target (like ifopt's backends).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+add_library(fleetrhc_ipopt src/optimization/ipopt_backend.cc)
+target_include_directories(fleetrhc_ipopt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fleetrhc_ipopt PUBLIC fleetrhc_optimization PRIVATE PkgConfig::IPOPT
+                      fleetrhc_warnings)
+
+# phi3 (42), and later psi (43) and certification: assembles problems from the layers below.
+add_library(fleetrhc_safety
+  src/safety/phi3_problem.cc
+  src/safety/phi3.cc
+)
+target_include_directories(fleetrhc_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fleetrhc_safety PUBLIC fleetrhc_core fleetrhc_optimization fleetrhc_ipopt
+                      PRIVATE fleetrhc_warnings)
+
 # I/O: YAML configs and JSON documents.
 add_library(fleetrhc_io
   src/io/yaml_reader.cc
@@ -59,7 +87,7 @@ add_library(fleetrhc_io
   src/io/json_io.cc
 )
 target_include_directories(fleetrhc_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core nlohmann_json::nlohmann_json
+target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core fleetrhc_safety nlohmann_json::nlohmann_json
                       PRIVATE yaml-cpp fleetrhc_warnings)
 
 add_subdirectory(apps/fleetrhc)

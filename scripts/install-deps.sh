@@ -12,6 +12,7 @@ packages=(
   libcli11-dev           # command-line parsing
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # bench/
+  coinor-libipopt-dev    # IPOPT backend of the min-max problem (44)
 )
 
 missing=()

@@ -3,16 +3,17 @@
 #ifndef FLEETRHC_TESTS_TEST_UTIL_H_
 #define FLEETRHC_TESTS_TEST_UTIL_H_
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
 #include <cmath>
-#include <numbers>
 #include <memory>
+#include <numbers>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
-
-#include <Eigen/Core>
-#include <gtest/gtest.h>
 
 #include "fleetrhc/discretization/fleet.h"
 #include "fleetrhc/discretization/rollout.h"
@@ -40,6 +41,51 @@ inline std::shared_ptr<const VehicleModel> MakeBuiltinModel(const std::string& n
   if (name == "kinematic_bicycle") return std::make_shared<const KinematicBicycleModel>();
   if (name == "fixed_wing") return std::make_shared<const FixedWingModel>();
   throw std::invalid_argument("test: unknown model " + name);
+}
+
+// A unicycle with its state stored as (v, theta, py, px): the position entries are neither
+// leading nor in axis order, so code that confuses a position axis with a state index fails.
+class ReorderedUnicycleModel : public AutoDiffModel<ReorderedUnicycleModel, 4, 2> {
+ public:
+  ReorderedUnicycleModel() : lower_(-unicycle_.InputUpper()), upper_(unicycle_.InputUpper()) {}
+  std::string Name() const override { return "reordered_unicycle"; }
+  std::vector<std::string> StateNames() const override { return {"v", "theta", "py", "px"}; }
+  std::vector<std::string> InputNames() const override { return {"a", "delta"}; }
+  std::vector<int> PositionIndices() const override { return {3, 2}; }
+  const Eigen::VectorXd& InputLower() const override { return lower_; }
+  const Eigen::VectorXd& InputUpper() const override { return upper_; }
+  std::vector<StateBound> StateBounds() const override { return unicycle_.StateBounds(); }
+  double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override {
+    if (index != 0) return VehicleModel::EvaluateStateBound(index, x, grad);
+    if (grad != nullptr) {
+      for (int r = 0; r < 4; ++r) grad[r] = r == 0 ? 1.0 : 0.0;
+    }
+    return x(0);
+  }
+  std::vector<std::pair<int, int>> StateJacobianPattern() const override {
+    return {{2, 0}, {2, 1}, {3, 0}, {3, 1}};
+  }
+  template <typename T>
+  void EvaluateDynamics(const Eigen::Matrix<T, 4, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
+                        Eigen::Matrix<T, 4, 1>& xdot) const {
+    using std::cos;
+    using std::sin;
+    xdot(0) = u(0);
+    xdot(1) = u(1);
+    xdot(2) = x(0) * sin(x(1));
+    xdot(3) = x(0) * cos(x(1));
+  }
+
+ private:
+  UnicycleModel unicycle_;
+  Eigen::VectorXd lower_, upper_;
+};
+
+// A 2-D fleet with positions at different state indices per vehicle.
+inline Fleet MakeReorderedFleet() {
+  return Fleet({MakeBuiltinModel("unicycle"), std::make_shared<const ReorderedUnicycleModel>(),
+                MakeBuiltinModel("double_integrator_2d"),
+                std::make_shared<const ReorderedUnicycleModel>()});
 }
 
 // Every 2-D built-in model in one fleet (a fleet shares its position dimension).
@@ -155,9 +201,8 @@ inline double EvaluateOnRollout(const FleetFunction& f, const Fleet& fleet, cons
 // rollout + Evaluate in the stacked controls. Also checks that the value with gradient equals
 // the value without.
 inline ::testing::AssertionResult ControlGradientMatches(
-    const FleetFunction& f, const Fleet& fleet, const TimeGrid& grid,
-    const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls,
-    const GradientCheckOptions& options = RolloutCheckOptions()) {
+    const FleetFunction& f, const Fleet& fleet, const TimeGrid& grid, const Eigen::VectorXd& zeta,
+    const Eigen::VectorXd& controls, const GradientCheckOptions& options = RolloutCheckOptions()) {
   FleetTrajectory trajectory(fleet, grid);
   trajectory.Compute(zeta, controls);
   Partials partials;
@@ -177,9 +222,8 @@ inline ::testing::AssertionResult ControlGradientMatches(
 
 // The same in the stacked initial state zeta, through ChainRuleInitialState.
 inline ::testing::AssertionResult InitialStateGradientMatches(
-    const FleetFunction& f, const Fleet& fleet, const TimeGrid& grid,
-    const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls,
-    const GradientCheckOptions& options = RolloutCheckOptions()) {
+    const FleetFunction& f, const Fleet& fleet, const TimeGrid& grid, const Eigen::VectorXd& zeta,
+    const Eigen::VectorXd& controls, const GradientCheckOptions& options = RolloutCheckOptions()) {
   RolloutOptions rollout_options;
   rollout_options.initial_state_sensitivities = true;
   FleetTrajectory trajectory(fleet, grid, rollout_options);
@@ -198,8 +242,8 @@ inline ::testing::AssertionResult InitialStateGradientMatches(
 // Passes when `text` contains `needle` (for error messages that must name a field).
 inline ::testing::AssertionResult Contains(const std::string& text, const std::string& needle) {
   if (text.find(needle) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << needle
-                                       << "\"";
+  return ::testing::AssertionFailure()
+         << "\"" << text << "\" does not contain \"" << needle << "\"";
 }
 
 // A unicycle state (px, py, v, theta).

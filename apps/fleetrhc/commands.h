@@ -12,6 +12,7 @@ namespace fleetrhc::cli {
 using Runner = std::function<int()>;
 
 Runner RegisterRollout(CLI::App& app);
+Runner RegisterPhi3(CLI::App& app);
 Runner RegisterValidate(CLI::App& app);
 Runner RegisterModels(CLI::App& app);
 

@@ -23,6 +23,9 @@ int main(int argc, char** argv) {
   };
   add("rollout", "Simulate given controls from given initial states and check every constraint "
       "(the independent checker).", fleetrhc::cli::RegisterRollout);
+  add("phi3", "Compute phi3(r, zeta) (42): the best minimum separation the fleet can keep over "
+      "[0, Delta] from given initial states, with a multi-start of local min-max solves.",
+      fleetrhc::cli::RegisterPhi3);
   add("validate", "Read and validate a config; print what it describes.",
       fleetrhc::cli::RegisterValidate);
   add("models", "List the built-in vehicle models with their states, inputs and bounds.",

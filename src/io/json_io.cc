@@ -224,4 +224,39 @@ json RolloutReport(const FleetTrajectory& t, const ProblemSpec& spec,
   return doc;
 }
 
+json Phi3ResultToJson(const Fleet& fleet, int steps, const Phi3Result& result,
+                      Phi3Backend backend, SeparationKind separation) {
+  json doc;
+  doc["r"] = result.r;
+  doc["status"] = ToString(result.status);
+  doc["message"] = result.message;
+  doc["backend"] = ToString(backend);
+  doc["separation"] = ToString(separation);
+  doc["phi3"] = result.phi3;
+  doc["min_distance"] = result.status == Phi3Status::kInfeasible ? 0.0 : result.min_distance;
+  doc["min_distance_grid"] = result.min_distance_grid;
+  doc["min_distance_continuous"] = result.min_distance_continuous;
+  doc["verified"] = result.verified;
+  doc["controls"] = result.controls.size() == fleet.total_control_dim(steps)
+                        ? ControlsToJson(fleet, steps, result.controls)["controls"]
+                        : json::array();
+  doc["candidates_ranked"] = result.candidates_ranked;
+  doc["spread"] = result.spread;
+  doc["iterations"] = result.iterations;
+  doc["evaluations"] = result.evaluations;
+  json starts = json::array();
+  for (const Phi3Start& s : result.starts) {
+    starts.push_back({{"candidate_separation", s.candidate_separation},
+                      {"candidate_violation", s.candidate_violation},
+                      {"feasible", s.feasible},
+                      {"value", s.feasible ? json(s.value) : json(nullptr)},
+                      {"solver_status", ToString(s.solver_status)},
+                      {"iterations", s.iterations},
+                      {"time_s", s.time_s}});
+  }
+  doc["starts"] = starts;
+  doc["time_s"] = result.time_s;
+  return doc;
+}
+
 }  // namespace fleetrhc

@@ -1,10 +1,10 @@
 #include "fleetrhc/discretization/time_grid.h"
 
+#include <gtest/gtest.h>
+
 #include <limits>
 #include <stdexcept>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "test_util.h"
 

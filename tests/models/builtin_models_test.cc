@@ -4,6 +4,8 @@
 // and parameter validation.
 #include "fleetrhc/models/builtin_models.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,8 +15,6 @@
 #include <stdexcept>
 #include <string>
 #include <utility>
-
-#include <gtest/gtest.h>
 
 #include "fleetrhc/testing/gradient_check.h"
 #include "test_util.h"
@@ -170,8 +170,7 @@ TEST_P(BuiltinModelTest, EvaluateStateBoundRejectsUnknownIndex) {
   EXPECT_THROW(m.EvaluateStateBound(-1, x, nullptr), std::out_of_range);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllBuiltins, BuiltinModelTest,
-                         ::testing::ValuesIn(BuiltinModelNames()),
+INSTANTIATE_TEST_SUITE_P(AllBuiltins, BuiltinModelTest, ::testing::ValuesIn(BuiltinModelNames()),
                          [](const ::testing::TestParamInfo<std::string>& param_info) {
                            return param_info.param;
                          });
@@ -194,7 +193,7 @@ TEST(UnicycleModelTest, DynamicsAreThePapersDrone) {
 TEST(UnicycleModelTest, DefaultsAreSection5) {
   const UnicycleModel model;
   EXPECT_EQ(model.PositionIndices(), (std::vector<int>{0, 1}));
-  EXPECT_DOUBLE_EQ(model.InputUpper()(0), 0.5);                  // |a| <= 0.5 m/s^2
+  EXPECT_DOUBLE_EQ(model.InputUpper()(0), 0.5);                              // |a| <= 0.5 m/s^2
   EXPECT_DOUBLE_EQ(model.InputUpper()(1), 30.0 * std::numbers::pi / 180.0);  // |delta| <= 30 deg/s
   EXPECT_DOUBLE_EQ(model.InputLower()(0), -0.5);
   EXPECT_DOUBLE_EQ(model.InputLower()(1), -30.0 * std::numbers::pi / 180.0);
@@ -292,7 +291,7 @@ TEST(FixedWingModelTest, DynamicsAndBounds) {
   const FixedWingModel model;
   Eigen::VectorXd x(5), u(3), xdot(5);
   x << 1.0, 2.0, 3.0, 14.0, 0.3;  // (px, py, pz, v, psi)
-  u << 0.1, 0.2, -1.0;           // (a, yaw_rate, climb_rate)
+  u << 0.1, 0.2, -1.0;            // (a, yaw_rate, climb_rate)
   model.Dynamics(x, u, xdot);
   EXPECT_DOUBLE_EQ(xdot(0), 14.0 * std::cos(0.3));
   EXPECT_DOUBLE_EQ(xdot(1), 14.0 * std::sin(0.3));
@@ -358,12 +357,9 @@ TEST(ParamsValidationTest, Unicycle) {
   };
   ExpectRejected<UnicycleModel>(with([](auto& p) { p.v_min = 17.0; }), "unicycle",
                                 "v_min = 17 exceeds v_max = 16");
-  ExpectRejected<UnicycleModel>(with([](auto& p) { p.v_min = kNaN; }), "unicycle",
-                                "v_min = nan");
-  ExpectRejected<UnicycleModel>(with([](auto& p) { p.v_max = kNaN; }), "unicycle",
-                                "v_max = nan");
-  ExpectRejected<UnicycleModel>(with([](auto& p) { p.v_max = kInf; }), "unicycle",
-                                "v_max = inf");
+  ExpectRejected<UnicycleModel>(with([](auto& p) { p.v_min = kNaN; }), "unicycle", "v_min = nan");
+  ExpectRejected<UnicycleModel>(with([](auto& p) { p.v_max = kNaN; }), "unicycle", "v_max = nan");
+  ExpectRejected<UnicycleModel>(with([](auto& p) { p.v_max = kInf; }), "unicycle", "v_max = inf");
   ExpectRejected<UnicycleModel>(with([](auto& p) { p.accel_max = -0.5; }), "unicycle",
                                 "accel_max = -0.5");
   ExpectRejected<UnicycleModel>(with([](auto& p) { p.accel_max = 0.0; }), "unicycle",
@@ -440,12 +436,11 @@ TEST(ParamsValidationTest, FixedWing) {
                                  "yaw_rate_max = nan");
   ExpectRejected<FixedWingModel>(with([](auto& p) { p.climb_rate_max = -2.0; }), name,
                                  "climb_rate_max = -2");
-  ExpectRejected<FixedWingModel>(
-      with([](auto& p) {
-        p.altitude_min = 100.0;
-        p.altitude_max = 50.0;
-      }),
-      name, "altitude_min = 100, altitude_max = 50");
+  ExpectRejected<FixedWingModel>(with([](auto& p) {
+                                   p.altitude_min = 100.0;
+                                   p.altitude_max = 50.0;
+                                 }),
+                                 name, "altitude_min = 100, altitude_max = 50");
   ExpectRejected<FixedWingModel>(with([](auto& p) { p.altitude_min = kNaN; }), name,
                                  "altitude_min = nan");
   ExpectRejected<FixedWingModel>(with([](auto& p) { p.altitude_max = -kInf; }), name,

@@ -12,6 +12,7 @@
 #include "fleetrhc/discretization/rollout.h"
 #include "fleetrhc/io/input_error.h"
 #include "fleetrhc/problem/fleet_problem.h"
+#include "fleetrhc/safety/phi3.h"
 
 namespace fleetrhc {
 
@@ -42,6 +43,11 @@ nlohmann::json ControlsToJson(const Fleet& fleet, int steps, const Eigen::Vector
 // feasible.
 nlohmann::json RolloutReport(const FleetTrajectory& trajectory, const ProblemSpec& spec,
                              const std::vector<std::string>& vehicle_names, double tolerance);
+
+// The phi3 result document (DESIGN.md): phi3 (m^2), min_distance, min_distance_grid,
+// min_distance_continuous (m), status, controls, time_s, plus the starts and counts.
+nlohmann::json Phi3ResultToJson(const Fleet& fleet, int steps, const Phi3Result& result,
+                                Phi3Backend backend, SeparationKind separation);
 
 }  // namespace fleetrhc
 

@@ -1,0 +1,52 @@
+// The Polak-He method with epsilon-active sets for constrained min-max problems (Polak,
+// "Optimization: Algorithms and Consistent Approximations", Sect. 2.6; the paper's solver
+// for phi3). At x, with psi0 = max_j f_j, psi = max_k g_k, psi+ = max(0, psi), the search
+// direction h solves
+//
+//   theta(x) = min_h max{ max_{j in J_eps} f_j - psi0 - gamma psi+ + <grad f_j, h>,
+//                         max_{k in K_eps} g_k - psi+ + <grad g_k, h> } + (delta/2) |h|^2
+//
+// subject to lower <= x + h <= upper, over the epsilon-active pieces
+// J_eps = {j : f_j >= psi0 - eps}, K_eps = {k : g_k >= psi+ - eps}. theta <= 0, with
+// theta = 0 exactly at stationary points; the step is the largest beta^l that passes an
+// Armijo test with parameter alpha (on psi0 keeping psi <= 0 when feasible, on psi+ when not).
+#ifndef FLEETRHC_OPTIMIZATION_POLAK_HE_H_
+#define FLEETRHC_OPTIMIZATION_POLAK_HE_H_
+
+#include <string>
+
+#include "fleetrhc/optimization/minimax_problem.h"
+#include "fleetrhc/optimization/simplex_qp.h"
+#include "fleetrhc/optimization/solver.h"
+
+namespace fleetrhc {
+
+struct PolakHeOptions {
+  double delta = 1.0;        // weight of (1/2)|h|^2 in theta (paper: 1)
+  double gamma = 10.0;       // weight of the violation psi+ on the objective pieces (paper: 10)
+  double alpha = 0.1;        // Armijo sufficient-decrease fraction, in (0, 1) (paper: 0.1)
+  double beta = 0.85;        // step reduction factor, in (0, 1) (paper: 0.85)
+  double epsilon = 1000.0;   // epsilon-active threshold, units of f (paper: 1000 m^2)
+  // Converged when -theta <= optimality_tolerance * (1 + |psi0|) at a feasible point.
+  double optimality_tolerance = 1e-9;
+  // A point is feasible when psi <= feasibility_tolerance (the line search keeps psi <= this).
+  double feasibility_tolerance = 0.0;
+  int max_iterations = 1000;
+  int max_evaluations = 20000;  // Evaluate() calls, including line-search trials
+  int max_step_reductions = 80;  // beta^80 ~ 2e-6
+  double max_time_s = 0.0;       // wall-clock limit; 0 = none
+  SimplexQpOptions qp;
+
+  // False with a message naming the field when an option is out of range.
+  bool Validate(std::string* error) const;
+};
+
+// Solves from x0 (projected onto the bounds). Thread-safe: all state is local to the call
+// (the problem object must not be shared between concurrent solves). Buffers are allocated
+// once per call, none in the iteration loop.
+MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
+                           const PolakHeOptions& options = {});
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_OPTIMIZATION_POLAK_HE_H_

@@ -1,0 +1,46 @@
+// What every min-max backend returns (Polak-He, IPOPT): a status, never an exception for not
+// converging.
+#ifndef FLEETRHC_OPTIMIZATION_SOLVER_H_
+#define FLEETRHC_OPTIMIZATION_SOLVER_H_
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "fleetrhc/optimization/minimax_problem.h"
+
+namespace fleetrhc {
+
+enum class SolverStatus {
+  kConverged,         // optimality measure below tolerance at a feasible point
+  kIterationLimit,    // max_iterations reached; x is the best feasible iterate if any
+  kEvaluationLimit,   // max_evaluations reached
+  kStepFailure,       // the line search found no acceptable step
+  kInfeasible,        // converged to a point that violates a constraint (a local minimum of
+                      // the constraint violation): no feasible point was found
+  kNumericalFailure,  // non-finite values, or the subproblem could not be solved
+};
+std::string ToString(SolverStatus status);
+
+struct MinimaxResult {
+  SolverStatus status = SolverStatus::kNumericalFailure;
+  std::string message;
+  Eigen::VectorXd x;          // final iterate
+  double objective = 0.0;     // psi0(x) = max_j f_j(x)
+  double max_violation = 0.0; // psi+(x) = max(0, max_k g_k(x))
+  double optimality = 0.0;    // -theta(x) for Polak-He (>= 0, 0 at a stationary point)
+  int iterations = 0;
+  int evaluations = 0;        // value evaluations (Evaluate calls)
+  int gradient_evaluations = 0;
+  // Multipliers at the final iterate: on each f_j (sum to 1) and on each g_k (>= 0).
+  Eigen::VectorXd objective_multipliers, constraint_multipliers;
+  std::vector<int> active_set_sizes;  // epsilon-active pieces per iteration
+  double time_s = 0.0;
+
+  bool feasible(double tolerance) const { return max_violation <= tolerance; }
+};
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_OPTIMIZATION_SOLVER_H_

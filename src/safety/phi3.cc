@@ -1,0 +1,246 @@
+#include "fleetrhc/safety/phi3.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+namespace fleetrhc {
+
+std::string ToString(Phi3Backend backend) {
+  return backend == Phi3Backend::kPolakHe ? "polak-he" : "ipopt";
+}
+
+bool FromString(const std::string& name, Phi3Backend* backend) {
+  if (name == "polak-he") {
+    *backend = Phi3Backend::kPolakHe;
+  } else if (name == "ipopt") {
+    *backend = Phi3Backend::kIpopt;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+std::string ToString(Phi3Status status) {
+  switch (status) {
+    case Phi3Status::kOptimal: return "optimal";
+    case Phi3Status::kInfeasible: return "infeasible";
+    case Phi3Status::kFailed: return "failed";
+  }
+  return "failed";
+}
+
+bool Phi3Options::Validate(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error != nullptr) *error = m;
+    return false;
+  };
+  if (max_candidates < 1) {
+    return fail("max_candidates = " + std::to_string(max_candidates) + ": expected >= 1");
+  }
+  if (local_solves < 1) {
+    return fail("local_solves = " + std::to_string(local_solves) + ": expected >= 1");
+  }
+  if (!(feasibility_tolerance >= 0.0) || !std::isfinite(feasibility_tolerance)) {
+    return fail("feasibility_tolerance: expected a finite number >= 0");
+  }
+  std::string sub;
+  if (!polak_he.Validate(&sub)) return fail("polak_he." + sub);
+  if (!ipopt.Validate(&sub)) return fail("ipopt." + sub);
+  return true;
+}
+
+Phi3Solver::Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
+                       const Phi3Options& options)
+    : fleet_(&fleet), grid_(grid), spec_(spec), options_(options) {
+  std::string error;
+  if (!options_.Validate(&error)) throw std::invalid_argument("phi3 options: " + error);
+}
+
+Phi3Problem& Phi3Solver::ProblemFor(double r) {
+  auto it = problems_.find(r);
+  if (it == problems_.end()) {
+    ProblemSpec spec = spec_;
+    spec.safety.r = r;
+    it = problems_.emplace(r, std::make_unique<Phi3Problem>(*fleet_, grid_, spec)).first;
+  }
+  return *it->second;
+}
+
+MinimaxResult Phi3Solver::SolveLocal(const Eigen::VectorXd& zeta, const Eigen::VectorXd& u0,
+                                     double r) {
+  Phi3Problem& problem = ProblemFor(r > 0.0 ? r : spec_.safety.r);
+  problem.SetInitialState(zeta);
+  if (options_.backend == Phi3Backend::kIpopt) return SolveWithIpopt(problem, u0, options_.ipopt);
+  return SolvePolakHe(problem, u0, options_.polak_he);
+}
+
+namespace {
+
+// Constant input levels per vehicle: each input at its lower bound, 0 (clamped into the box)
+// or its upper bound; duplicates removed.
+std::vector<std::vector<Eigen::VectorXd>> InputLevels(const Fleet& fleet) {
+  std::vector<std::vector<Eigen::VectorXd>> levels(fleet.size());
+  for (int i = 0; i < fleet.size(); ++i) {
+    const Eigen::VectorXd& lo = fleet.model(i).InputLower();
+    const Eigen::VectorXd& hi = fleet.model(i).InputUpper();
+    const int m = fleet.input_dim(i);
+    int combos = 1;
+    for (int c = 0; c < m; ++c) combos *= 3;
+    for (int code = 0; code < combos; ++code) {
+      Eigen::VectorXd u(m);
+      int rest = code;
+      for (int c = 0; c < m; ++c) {
+        const int level = rest % 3;
+        rest /= 3;
+        u(c) = level == 0 ? std::clamp(0.0, lo(c), hi(c)) : (level == 1 ? lo(c) : hi(c));
+      }
+      bool duplicate = false;
+      for (const auto& existing : levels[i]) duplicate = duplicate || existing == u;
+      if (!duplicate) levels[i].push_back(u);
+    }
+  }
+  return levels;
+}
+
+}  // namespace
+
+Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  Phi3Result result;
+  result.r = r_override > 0.0 ? r_override : spec_.safety.r;
+  Phi3Problem& problem = ProblemFor(result.r);
+  problem.SetInitialState(zeta);
+  const int N = grid_.steps();
+  const int nv = fleet_->size();
+  const int J = problem.NumObjectives(), K = problem.NumConstraints();
+  Eigen::VectorXd f(J), g(K);
+
+  // 1. Rank candidate manoeuvres by one rollout each.
+  const auto levels = InputLevels(*fleet_);
+  double total = 1.0;
+  for (const auto& l : levels) total *= static_cast<double>(l.size());
+  const bool enumerate = total <= options_.max_candidates;
+  const int count = enumerate ? static_cast<int>(total) : options_.max_candidates;
+  std::mt19937_64 rng(options_.seed);
+  std::vector<int> choice(nv, 0);
+  struct Candidate {
+    std::vector<int> choice;
+    double separation, violation;
+  };
+  std::vector<Candidate> candidates;
+  candidates.reserve(count);
+  Eigen::VectorXd u(problem.NumVariables());
+  auto fill = [&](const std::vector<int>& ch) {
+    for (int i = 0; i < nv; ++i) {
+      const int m = fleet_->input_dim(i);
+      for (int k = 0; k < N; ++k) {
+        u.segment(fleet_->control_offset(i, N) + k * m, m) = levels[i][ch[i]];
+      }
+    }
+  };
+  for (int c = 0; c < count; ++c) {
+    if (enumerate) {
+      int rest = c;
+      for (int i = 0; i < nv; ++i) {
+        choice[i] = rest % static_cast<int>(levels[i].size());
+        rest /= static_cast<int>(levels[i].size());
+      }
+    } else {
+      for (int i = 0; i < nv; ++i) {
+        choice[i] = static_cast<int>(rng() % levels[i].size());
+      }
+    }
+    fill(choice);
+    if (!problem.Evaluate(u, false, &f, &g)) continue;
+    candidates.push_back({choice, -f.maxCoeff(), K > 0 ? g.maxCoeff() : -INFINITY});
+  }
+  result.candidates_ranked = static_cast<int>(candidates.size());
+  const double tol = options_.feasibility_tolerance;
+  // Feasible candidates first (largest separation first), then the least infeasible.
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [tol](const Candidate& a, const Candidate& b) {
+                     const bool fa = a.violation <= tol, fb = b.violation <= tol;
+                     if (fa != fb) return fa;
+                     if (fa) return a.separation > b.separation;
+                     return a.violation < b.violation;
+                   });
+
+  // 2. Local solves from the best few.
+  const int solves = std::min<int>(options_.local_solves, static_cast<int>(candidates.size()));
+  double best = -INFINITY, worst = INFINITY;
+  int best_start = -1;
+  for (int s = 0; s < solves; ++s) {
+    fill(candidates[s].choice);
+    const auto local_start = Clock::now();
+    const MinimaxResult local = SolveLocal(zeta, u, result.r);
+    Phi3Start entry;
+    entry.candidate_separation = candidates[s].separation;
+    entry.candidate_violation = candidates[s].violation;
+    entry.solver_status = local.status;
+    entry.iterations = local.iterations;
+    entry.time_s = std::chrono::duration<double>(Clock::now() - local_start).count();
+    result.iterations += local.iterations;
+    result.evaluations += local.evaluations;
+    entry.feasible = local.x.size() == u.size() && std::isfinite(local.objective) &&
+                     local.max_violation <= tol;
+    if (entry.feasible) {
+      entry.value = -local.objective;
+      worst = std::min(worst, entry.value);
+      if (entry.value > best) {
+        best = entry.value;
+        best_start = s;
+        result.controls = local.x;
+      }
+    }
+    result.starts.push_back(entry);
+  }
+  if (best_start >= 0) result.spread = best - worst;
+
+  // 3. Verify independently and report.
+  if (best_start < 0) {
+    result.status = Phi3Status::kInfeasible;
+    result.phi3 = 0.0;  // convention (42)
+    result.message = "no feasible control found from " + std::to_string(solves) + " starts";
+  } else {
+    FleetTrajectory t(*fleet_, grid_, RolloutOptions{false, false, -1});
+    t.Compute(zeta, result.controls);
+    ProblemSpec spec = problem.spec();
+    bool feasible = true;
+    for (const Violation& v : CheckTrajectory(t, spec, tol)) {
+      if (v.kind != "min_separation") feasible = false;  // rho_min is not a constraint of (42)
+    }
+    const int nd = grid_.sample_steps();
+    const SeparationSummary grid_sep = SummarizeSeparation(t, nd, SeparationKind::kGrid);
+    const SeparationSummary cont_sep =
+        nd >= 1 ? SummarizeSeparation(t, nd, SeparationKind::kContinuous) : grid_sep;
+    const double in_force = spec.safety.separation == SeparationKind::kGrid
+                                ? grid_sep.distance_squared
+                                : cont_sep.distance_squared;
+    result.phi3 = best;
+    result.min_distance = std::sqrt(in_force);
+    result.min_distance_grid = std::sqrt(grid_sep.distance_squared);
+    result.min_distance_continuous = std::sqrt(cont_sep.distance_squared);
+    result.verified = feasible && std::abs(in_force - best) <= 1e-9 * (1.0 + std::abs(best));
+    const SolverStatus best_status = result.starts[best_start].solver_status;
+    if (!result.verified) {
+      result.status = Phi3Status::kFailed;
+      result.message = "the checker disagrees with the solver's solution";
+    } else if (best_status == SolverStatus::kConverged) {
+      result.status = Phi3Status::kOptimal;
+      result.message = "best of " + std::to_string(solves) + " local solves, converged";
+    } else {
+      result.status = Phi3Status::kFailed;
+      result.message = "best feasible value from a local solve that ended with " +
+                       ToString(best_status) + " (a lower bound on phi3)";
+    }
+  }
+  result.time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+}  // namespace fleetrhc
