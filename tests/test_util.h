@@ -88,6 +88,38 @@ inline Fleet MakeReorderedFleet() {
                 std::make_shared<const ReorderedUnicycleModel>()});
 }
 
+// A 2-D point mass with quadratic drag, x = (px, py, vx, vy), u = acceleration:
+// dv/dt = u - c |v| v. It keeps the default (dense) StateJacobianPattern() and has diagonal
+// and cross-coupled entries in dh/dx, which no built-in has.
+class QuadraticDragModel : public AutoDiffModel<QuadraticDragModel, 4, 2> {
+ public:
+  QuadraticDragModel() : lower_(Eigen::Vector2d(-1.0, -1.0)), upper_(Eigen::Vector2d(1.0, 1.0)) {}
+  std::string Name() const override { return "quadratic_drag"; }
+  std::vector<std::string> StateNames() const override { return {"px", "py", "vx", "vy"}; }
+  std::vector<std::string> InputNames() const override { return {"ax", "ay"}; }
+  std::vector<int> PositionIndices() const override { return {0, 1}; }
+  const Eigen::VectorXd& InputLower() const override { return lower_; }
+  const Eigen::VectorXd& InputUpper() const override { return upper_; }
+  template <typename T>
+  void EvaluateDynamics(const Eigen::Matrix<T, 4, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
+                        Eigen::Matrix<T, 4, 1>& xdot) const {
+    using std::sqrt;
+    const T speed = sqrt(x(2) * x(2) + x(3) * x(3));
+    xdot(0) = x(2);
+    xdot(1) = x(3);
+    xdot(2) = u(0) - 0.05 * speed * x(2);
+    xdot(3) = u(1) - 0.05 * speed * x(3);
+  }
+
+ private:
+  Eigen::VectorXd lower_, upper_;
+};
+
+inline Fleet MakeDenseFleet() {
+  return Fleet({std::make_shared<const QuadraticDragModel>(), MakeBuiltinModel("unicycle"),
+                std::make_shared<const QuadraticDragModel>()});
+}
+
 // Every 2-D built-in model in one fleet (a fleet shares its position dimension).
 inline Fleet MakeMixed2dFleet() {
   return Fleet({MakeBuiltinModel("unicycle"), MakeBuiltinModel("double_integrator_2d"),

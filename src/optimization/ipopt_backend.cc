@@ -42,31 +42,48 @@ std::mutex& IpoptMutex() {
   return mutex;
 }
 
-double ToIpoptBound(double value) {
-  return std::clamp(value, -kIpoptInfinity, kIpoptInfinity);
-}
+double ToIpoptBound(double value) { return std::clamp(value, -kIpoptInfinity, kIpoptInfinity); }
 
 const char* ReturnStatusName(Ipopt::ApplicationReturnStatus status) {
   switch (status) {
-    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
-    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
-    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
-    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
-    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case Ipopt::Restoration_Failed: return "Restoration_Failed";
-    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-    case Ipopt::Invalid_Option: return "Invalid_Option";
-    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
-    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
-    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
-    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
-    case Ipopt::Internal_Error: return "Internal_Error";
+    case Ipopt::Solve_Succeeded:
+      return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level:
+      return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected:
+      return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small:
+      return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates:
+      return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop:
+      return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found:
+      return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed:
+      return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation:
+      return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom:
+      return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition:
+      return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option:
+      return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected:
+      return "Invalid_Number_Detected";
+    case Ipopt::Unrecoverable_Exception:
+      return "Unrecoverable_Exception";
+    case Ipopt::NonIpopt_Exception_Thrown:
+      return "NonIpopt_Exception_Thrown";
+    case Ipopt::Insufficient_Memory:
+      return "Insufficient_Memory";
+    case Ipopt::Internal_Error:
+      return "Internal_Error";
   }
   return "unknown IPOPT status";
 }
@@ -160,8 +177,7 @@ class MinimaxTnlp final : public Ipopt::TNLP {
     return true;
   }
 
-  bool eval_grad_f(Index /*n*/, const Number* /*x*/, bool /*new_x*/,
-                   Number* grad_f) override {
+  bool eval_grad_f(Index /*n*/, const Number* /*x*/, bool /*new_x*/, Number* grad_f) override {
     std::fill(grad_f, grad_f + n_, 0.0);
     grad_f[n_] = 1.0;
     return true;
@@ -209,9 +225,9 @@ class MinimaxTnlp final : public Ipopt::TNLP {
   }
 
   bool intermediate_callback(Ipopt::AlgorithmMode /*mode*/, Index iter, Number /*obj_value*/,
-                             Number /*inf_pr*/, Number /*inf_du*/, Number /*mu*/,
-                             Number /*d_norm*/, Number /*regularization_size*/,
-                             Number /*alpha_du*/, Number /*alpha_pr*/, Index /*ls_trials*/,
+                             Number /*inf_pr*/, Number /*inf_du*/, Number /*mu*/, Number /*d_norm*/,
+                             Number /*regularization_size*/, Number /*alpha_du*/,
+                             Number /*alpha_pr*/, Index /*ls_trials*/,
                              const Ipopt::IpoptData* /*ip_data*/,
                              Ipopt::IpoptCalculatedQuantities* /*ip_cq*/) override {
     last_iteration_ = iter;
@@ -219,8 +235,8 @@ class MinimaxTnlp final : public Ipopt::TNLP {
   }
 
   void finalize_solution(Ipopt::SolverReturn /*status*/, Index n, const Number* x,
-                         const Number* /*z_L*/, const Number* /*z_U*/, Index m,
-                         const Number* /*g*/, const Number* lambda, Number /*obj_value*/,
+                         const Number* /*z_L*/, const Number* /*z_U*/, Index m, const Number* /*g*/,
+                         const Number* lambda, Number /*obj_value*/,
                          const Ipopt::IpoptData* /*ip_data*/,
                          Ipopt::IpoptCalculatedQuantities* /*ip_cq*/) override {
     if (n != n_ + 1 || m != num_objectives_ + num_constraints_) return;
@@ -290,8 +306,8 @@ class MinimaxTnlp final : public Ipopt::TNLP {
       for (const int col : rows_[r]) jacobian_[e++] = grad_[col];
       if (row < num_objectives_) jacobian_[e++] = -1.0;  // d(f_j - s)/ds
     }
-    jacobian_ok_ = std::all_of(jacobian_.begin(), jacobian_.end(),
-                               [](double v) { return std::isfinite(v); });
+    jacobian_ok_ =
+        std::all_of(jacobian_.begin(), jacobian_.end(), [](double v) { return std::isfinite(v); });
     return jacobian_ok_;
   }
 
@@ -344,8 +360,7 @@ std::vector<std::vector<int>> CollectSupports(const MinimaxProblem& problem) {
       if (!in_range || !ascending) {
         std::ostringstream out;
         out << "SolveWithIpopt: support of "
-            << (objective ? problem.ObjectiveName(r)
-                          : problem.ConstraintName(r - num_objectives))
+            << (objective ? problem.ObjectiveName(r) : problem.ConstraintName(r - num_objectives))
             << " has entry " << row[i] << " at position " << i
             << "; expected strictly ascending indices in [0, " << n << ")";
         throw std::invalid_argument(out.str());
@@ -360,9 +375,8 @@ bool RecomputeValues(MinimaxProblem& problem, MinimaxResult* result) {
   Eigen::VectorXd f(problem.NumObjectives()), g(problem.NumConstraints());
   ++result->evaluations;
   const bool ok = problem.Evaluate(result->x, /*with_gradients=*/false, &f, &g) &&
-                  f.size() == problem.NumObjectives() &&
-                  g.size() == problem.NumConstraints() && f.size() > 0 && f.allFinite() &&
-                  g.allFinite();
+                  f.size() == problem.NumObjectives() && g.size() == problem.NumConstraints() &&
+                  f.size() > 0 && f.allFinite() && g.allFinite();
   if (!ok) {
     result->objective = std::numeric_limits<double>::quiet_NaN();
     result->max_violation = std::numeric_limits<double>::quiet_NaN();
@@ -429,9 +443,8 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     if (std::isnan(lower[i]) || std::isnan(upper[i]) || lower[i] > upper[i] ||
         !std::isfinite(x0[i])) {
       std::ostringstream out;
-      out << "SolveWithIpopt: at index " << i << " lower = " << lower[i]
-          << ", upper = " << upper[i] << ", x0 = " << x0[i]
-          << "; expected lower <= upper and a finite x0";
+      out << "SolveWithIpopt: at index " << i << " lower = " << lower[i] << ", upper = " << upper[i]
+          << ", x0 = " << x0[i] << "; expected lower <= upper and a finite x0";
       throw std::invalid_argument(out.str());
     }
     x_start[i] = std::clamp(x0[i], lower[i], upper[i]);
@@ -459,8 +472,7 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     return result;
   }
 
-  auto* adapter =
-      new MinimaxTnlp(problem, lower, upper, x_start, f0, g0, std::move(rows));
+  auto* adapter = new MinimaxTnlp(problem, lower, upper, x_start, f0, g0, std::move(rows));
   const Ipopt::SmartPtr<Ipopt::TNLP> tnlp = adapter;  // owns adapter
 
   Ipopt::ApplicationReturnStatus status;
@@ -473,8 +485,8 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     options_ok &= ipopt_options->SetStringValue("sb", "yes");  // no banner
     options_ok &= ipopt_options->SetNumericValue("tol", options.tolerance);
     options_ok &= ipopt_options->SetNumericValue("constr_viol_tol", options.constraint_tolerance);
-    options_ok &= ipopt_options->SetNumericValue("acceptable_constr_viol_tol",
-                                                 options.constraint_tolerance);
+    options_ok &=
+        ipopt_options->SetNumericValue("acceptable_constr_viol_tol", options.constraint_tolerance);
     options_ok &= ipopt_options->SetIntegerValue("max_iter", options.max_iterations);
     options_ok &= ipopt_options->SetNumericValue("max_cpu_time", options.max_cpu_time_s);
     options_ok &= ipopt_options->SetStringValue("hessian_approximation", "limited-memory");
@@ -516,8 +528,8 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     result.objective = std::numeric_limits<double>::quiet_NaN();
     result.max_violation = std::numeric_limits<double>::quiet_NaN();
   }
-  const bool multipliers_finite = result.objective_multipliers.allFinite() &&
-                                  result.constraint_multipliers.allFinite();
+  const bool multipliers_finite =
+      result.objective_multipliers.allFinite() && result.constraint_multipliers.allFinite();
   if (result.status == SolverStatus::kConverged &&
       (!adapter->finalized() || !values_ok || !multipliers_finite)) {
     result.status = SolverStatus::kNumericalFailure;

@@ -6,6 +6,19 @@
 
 namespace fleetrhc {
 
+namespace {
+// out = G(:, 0..pieces-1) w, skipping the zero weights: the multipliers are supported on a
+// few pieces (at most n + 1 at a vertex), so this is |support| n work instead of p n.
+void CombineColumns(const Eigen::Ref<const Eigen::MatrixXd>& G,
+                    const Eigen::Ref<const Eigen::VectorXd>& w, int pieces,
+                    Eigen::Ref<Eigen::VectorXd> out) {
+  out.setZero();
+  for (int i = 0; i < pieces; ++i) {
+    if (w(i) != 0.0) out += w(i) * G.col(i);
+  }
+}
+}  // namespace
+
 SimplexQp::SimplexQp(int max_variables, int max_pieces, const SimplexQpOptions& options)
     : options_(options), max_variables_(max_variables), max_pieces_(max_pieces) {
   mu_.setZero(max_pieces);
@@ -174,8 +187,8 @@ void SimplexQp::LineSearchDual(const Eigen::Ref<const Eigen::MatrixXd>& G,
   const int n = static_cast<int>(G.rows());
   // phi(t) = q(mu_old + t dmu); phi'(t) = <c, dmu> + <h(t), G dmu>, decreasing in t.
   mu_hat_.head(pieces) = mu_.head(pieces) - mu_old_.head(pieces);  // dmu
-  dv_.head(n).noalias() = G.leftCols(pieces) * mu_hat_.head(pieces);
-  v_.head(n).noalias() = G.leftCols(pieces) * mu_old_.head(pieces);
+  CombineColumns(G, mu_hat_.head(pieces), pieces, dv_.head(n));
+  CombineColumns(G, mu_old_.head(pieces), pieces, v_.head(n));
   const double c_dmu = c.head(pieces).dot(mu_hat_.head(pieces));
   auto slope = [&](double t) {
     double sum = c_dmu;
@@ -239,7 +252,7 @@ SimplexQpResult SimplexQp::Solve(const Eigen::Ref<const Eigen::MatrixXd>& G,
   for (int outer = 0; outer < options_.max_outer_iterations; ++outer) {
     result.outer_iterations = outer + 1;
     // Clipped set of h(mu) = clip(-G mu / delta).
-    v_.head(n).noalias() = G.leftCols(pieces) * mu_.head(pieces);
+    CombineColumns(G, mu_.head(pieces), pieces, v_.head(n));
     for (int r = 0; r < n; ++r) {
       const double unclipped = -v_(r) / delta;
       char is_free = 1;
@@ -263,7 +276,7 @@ SimplexQpResult SimplexQp::Solve(const Eigen::Ref<const Eigen::MatrixXd>& G,
     // are tangent at mu_old); take the exact maximiser of the concave q on the segment.
     LineSearchDual(G, c, pieces, delta, lower, upper);
 
-    v_.head(n).noalias() = G.leftCols(pieces) * mu_.head(pieces);
+    CombineColumns(G, mu_.head(pieces), pieces, v_.head(n));
     hv_.head(n) = (-v_.head(n) / delta).cwiseMax(lower).cwiseMin(upper);
     const double dual = c.head(pieces).dot(mu_.head(pieces)) + v_.head(n).dot(hv_.head(n)) +
                         0.5 * delta * hv_.head(n).squaredNorm();

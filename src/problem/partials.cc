@@ -28,6 +28,10 @@ void ChainRule(const FleetTrajectory& trajectory, const Partials& partials,
   grad.setZero();
   for (const Partials::Entry& e : partials.state()) {
     if (e.step == 0) continue;  // z(0) = zeta does not depend on the controls
+    if (!trajectory.options().control_sensitivities) {
+      throw std::logic_error("ChainRule: the rollout has no control sensitivities "
+                             "(RolloutOptions.control_sensitivities = false)");
+    }
     if (e.step > trajectory.sensitivity_steps()) {
       throw std::logic_error("ChainRule: a partial at step " + std::to_string(e.step) +
                              " needs sensitivities beyond step " +

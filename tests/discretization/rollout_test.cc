@@ -218,7 +218,8 @@ TEST(RolloutTest, StoresInitialStateAndControls) {
 }
 
 // Rollouts whose sensitivities are checked: the paper fleet, every 2-D model together, every
-// 3-D model together, and a fleet with positions stored at other state indices.
+// 3-D model together, a fleet with positions stored at other state indices, and one whose
+// models keep the default dense StateJacobianPattern() (with diagonal entries).
 struct FleetCase {
   std::string name;
   std::function<Fleet()> make;
@@ -392,7 +393,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(FleetCase{"PaperFleet", [] { return test::MakePaperFleet(); }},
                       FleetCase{"Mixed2d", test::MakeMixed2dFleet},
                       FleetCase{"Mixed3d", test::MakeMixed3dFleet},
-                      FleetCase{"Reordered", test::MakeReorderedFleet}),
+                      FleetCase{"Reordered", test::MakeReorderedFleet},
+                      FleetCase{"DensePattern", test::MakeDenseFleet}),
     [](const ::testing::TestParamInfo<FleetCase>& param_info) { return param_info.param.name; });
 
 // The layout of ControlSensitivity: column j*m + c is dz(k)/du(j)_c. For a unicycle flying

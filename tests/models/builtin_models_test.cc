@@ -175,6 +175,30 @@ INSTANTIATE_TEST_SUITE_P(AllBuiltins, BuiltinModelTest, ::testing::ValuesIn(Buil
                            return param_info.param;
                          });
 
+// The checker the other tests rely on must catch a wrong entry, even a small one.
+TEST(GradientCheckTest, CatchesAWrongJacobianEntry) {
+  const UnicycleModel model;
+  Eigen::VectorXd xu(6);
+  xu << 1.0, 2.0, 14.0, 0.3, 0.1, -0.2;
+  Eigen::MatrixXd dfdx(4, 4), dfdu(4, 2);
+  model.Jacobians(xu.head(4), xu.tail(2), dfdx, dfdu);
+  Eigen::MatrixXd jacobian(4, 6);
+  jacobian << dfdx, dfdu;
+  const auto dynamics = [&](const Eigen::VectorXd& v, Eigen::VectorXd* y) {
+    y->resize(4);
+    model.Dynamics(v.head(4), v.tail(2), *y);
+  };
+  const GradientCheckResult good = CheckJacobian(dynamics, xu, jacobian);
+  EXPECT_TRUE(good.ok) << good.Report();
+  EXPECT_LT(good.max_relative_error, 1e-8);
+  jacobian(1, 3) *= 1.0 + 1e-5;  // d(v sin theta)/dtheta off by 10 ppm
+  const GradientCheckResult bad = CheckJacobian(dynamics, xu, jacobian);
+  EXPECT_FALSE(bad.ok);
+  EXPECT_EQ(bad.worst_row, 1);
+  EXPECT_EQ(bad.worst_col, 3);
+  EXPECT_TRUE(test::Contains(bad.Report(), "FAILED"));
+}
+
 // ---------------------------------------------------------------------------------------
 // Hand-computed dynamics and bounds.
 

@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
-#include <iostream>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -154,9 +153,7 @@ std::unique_ptr<PieceProblem> Cb2() {
          g[1] = 4 * std::pow(x[1], 3);
        },
        {}},
-      {[](const Eigen::VectorXd& x) {
-         return (2 - x[0]) * (2 - x[0]) + (2 - x[1]) * (2 - x[1]);
-       },
+      {[](const Eigen::VectorXd& x) { return (2 - x[0]) * (2 - x[0]) + (2 - x[1]) * (2 - x[1]); },
        [](const Eigen::VectorXd& x, Eigen::Ref<Eigen::VectorXd> g) {
          g[0] = -2 * (2 - x[0]);
          g[1] = -2 * (2 - x[1]);
@@ -176,9 +173,11 @@ std::unique_ptr<PieceProblem> Cb2() {
 std::unique_ptr<PieceProblem> LinearWithConstraint() {
   std::vector<Piece> f = {
       {[](const Eigen::VectorXd& x) { return x[0]; },
-       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = 1; }, {0}},
+       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = 1; },
+       {0}},
       {[](const Eigen::VectorXd& x) { return x[1]; },
-       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[1] = 1; }, {1}},
+       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[1] = 1; },
+       {1}},
   };
   std::vector<Piece> c = {
       {[](const Eigen::VectorXd& x) { return 2 - x[0] - x[1]; },
@@ -196,9 +195,11 @@ std::unique_ptr<PieceProblem> LinearWithConstraint() {
 std::unique_ptr<PieceProblem> ActiveBound() {
   std::vector<Piece> f = {
       {[](const Eigen::VectorXd& x) { return -x[0]; },
-       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = -1; }, {}},
+       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = -1; },
+       {}},
       {[](const Eigen::VectorXd& x) { return x[0] - 10; },
-       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = 1; }, {}},
+       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = 1; },
+       {}},
   };
   auto problem = std::make_unique<PieceProblem>(1, std::move(f));
   problem->SetBounds(Eigen::VectorXd::Constant(1, -kInf), Eigen::VectorXd::Constant(1, 3.0));
@@ -209,13 +210,16 @@ std::unique_ptr<PieceProblem> ActiveBound() {
 std::unique_ptr<PieceProblem> Infeasible() {
   std::vector<Piece> f = {
       {[](const Eigen::VectorXd& x) { return x[0] * x[0]; },
-       [](const Eigen::VectorXd& x, Eigen::Ref<Eigen::VectorXd> g) { g[0] = 2 * x[0]; }, {}},
+       [](const Eigen::VectorXd& x, Eigen::Ref<Eigen::VectorXd> g) { g[0] = 2 * x[0]; },
+       {}},
   };
   std::vector<Piece> c = {
       {[](const Eigen::VectorXd& x) { return x[0]; },
-       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = 1; }, {}},
+       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = 1; },
+       {}},
       {[](const Eigen::VectorXd& x) { return 1 - x[0]; },
-       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = -1; }, {}},
+       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[0] = -1; },
+       {}},
   };
   return std::make_unique<PieceProblem>(1, std::move(f), std::move(c));
 }
@@ -239,7 +243,8 @@ std::unique_ptr<PieceProblem> SparseChain() {
   }
   std::vector<Piece> c = {
       {[](const Eigen::VectorXd& x) { return x[10]; },
-       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[10] = 1; }, {10}},
+       [](const Eigen::VectorXd&, Eigen::Ref<Eigen::VectorXd> g) { g[10] = 1; },
+       {10}},
   };
   return std::make_unique<PieceProblem>(kSparseN, std::move(f), std::move(c));
 }
@@ -330,9 +335,7 @@ TEST(IpoptBackendTest, TestProblemGradientsMatchFiniteDifferences) {
 
 TEST(IpoptBackendTest, TwoParabolas) {
   auto problem = TwoParabolas();
-  IpoptOptions dbg; dbg.print_level = 5;
-  const MinimaxResult result = SolveWithIpopt(*problem, Vec({3.0}), dbg);
-  std::cerr << "TIME " << result.time_s << " it " << result.iterations << " ev " << result.evaluations << " gev " << result.gradient_evaluations << "\n";
+  const MinimaxResult result = SolveWithIpopt(*problem, Vec({3.0}));
   ASSERT_EQ(result.status, SolverStatus::kConverged) << result.message;
   EXPECT_NEAR(result.objective, 1.0, 1e-6);
   EXPECT_NEAR(result.x[0], 0.0, 1e-6);
@@ -418,8 +421,7 @@ TEST(IpoptBackendTest, SparseChainWithPoisonedGradientsOutsideSupports) {
     SCOPED_TRACE(poison ? "poisoned" : "clean");
     auto problem = SparseChain();
     problem->set_poison_outside_support(poison);
-    const MinimaxResult result =
-        SolveWithIpopt(*problem, Eigen::VectorXd::Constant(kSparseN, 2.0));
+    const MinimaxResult result = SolveWithIpopt(*problem, Eigen::VectorXd::Constant(kSparseN, 2.0));
     ASSERT_EQ(result.status, SolverStatus::kConverged) << result.message;
     EXPECT_NEAR(result.objective, 1.0, 1e-6);
     EXPECT_NEAR(result.x[9], 1.0, 1e-5);
@@ -506,8 +508,7 @@ TEST(IpoptBackendTest, CpuTimeLimitIsAnIterationLimit) {
   const MinimaxResult result =
       SolveWithIpopt(*problem, Eigen::VectorXd::Constant(kSparseN, 2.0), options);
   EXPECT_EQ(result.status, SolverStatus::kIterationLimit) << result.message;
-  EXPECT_NE(result.message.find("Maximum_CpuTime_Exceeded"), std::string::npos)
-      << result.message;
+  EXPECT_NE(result.message.find("Maximum_CpuTime_Exceeded"), std::string::npos) << result.message;
 }
 
 TEST(IpoptBackendTest, EvaluationFailureAtStartIsNumericalFailure) {
@@ -520,13 +521,17 @@ TEST(IpoptBackendTest, EvaluationFailureAtStartIsNumericalFailure) {
 }
 
 TEST(IpoptBackendTest, EvaluationFailuresAwayFromStartNeverConverge) {
-  // Evaluate fails everywhere except at x0 itself: no step can be taken.
+  // Evaluate fails everywhere except at x0 itself: no step can be taken. (IPOPT 3.11 keeps
+  // cutting the step until max_iter, so the limit is kept small.)
   auto problem = TwoParabolas();
   problem->set_fail([](const Eigen::VectorXd& x) { return x[0] != 3.0; });
-  const MinimaxResult result = SolveWithIpopt(*problem, Vec({3.0}));
+  IpoptOptions options;
+  options.max_iterations = 50;
+  const MinimaxResult result = SolveWithIpopt(*problem, Vec({3.0}), options);
   EXPECT_NE(result.status, SolverStatus::kConverged) << result.message;
   EXPECT_FALSE(result.message.empty());
-  std::cerr << result.message << " " << ToString(result.status) << " evals " << result.evaluations << " x " << result.x.transpose() << "\n";
+  EXPECT_EQ(result.x[0], 3.0);
+  EXPECT_EQ(result.objective, 16.0);  // recomputed at the only point that evaluates
 }
 
 TEST(IpoptBackendTest, EvaluationFailuresInPartOfTheSpaceAreAvoided) {
@@ -614,8 +619,8 @@ Outcome SolveBatchProblem(int i) {
       x0 = Vec({0.1 * i, -0.1 * i});
       break;
     default:
-      problem = SparseChain();
-      x0 = Eigen::VectorXd::LinSpaced(kSparseN, -1.0, 0.1 * i);
+      problem = ActiveBound();
+      x0 = Vec({-2.0 - 0.3 * i});
       break;
   }
   const MinimaxResult result = SolveWithIpopt(*problem, x0);

@@ -14,8 +14,7 @@ namespace fleetrhc::test {
 
 AnalyticMinimaxProblem::AnalyticMinimaxProblem(int num_variables, int num_objectives,
                                                int num_constraints)
-    : lower_(Eigen::VectorXd::Constant(num_variables,
-                                       -std::numeric_limits<double>::infinity())),
+    : lower_(Eigen::VectorXd::Constant(num_variables, -std::numeric_limits<double>::infinity())),
       upper_(Eigen::VectorXd::Constant(num_variables, std::numeric_limits<double>::infinity())),
       num_variables_(num_variables),
       num_objectives_(num_objectives),
@@ -281,10 +280,9 @@ class ShorProblem : public AnalyticMinimaxProblem {
  protected:
   void Compute(const Eigen::VectorXd& x, Eigen::VectorXd* f, Eigen::VectorXd* /*g*/,
                Eigen::MatrixXd* df, Eigen::MatrixXd* /*dg*/) const override {
-    static constexpr double kA[10][5] = {{0, 0, 0, 0, 0}, {2, 1, 1, 1, 3}, {1, 2, 1, 1, 2},
-                                         {1, 4, 1, 2, 2}, {3, 2, 1, 0, 1}, {0, 2, 1, 0, 1},
-                                         {1, 1, 1, 1, 1}, {1, 0, 1, 2, 1}, {0, 0, 2, 1, 0},
-                                         {1, 1, 2, 0, 0}};
+    static constexpr double kA[10][5] = {
+        {0, 0, 0, 0, 0}, {2, 1, 1, 1, 3}, {1, 2, 1, 1, 2}, {1, 4, 1, 2, 2}, {3, 2, 1, 0, 1},
+        {0, 2, 1, 0, 1}, {1, 1, 1, 1, 1}, {1, 0, 1, 2, 1}, {0, 0, 2, 1, 0}, {1, 1, 2, 0, 0}};
     static constexpr double kB[10] = {1, 5, 10, 2, 4, 3, 1.7, 2.5, 6, 3.5};
     for (int i = 0; i < 10; ++i) {
       double sum = 0.0;
@@ -307,8 +305,8 @@ class ShorProblem : public AnalyticMinimaxProblem {
 void RosenSuzukiFunctions(const Eigen::VectorXd& x, double a, Eigen::Vector4d* v,
                           Eigen::Matrix4d* dv) {
   const double x1 = x(0), x2 = x(1), x3 = x(2), x4 = x(3);
-  (*v)(0) = x1 * x1 + x2 * x2 + 2.0 * x3 * x3 + x4 * x4 - 5.0 * x1 - 5.0 * x2 - 21.0 * x3 +
-            7.0 * x4;
+  (*v)(0) =
+      x1 * x1 + x2 * x2 + 2.0 * x3 * x3 + x4 * x4 - 5.0 * x1 - 5.0 * x2 - 21.0 * x3 + 7.0 * x4;
   (*v)(1) = x1 * x1 + x2 * x2 + x3 * x3 + x4 * x4 + x1 - x2 + x3 - x4 - 8.0;
   (*v)(2) = x1 * x1 + 2.0 * x2 * x2 + x3 * x3 + 2.0 * x4 * x4 - x1 - x4 - 10.0;
   (*v)(3) = a * x1 * x1 + x2 * x2 + x3 * x3 + 2.0 * x1 - x2 - x4 - 5.0;
@@ -522,7 +520,8 @@ std::vector<TestProblem> MakeBank() {
        1e-9},
       [] { return std::make_unique<Wong1ConstrainedProblem>(); });
 
-  // Hand-made problems with active bounds, derived in the comments (no published source).
+  // Hand-made problems (no published source), optima derived here and in DiskMaxMinProblem's
+  // comment: two with an active bound, one with an active constraint.
   //
   // DEM with x2 >= -2: max{f1, f2} >= (f1 + f2)/2 = x2 >= -2, with equality only where
   // 5 x1 + x2 = -5 x1 + x2 = -2, so f* = -2 at x* = (0, -2), f3(x*) = -4 inactive.
@@ -542,6 +541,8 @@ std::vector<TestProblem> MakeBank() {
 }
 
 }  // namespace
+
+void PrintTo(const TestProblem& problem, std::ostream* os) { *os << problem.info.name; }
 
 std::vector<TestProblem> AllTestProblems() { return MakeBank(); }
 

@@ -8,12 +8,12 @@
 #ifndef FLEETRHC_TESTS_OPTIMIZATION_TEST_PROBLEMS_H_
 #define FLEETRHC_TESTS_OPTIMIZATION_TEST_PROBLEMS_H_
 
+#include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <ostream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "fleetrhc/optimization/minimax_problem.h"
 
@@ -58,11 +58,11 @@ class AnalyticMinimaxProblem : public MinimaxProblem {
 };
 
 struct TestProblemInfo {
-  std::string name;         // a valid GoogleTest parameter name (letters and digits)
-  Eigen::VectorXd x0;       // the source's standard starting point
-  double optimal_value;     // the published f* = min max_j f_j (subject to g <= 0, bounds)
-  Eigen::VectorXd x_star;   // a published minimizer; empty if none is published
-  std::string source;       // where definition, x0, f* and x* come from
+  std::string name;        // a valid GoogleTest parameter name (letters and digits)
+  Eigen::VectorXd x0;      // the source's standard starting point
+  double optimal_value;    // the published f* = min max_j f_j (subject to g <= 0, bounds)
+  Eigen::VectorXd x_star;  // a published minimizer; empty if none is published
+  std::string source;      // where definition, x0, f* and x* come from
   // Absolute tolerance on |max_j f_j(x_star) - optimal_value|: half a unit in the last published
   // digit of f*, plus the change of max_j f_j from rounding x_star to its published digits.
   double value_tolerance;
@@ -73,6 +73,9 @@ struct TestProblem {
   // A fresh problem object (problems hold evaluation state: one per concurrent solve).
   std::function<std::unique_ptr<MinimaxProblem>()> make;
 };
+
+// Prints the problem's name (for GoogleTest parameters; otherwise they print as bytes).
+void PrintTo(const TestProblem& problem, std::ostream* os);
 
 // Every problem of the bank, in a fixed order.
 std::vector<TestProblem> AllTestProblems();

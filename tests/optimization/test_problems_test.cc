@@ -2,6 +2,9 @@
 // transcription against the published optimum (value at x*, feasibility of x*, local minimality).
 #include "optimization/test_problems.h"
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -10,9 +13,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <gtest/gtest.h>
 
 #include "fleetrhc/testing/gradient_check.h"
 
@@ -121,22 +121,22 @@ TEST_P(TestProblemBankTest, GradientsMatchCentralDifferences) {
     for (int j = 0; j < num_f; ++j) problem_->ObjectiveGradient(j, df[j]);
     for (int k = 0; k < num_g; ++k) problem_->ConstraintGradient(k, dg[k]);
 
-    // The differences evaluate values only, on the same object: by the MinimaxProblem contract
-    // that leaves the gradients at x, which is checked at the end.
-    for (int j = 0; j < num_f; ++j) {
-      const auto piece = [&](const Eigen::VectorXd& xv) {
-        return EvaluateValues(problem_.get(), xv).f(j);
-      };
-      const GradientCheckResult r = CheckGradient(piece, x, df[j], options);
-      EXPECT_TRUE(r.ok) << problem_->ObjectiveName(j) << ": " << r.Report();
-    }
-    for (int k = 0; k < num_g; ++k) {
-      const auto piece = [&](const Eigen::VectorXd& xv) {
-        return EvaluateValues(problem_.get(), xv).g(k);
-      };
-      const GradientCheckResult r = CheckGradient(piece, x, dg[k], options);
-      EXPECT_TRUE(r.ok) << problem_->ConstraintName(k) << ": " << r.Report();
-    }
+    // All pieces stacked, f then g, so that the error floor (a fraction of the largest entry)
+    // covers the difference noise of pieces whose gradient vanishes at x. The differences
+    // evaluate values only, on the same object: by the MinimaxProblem contract that leaves the
+    // gradients at x, which is checked below.
+    Eigen::MatrixXd jacobian(num_f + num_g, n);
+    for (int j = 0; j < num_f; ++j) jacobian.row(j) = df[j].transpose();
+    for (int k = 0; k < num_g; ++k) jacobian.row(num_f + k) = dg[k].transpose();
+    const VectorFunction pieces = [&](const Eigen::VectorXd& xv, Eigen::VectorXd* y) {
+      const Values v = EvaluateValues(problem_.get(), xv);
+      y->resize(num_f + num_g);
+      *y << v.f, v.g;
+    };
+    const GradientCheckResult r = CheckJacobian(pieces, x, jacobian, options);
+    const std::string worst = r.worst_row < num_f ? problem_->ObjectiveName(r.worst_row)
+                                                  : problem_->ConstraintName(r.worst_row - num_f);
+    EXPECT_TRUE(r.ok) << "worst piece " << worst << ": " << r.Report();
 
     Eigen::VectorXd grad(n);
     for (int j = 0; j < num_f; ++j) {

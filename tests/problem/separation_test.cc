@@ -414,5 +414,30 @@ TEST(ChainRuleTest, ThrowsBeyondSensitivitySteps) {
                std::logic_error);
 }
 
+// Gradients need the control sensitivities: without them ChainRule must refuse (it used to
+// read past the sensitivity buffer: a crash with no sensitivities, a wrong gradient or a heap
+// overflow with initial-state sensitivities only).
+TEST(ChainRuleTest, ThrowsWithoutControlSensitivities) {
+  const Fleet fleet = test::MakePaperFleet(2);
+  const TimeGrid grid = test::PaperGrid();
+  std::mt19937 rng(54);
+  const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng);
+  const Eigen::VectorXd u = test::RandomControls(fleet, 35, &rng);
+  for (const bool initial_state : {false, true}) {
+    RolloutOptions options;
+    options.control_sensitivities = false;
+    options.initial_state_sensitivities = initial_state;
+    FleetTrajectory t(fleet, grid, options);
+    t.Compute(zeta, u);
+    Partials partials;
+    Eigen::VectorXd grad(u.size());
+    for (int k : {1, 20, 35}) {
+      EXPECT_THROW(EvaluateWithGradient(PairDistanceSquared(0, 1, k), t, &partials, grad),
+                   std::logic_error)
+          << "initial_state_sensitivities = " << initial_state << ", k = " << k;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace fleetrhc

@@ -13,9 +13,8 @@
 #ifndef FLEETRHC_OPTIMIZATION_IPOPT_BACKEND_H_
 #define FLEETRHC_OPTIMIZATION_IPOPT_BACKEND_H_
 
-#include <string>
-
 #include <Eigen/Core>
+#include <string>
 
 #include "fleetrhc/optimization/minimax_problem.h"
 #include "fleetrhc/optimization/solver.h"

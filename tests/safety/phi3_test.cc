@@ -1,0 +1,166 @@
+#include "fleetrhc/safety/phi3.h"
+
+#include <array>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "fleetrhc/models/builtin_models.h"
+
+namespace fleetrhc {
+namespace {
+
+// The paper's drones on a grid of `steps` steps of 0.2 s (Delta = T).
+struct DroneProblem {
+  explicit DroneProblem(int vehicles, int steps = 35, double r = 23.0,
+                 SeparationKind kind = SeparationKind::kGrid)
+      : fleet(std::vector<std::shared_ptr<const VehicleModel>>(
+            vehicles, std::make_shared<UnicycleModel>())),
+        grid(0.2 * steps, steps, 0.2 * steps) {
+    spec.safety.rho_min = 4.0;
+    spec.safety.r = r;
+    spec.safety.separation = kind;
+    spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
+    spec.safety.terminal_set.radius = 150.0;
+  }
+  Fleet fleet;
+  TimeGrid grid;
+  ProblemSpec spec;
+};
+
+Eigen::VectorXd States(std::initializer_list<std::array<double, 4>> rows) {
+  Eigen::VectorXd z(4 * rows.size());
+  int i = 0;
+  for (const auto& r : rows) {
+    for (int c = 0; c < 4; ++c) z(4 * i + c) = r[c];
+    ++i;
+  }
+  return z;
+}
+
+// Re-verifies a result with the independent checker: feasible within 1e-6 and the same min
+// distance.
+void ExpectVerified(const DroneProblem& s, const Eigen::VectorXd& zeta, const Phi3Result& r) {
+  ASSERT_EQ(r.controls.size(), s.fleet.total_control_dim(s.grid.steps()));
+  FleetTrajectory t(s.fleet, s.grid);
+  t.Compute(zeta, r.controls);
+  ProblemSpec spec = s.spec;
+  spec.safety.r = r.r;
+  for (const Violation& v : CheckTrajectory(t, spec, 1e-6)) {
+    EXPECT_EQ(v.kind, "min_separation") << v.constraint << " violated by " << v.value;
+  }
+  const SeparationSummary sep =
+      SummarizeSeparation(t, s.grid.sample_steps(), s.spec.safety.separation);
+  EXPECT_NEAR(sep.distance_squared, r.phi3, 1e-9 * (1 + r.phi3));
+  EXPECT_NEAR(std::sqrt(sep.distance_squared), r.min_distance, 1e-9);
+  EXPECT_LE(r.min_distance_continuous, r.min_distance_grid + 1e-12);
+  EXPECT_TRUE(r.verified);
+}
+
+TEST(Phi3Test, DronesFlyingApartKeepTheirInitialDistance) {
+  // Side by side 30 m apart, headings diverging: the closest moment is t = 0, so
+  // phi3 = |p1(0) - p2(0)|^2 = 900 whatever the controls do later.
+  DroneProblem s(2);
+  const Eigen::VectorXd zeta = States({{-15, 0, 14, M_PI}, {15, 0, 14, 0}});
+  Phi3Solver solver(s.fleet, s.grid, s.spec);
+  const Phi3Result r = solver.Solve(zeta);
+  EXPECT_EQ(r.status, Phi3Status::kOptimal) << r.message;
+  EXPECT_NEAR(r.phi3, 900.0, 1e-9);
+  ExpectVerified(s, zeta, r);
+}
+
+TEST(Phi3Test, NoFeasibleControlGivesZeroAndInfeasible) {
+  // r = 400 m cannot hold at Delta inside a disk of radius 150 m.
+  DroneProblem s(2, 35, 400.0);
+  const Eigen::VectorXd zeta = States({{-15, 0, 14, M_PI}, {15, 0, 14, 0}});
+  Phi3Solver solver(s.fleet, s.grid, s.spec);
+  const Phi3Result r = solver.Solve(zeta);
+  EXPECT_EQ(r.status, Phi3Status::kInfeasible);
+  EXPECT_EQ(r.phi3, 0.0);
+}
+
+TEST(Phi3Test, HeadOnPairTurnsAwayAndIsVerified) {
+  // Fig. 2's binding pair: 23 m apart, facing each other at full speed.
+  for (SeparationKind kind : {SeparationKind::kGrid, SeparationKind::kContinuous}) {
+    DroneProblem s(2, 35, 23.0, kind);
+    const Eigen::VectorXd zeta = States({{0, 11.5, 16, -M_PI / 2}, {0, -11.5, 16, M_PI / 2}});
+    Phi3Solver solver(s.fleet, s.grid, s.spec);
+    const Phi3Result r = solver.Solve(zeta);
+    EXPECT_EQ(r.status, Phi3Status::kOptimal) << r.message;
+    // They cannot keep 23 m (they close at 32 m/s, turning at 30 deg/s), nor collide.
+    EXPECT_GT(r.phi3, 4.0);
+    EXPECT_LT(r.phi3, 23.0 * 23.0);
+    ExpectVerified(s, zeta, r);
+    // Every local solve from a different manoeuvre reports its value; the best is phi3.
+    for (const Phi3Start& start : r.starts) {
+      if (start.feasible) {
+        EXPECT_LE(start.value, r.phi3 + 1e-12);
+      }
+    }
+  }
+}
+
+TEST(Phi3Test, ContinuousSeparationIsNeverLargerThanTheGrid) {
+  DroneProblem grid(3, 20, 23.0, SeparationKind::kGrid);
+  DroneProblem cont(3, 20, 23.0, SeparationKind::kContinuous);
+  const Eigen::VectorXd zeta =
+      States({{0, 12, 16, -M_PI / 2}, {0, -12, 16, M_PI / 2}, {40, 0, 13, M_PI}});
+  const Phi3Result rg = Phi3Solver(grid.fleet, grid.grid, grid.spec).Solve(zeta);
+  const Phi3Result rc = Phi3Solver(cont.fleet, cont.grid, cont.spec).Solve(zeta);
+  ASSERT_EQ(rg.status, Phi3Status::kOptimal);
+  ASSERT_EQ(rc.status, Phi3Status::kOptimal);
+  // The continuous problem is the grid problem with more (tighter) pieces.
+  EXPECT_LE(rc.phi3, rg.phi3 + 1e-6);
+  ExpectVerified(cont, zeta, rc);
+}
+
+TEST(Phi3Test, BackendsAgreeFromTheSameStarts) {
+  DroneProblem s(3, 15, 12.0);
+  const std::vector<Eigen::VectorXd> zetas = {
+      States({{0, 8, 15, -M_PI / 2}, {0, -8, 15, M_PI / 2}, {25, 0, 14, M_PI}}),
+      States({{-10, 0, 13, 0}, {10, 0, 16, M_PI}, {0, 15, 14, -1.0}}),
+      States({{0, 0, 14, 0.3}, {12, 3, 15, 2.5}, {-5, 12, 13, -0.7}}),
+  };
+  Phi3Options ph, ip;
+  ip.backend = Phi3Backend::kIpopt;
+  Phi3Solver polak_he(s.fleet, s.grid, s.spec, ph), ipopt(s.fleet, s.grid, s.spec, ip);
+  const int N = s.grid.steps();
+  const double yaw = UnicycleModel().params().yaw_rate_max;
+  for (const Eigen::VectorXd& zeta : zetas) {
+    // Starts: every vehicle turning left (or right) at a fraction of its yaw-rate bound.
+    // (Symmetric starts, e.g. a head-on pair flying straight, can leave a first-order method
+    // on the symmetric saddle where turning helps only at second order; the multi-start of
+    // Phi3Solver::Solve is there for that.)
+    for (double turn : {-1.0, -0.5, 0.5, 1.0}) {
+      Eigen::VectorXd u0 = Eigen::VectorXd::Zero(s.fleet.total_control_dim(N));
+      for (int i = 0; i < 3; ++i) {
+        for (int k = 0; k < N; ++k) {
+          u0(s.fleet.control_offset(i, N) + 2 * k + 1) = turn * yaw;
+        }
+      }
+      const MinimaxResult a = polak_he.SolveLocal(zeta, u0);
+      const MinimaxResult b = ipopt.SolveLocal(zeta, u0);
+      ASSERT_EQ(a.status, SolverStatus::kConverged) << a.message;
+      ASSERT_EQ(b.status, SolverStatus::kConverged) << b.message;
+      // Local solutions of a non-convex problem: from the same start both find the same one.
+      EXPECT_NEAR(a.objective, b.objective, 1e-3 * std::abs(b.objective)) << "turn " << turn;
+      EXPECT_LE(a.max_violation, 1e-6);
+      EXPECT_LE(b.max_violation, 1e-6);
+    }
+  }
+}
+
+TEST(Phi3Test, OptionsAreValidated) {
+  Phi3Options o;
+  o.local_solves = 0;
+  std::string error;
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_NE(error.find("local_solves"), std::string::npos);
+  o = {};
+  o.polak_he.alpha = 2;
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_NE(error.find("polak_he.alpha"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace fleetrhc
