@@ -216,6 +216,7 @@ inline Eigen::VectorXd RandomControls(const Fleet& fleet, int steps, std::mt1993
 inline GradientCheckOptions RolloutCheckOptions() {
   GradientCheckOptions options;
   options.relative_step = 1e-5;
+  if (getenv("FD_STEP")) options.relative_step = atof(getenv("FD_STEP"));
   return options;
 }
 

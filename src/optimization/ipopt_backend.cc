@@ -453,10 +453,6 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
 
   MinimaxResult result;
   result.x = x_start;
-
-  // Everything that touches IPOPT (and, through the callbacks, the problem) runs under the
-  // lock; the application is created and destroyed inside it.
-  const std::lock_guard<std::mutex> lock(IpoptMutex());
   const auto start = std::chrono::steady_clock::now();
 
   Eigen::VectorXd f0(num_objectives), g0(num_constraints);
@@ -475,9 +471,16 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
   auto* adapter = new MinimaxTnlp(problem, lower, upper, x_start, f0, g0, std::move(rows));
   const Ipopt::SmartPtr<Ipopt::TNLP> tnlp = adapter;  // owns adapter
 
-  Ipopt::ApplicationReturnStatus status;
+  Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
   int iterations = 0;
+  double wait_s = 0.0;
   {
+    // Everything that touches IPOPT runs under the lock: the application is created and
+    // destroyed inside it.
+    const auto wait_start = std::chrono::steady_clock::now();
+    const std::lock_guard<std::mutex> lock(IpoptMutex());
+    wait_s = SecondsSince(wait_start);
+
     Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication();
     Ipopt::SmartPtr<Ipopt::OptionsList> ipopt_options = app->Options();
     bool options_ok = true;
@@ -491,6 +494,7 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     options_ok &= ipopt_options->SetNumericValue("max_cpu_time", options.max_cpu_time_s);
     options_ok &= ipopt_options->SetStringValue("hessian_approximation", "limited-memory");
     options_ok &= ipopt_options->SetStringValue("mu_strategy", "adaptive");
+    // Bounds at or beyond +-1e19 are absent; ToIpoptBound maps infinities to +-2e19.
     options_ok &= ipopt_options->SetNumericValue("nlp_lower_bound_inf", -1e19);
     options_ok &= ipopt_options->SetNumericValue("nlp_upper_bound_inf", 1e19);
     if (!options_ok) {
@@ -515,28 +519,35 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     result.objective_multipliers = adapter->objective_multipliers();
     result.constraint_multipliers = adapter->constraint_multipliers();
   } else {
-    message << "; no final iterate (x is the clipped x0)";
+    message << "; no final iterate (x is the clipped x0, multipliers are zero)";
     result.objective_multipliers = Eigen::VectorXd::Zero(num_objectives);
     result.constraint_multipliers = Eigen::VectorXd::Zero(num_constraints);
   }
   result.evaluations += adapter->evaluations();
   result.gradient_evaluations = adapter->gradient_evaluations();
 
-  const bool x_finite = result.x.allFinite();
-  const bool values_ok = x_finite && RecomputeValues(problem, &result);
-  if (!x_finite) {
+  // Independent check of what IPOPT claims, with the problem's own values (not IPOPT's s).
+  bool values_ok = false;
+  if (result.x.allFinite()) {
+    values_ok = RecomputeValues(problem, &result);
+  } else {
     result.objective = std::numeric_limits<double>::quiet_NaN();
     result.max_violation = std::numeric_limits<double>::quiet_NaN();
   }
   const bool multipliers_finite =
       result.objective_multipliers.allFinite() && result.constraint_multipliers.allFinite();
-  if (result.status == SolverStatus::kConverged &&
-      (!adapter->finalized() || !values_ok || !multipliers_finite)) {
-    result.status = SolverStatus::kNumericalFailure;
-    message << "; IPOPT reported success but the final point has non-finite values";
+  if (result.status == SolverStatus::kConverged) {
+    if (!adapter->finalized() || !values_ok || !multipliers_finite) {
+      result.status = SolverStatus::kNumericalFailure;
+      message << "; IPOPT reported success but the final point has non-finite values";
+    } else if (result.max_violation > options.constraint_tolerance) {
+      result.status = SolverStatus::kNumericalFailure;
+      message << "; IPOPT reported success but max_k g_k = " << result.max_violation
+              << " exceeds constraint_tolerance = " << options.constraint_tolerance;
+    }
   }
   result.message = message.str();
-  result.time_s = SecondsSince(start);
+  result.time_s = SecondsSince(start) - wait_s;
   return result;
 }
 

@@ -24,6 +24,7 @@ namespace fleetrhc {
 namespace {
 
 constexpr double kClosedFormTolerance = 1e-9;  // m (and m/s, rad)
+constexpr double kNearOrigin = 5.0;            // m, initial positions for derivative checks
 
 // Stacked controls with every vehicle holding `inputs[i]` at every step.
 Eigen::VectorXd ConstantControls(const Fleet& fleet, int steps,
@@ -235,7 +236,9 @@ TEST_P(RolloutSensitivityTest, ControlSensitivitiesMatchFiniteDifferences) {
   const TimeGrid grid = test::PaperGrid();
   const int N = grid.steps();
   std::mt19937 rng(11);
-  const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng);
+  // Sensitivities do not depend on where the fleet is, and positions near the origin keep the
+  // central differences' round-off (~eps |p| / h) well below the tolerance.
+  const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng, kNearOrigin);
   const Eigen::VectorXd u = test::RandomControls(fleet, N, &rng);
   FleetTrajectory t(fleet, grid);
   t.Compute(zeta, u);
@@ -260,6 +263,7 @@ TEST_P(RolloutSensitivityTest, ControlSensitivitiesMatchFiniteDifferences) {
       };
       const GradientCheckResult result =
           CheckJacobian(state_k, ui, analytic, test::RolloutCheckOptions());
+      if (getenv("PRINT_ERR")) printf("%s %d %d %g\n", GetParam().name.c_str(), i, k, result.max_relative_error);
       EXPECT_TRUE(result.ok) << "vehicle " << i << " (" << fleet.model(i).Name() << ") step " << k
                              << ": " << result.Report();
     }
@@ -271,7 +275,7 @@ TEST_P(RolloutSensitivityTest, InitialStateSensitivitiesMatchFiniteDifferences) 
   const TimeGrid grid = test::PaperGrid();
   const int N = grid.steps();
   std::mt19937 rng(12);
-  const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng);
+  const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng, kNearOrigin);
   const Eigen::VectorXd u = test::RandomControls(fleet, N, &rng);
   for (const bool with_controls : {true, false}) {
     SCOPED_TRACE(with_controls ? "with control sensitivities" : "initial state only");

@@ -8,8 +8,9 @@
 // available).
 //
 // Thread safety: Debian's IPOPT links a sequential MUMPS that is not thread-safe, so every
-// SolveWithIpopt call in the process runs behind one process-wide mutex. Concurrent callers are
-// safe but serialised; for parallel IPOPT solves use several processes.
+// SolveWithIpopt call in the process runs behind one process-wide mutex (the problem's callbacks
+// during the solve included; the evaluations at x0 and at the final x run outside it).
+// Concurrent callers are safe but serialised; for parallel IPOPT solves use several processes.
 #ifndef FLEETRHC_OPTIMIZATION_IPOPT_BACKEND_H_
 #define FLEETRHC_OPTIMIZATION_IPOPT_BACKEND_H_
 
@@ -50,18 +51,20 @@ struct IpoptOptions {
 // Detected -> kInfeasible, Maximum_Iterations_Exceeded / Maximum_CpuTime_Exceeded ->
 // kIterationLimit, Restoration_Failed / Error_In_Step_Computation -> kStepFailure, anything else
 // -> kNumericalFailure). objective and max_violation are recomputed by the problem at the final
-// x (never IPOPT's s); kConverged is never reported with a non-finite value.
+// x (never IPOPT's s); kConverged is never reported with a non-finite value, nor with
+// max_violation above options.constraint_tolerance (both become kNumericalFailure).
 // objective_multipliers are the multipliers of the rows f_j - s <= 0 (>= 0, summing to 1 at a
 // KKT point), constraint_multipliers those of g_k <= 0 (>= 0). iterations are IPOPT's,
 // evaluations count Evaluate calls, gradient_evaluations the Evaluate(x, true, ...) calls;
-// time_s is wall time excluding the wait for the process-wide IPOPT mutex. optimality and
-// active_set_sizes are left empty (they are Polak-He notions).
+// time_s is wall time excluding the wait for the process-wide IPOPT mutex. optimality stays 0
+// and active_set_sizes empty (they are Polak-He notions).
 //
 // Contract on the problem: the gradient of each piece is zero outside its declared support
 // (entries outside it are ignored), and supports are ascending, without repeats.
 //
-// Throws std::invalid_argument if the options fail Validate(), x0 has the wrong size, the
-// problem has no objective piece, or a support is malformed (out of range or not ascending).
+// Throws std::invalid_argument if the options fail Validate(), x0 has the wrong size or a
+// non-finite entry, a bound is NaN or lower > upper, the problem has no objective piece, or a
+// support is malformed (out of range or not strictly ascending).
 MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
                              const IpoptOptions& options = {});
 
