@@ -210,13 +210,19 @@ inline Eigen::VectorXd RandomControls(const Fleet& fleet, int steps, std::mt1993
   return u;
 }
 
-// Finite differences of whole rollouts: positions of order 100 m make the round-off of a
-// central difference ~eps * 100 / h, so a step of 1e-5 (truncation ~h^2) is more accurate
-// than the default 1e-6. The tolerance stays at the library default (1e-6 relative).
-inline GradientCheckOptions RolloutCheckOptions() {
+// Central-difference steps for whole rollouts, chosen where the error is smallest (the
+// tolerance stays at the library default, 1e-6 relative). The step is relative_step *
+// max(1, |x_i|). Controls are O(1): 1e-4 balances truncation (~h^2) against round-off
+// (~eps |f| / h, large for the quartic circle-tracking cost). Initial states hold positions of
+// ~100 m, so 1e-5 already moves them by 1e-3 m.
+inline GradientCheckOptions ControlCheckOptions() {
+  GradientCheckOptions options;
+  options.relative_step = 1e-4;
+  return options;
+}
+inline GradientCheckOptions InitialStateCheckOptions() {
   GradientCheckOptions options;
   options.relative_step = 1e-5;
-  if (getenv("FD_STEP")) options.relative_step = atof(getenv("FD_STEP"));
   return options;
 }
 
@@ -235,7 +241,7 @@ inline double EvaluateOnRollout(const FleetFunction& f, const Fleet& fleet, cons
 // the value without.
 inline ::testing::AssertionResult ControlGradientMatches(
     const FleetFunction& f, const Fleet& fleet, const TimeGrid& grid, const Eigen::VectorXd& zeta,
-    const Eigen::VectorXd& controls, const GradientCheckOptions& options = RolloutCheckOptions()) {
+    const Eigen::VectorXd& controls, const GradientCheckOptions& options = ControlCheckOptions()) {
   FleetTrajectory trajectory(fleet, grid);
   trajectory.Compute(zeta, controls);
   Partials partials;
@@ -256,7 +262,8 @@ inline ::testing::AssertionResult ControlGradientMatches(
 // The same in the stacked initial state zeta, through ChainRuleInitialState.
 inline ::testing::AssertionResult InitialStateGradientMatches(
     const FleetFunction& f, const Fleet& fleet, const TimeGrid& grid, const Eigen::VectorXd& zeta,
-    const Eigen::VectorXd& controls, const GradientCheckOptions& options = RolloutCheckOptions()) {
+    const Eigen::VectorXd& controls,
+    const GradientCheckOptions& options = InitialStateCheckOptions()) {
   RolloutOptions rollout_options;
   rollout_options.initial_state_sensitivities = true;
   FleetTrajectory trajectory(fleet, grid, rollout_options);

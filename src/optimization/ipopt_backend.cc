@@ -295,16 +295,29 @@ class MinimaxTnlp final : public Ipopt::TNLP {
     jacobian_valid_ = true;
     jacobian_ok_ = false;
     if (!CallEvaluate(x, /*with_gradients=*/true)) return false;
+    // The sparse path writes the support entries straight into the Jacobian row; the dense
+    // one costs O(n) per piece.
+    const bool sparse = problem_.HasSparseGradients();
     std::size_t e = 0;
     for (std::size_t r = 0; r < rows_.size(); ++r) {
       const int row = static_cast<int>(r);
-      if (row < num_objectives_) {
-        problem_.ObjectiveGradient(row, grad_);
+      const bool objective = row < num_objectives_;
+      if (sparse) {
+        if (objective) {
+          problem_.ObjectiveGradientOnSupport(row, jacobian_.data() + e);
+        } else {
+          problem_.ConstraintGradientOnSupport(row - num_objectives_, jacobian_.data() + e);
+        }
+        e += rows_[r].size();
       } else {
-        problem_.ConstraintGradient(row - num_objectives_, grad_);
+        if (objective) {
+          problem_.ObjectiveGradient(row, grad_);
+        } else {
+          problem_.ConstraintGradient(row - num_objectives_, grad_);
+        }
+        for (const int col : rows_[r]) jacobian_[e++] = grad_[col];
       }
-      for (const int col : rows_[r]) jacobian_[e++] = grad_[col];
-      if (row < num_objectives_) jacobian_[e++] = -1.0;  // d(f_j - s)/ds
+      if (objective) jacobian_[e++] = -1.0;  // d(f_j - s)/ds
     }
     jacobian_ok_ =
         std::all_of(jacobian_.begin(), jacobian_.end(), [](double v) { return std::isfinite(v); });

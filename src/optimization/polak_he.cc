@@ -48,6 +48,17 @@ bool AllFinite(const Eigen::VectorXd& f, const Eigen::VectorXd& g) {
   return f.allFinite() && g.allFinite();
 }
 
+// mu over the active list from the previous multipliers by piece (all zero: a cold start).
+void WarmStart(const std::vector<int>& active, const Eigen::VectorXd& by_piece,
+               Eigen::VectorXd* mu) {
+  for (size_t a = 0; a < active.size(); ++a) (*mu)(a) = by_piece(active[a]);
+}
+
+void StoreMultipliers(const std::vector<int>& active, const Eigen::VectorXd& mu,
+                      Eigen::VectorXd* by_piece) {
+  for (size_t a = 0; a < active.size(); ++a) (*by_piece)(active[a]) = mu(a);
+}
+
 }  // namespace
 
 MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
@@ -78,7 +89,35 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
   Eigen::VectorXd x = x0.cwiseMax(lower).cwiseMin(upper);
   Eigen::VectorXd f(J), g(K), f_trial(J), g_trial(K), x_trial(n), h(n);
   Eigen::VectorXd h_lower(n), h_upper(n);
-  Eigen::MatrixXd G(n, J + K);
+  // Each piece's gradient lives in its own column of G, zero outside its support; a problem
+  // with sparse gradients then writes (and the QP reads) only the supports.
+  const bool sparse = problem.HasSparseGradients();
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(n, J + K);
+  std::vector<int> support_begin(J + K + 1, 0), support_index, range_begin(J + K + 1, 0);
+  std::vector<std::pair<int, int>> ranges;
+  int max_support = 0;
+  if (sparse) {
+    std::vector<int> indices;
+    for (int piece = 0; piece < J + K; ++piece) {
+      if (piece < J) {
+        problem.ObjectiveSupport(piece, &indices);
+      } else {
+        problem.ConstraintSupport(piece - J, &indices);
+      }
+      support_index.insert(support_index.end(), indices.begin(), indices.end());
+      support_begin[piece + 1] = static_cast<int>(support_index.size());
+      max_support = std::max(max_support, static_cast<int>(indices.size()));
+      for (size_t t = 0; t < indices.size(); ++t) {
+        if (t == 0 || indices[t] != indices[t - 1] + 1) {
+          ranges.emplace_back(indices[t], indices[t] + 1);
+        } else {
+          ranges.back().second = indices[t] + 1;
+        }
+      }
+      range_begin[piece + 1] = static_cast<int>(ranges.size());
+    }
+  }
+  Eigen::VectorXd support_values(std::max(1, max_support));
   Eigen::VectorXd c(J + K), mu(J + K);
   std::vector<int> active;  // piece index: j for objectives, J + k for constraints
   active.reserve(J + K);
@@ -104,7 +143,8 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
   double psi = MaxOrMinusInf(g);
   double psi_plus = std::max(0.0, psi);
   record(psi0, psi_plus);
-  bool warm = false;
+  // Multipliers by piece, to warm-start the next subproblem (its active set is similar).
+  Eigen::VectorXd mu_by_piece = Eigen::VectorXd::Zero(J + K);
 
   for (int iteration = 0;; ++iteration) {
     result.iterations = iteration;
@@ -126,25 +166,50 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     }
     const int p = static_cast<int>(active.size());
     result.active_set_sizes.push_back(p);
+    bool finite = true;
     for (int a = 0; a < p; ++a) {
       const int piece = active[a];
-      if (piece < J) {
-        c(a) = f(piece) - psi0 - options.gamma * psi_plus;
-        problem.ObjectiveGradient(piece, G.col(a));
-      } else {
-        c(a) = g(piece - J) - psi_plus;
-        problem.ConstraintGradient(piece - J, G.col(a));
-      }
+      c(a) = piece < J ? f(piece) - psi0 - options.gamma * psi_plus : g(piece - J) - psi_plus;
       ++result.gradient_evaluations;
+      if (!sparse) {
+        if (piece < J) {
+          problem.ObjectiveGradient(piece, G.col(piece));
+        } else {
+          problem.ConstraintGradient(piece - J, G.col(piece));
+        }
+        finite = finite && G.col(piece).allFinite();
+        continue;
+      }
+      if (piece < J) {
+        problem.ObjectiveGradientOnSupport(piece, support_values.data());
+      } else {
+        problem.ConstraintGradientOnSupport(piece - J, support_values.data());
+      }
+      double* column = G.col(piece).data();
+      for (int t = support_begin[piece]; t < support_begin[piece + 1]; ++t) {
+        const double value = support_values(t - support_begin[piece]);
+        finite = finite && std::isfinite(value);
+        column[support_index[t]] = value;
+      }
     }
-    if (!G.leftCols(p).allFinite()) {
-      return finish(SolverStatus::kNumericalFailure, "non-finite gradient");
+    if (!finite) return finish(SolverStatus::kNumericalFailure, "non-finite gradient");
+    QpColumns columns;
+    columns.data = G.data();
+    columns.rows = n;
+    columns.stride = n;
+    columns.index = active.data();
+    columns.count = p;
+    if (sparse) {
+      columns.range_begin = range_begin.data();
+      columns.ranges = ranges.data();
     }
     h_lower = lower - x;
     h_upper = upper - x;
+    WarmStart(active, mu_by_piece, &mu);
     const SimplexQpResult qp_result =
-        qp.Solve(G, c, p, options.delta, h_lower, h_upper, warm, h, mu);
-    warm = false;  // the active set changes between iterations; a cold start is robust
+        qp.Solve(columns, c, options.delta, h_lower, h_upper, true, h, mu);
+    mu_by_piece.setZero();
+    StoreMultipliers(active, mu, &mu_by_piece);
     const double theta = qp_result.primal;  // >= theta(x); the direction's own model value
     // Multipliers, normalised so that those on the objectives sum to 1.
     double mu_objectives = 0.0;
@@ -178,14 +243,18 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
                         ")");
     }
     // Armijo step: largest beta^l passing the test.
+    // The full step is usually accepted, so its trial is evaluated with gradients: then the
+    // accepted point needs no second evaluation.
     double step = 1.0;
     bool accepted = false;
+    int accepted_at = -1;
     for (int l = 0; l < options.max_step_reductions; ++l, step *= options.beta) {
       if (result.evaluations >= options.max_evaluations) {
         return finish(SolverStatus::kEvaluationLimit, "evaluation limit reached");
       }
       x_trial = (x + step * h).cwiseMax(lower).cwiseMin(upper);
-      if (!evaluate(x_trial, false, &f_trial, &g_trial)) continue;  // shrink past NaN regions
+      if (!evaluate(x_trial, l == 0, &f_trial, &g_trial)) continue;  // shrink past NaN regions
+      accepted_at = l;
       const double psi0_t = f_trial.maxCoeff();
       const double psi_t = MaxOrMinusInf(g_trial);
       if (feasible) {
@@ -200,7 +269,10 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
       return finish(SolverStatus::kStepFailure, "no step passed the Armijo test");
     }
     x = x_trial;
-    if (!evaluate(x, true, &f, &g)) {
+    if (accepted_at == 0) {
+      f.swap(f_trial);
+      g.swap(g_trial);
+    } else if (!evaluate(x, true, &f, &g)) {
       return finish(SolverStatus::kNumericalFailure, "non-finite values at an accepted point");
     }
     psi0 = f.maxCoeff();

@@ -3,52 +3,96 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 namespace fleetrhc {
 
-namespace {
-// out = G(:, 0..pieces-1) w, skipping the zero weights: the multipliers are supported on a
-// few pieces (at most n + 1 at a vertex), so this is |support| n work instead of p n.
-void CombineColumns(const Eigen::Ref<const Eigen::MatrixXd>& G,
-                    const Eigen::Ref<const Eigen::VectorXd>& w, int pieces,
-                    Eigen::Ref<Eigen::VectorXd> out) {
-  out.setZero();
-  for (int i = 0; i < pieces; ++i) {
-    if (w(i) != 0.0) out += w(i) * G.col(i);
+double QpColumns::Dot(int t, const double* y) const {
+  const double* g = Column(t);
+  double sum = 0.0;
+  if (range_begin == nullptr) {
+    for (int r = 0; r < rows; ++r) sum += g[r] * y[r];
+    return sum;
+  }
+  const int s = index[t];
+  for (int q = range_begin[s]; q < range_begin[s + 1]; ++q) {
+    for (int r = ranges[q].first; r < ranges[q].second; ++r) sum += g[r] * y[r];
+  }
+  return sum;
+}
+
+void QpColumns::Axpy(int t, double w, double* out) const {
+  const double* g = Column(t);
+  if (range_begin == nullptr) {
+    for (int r = 0; r < rows; ++r) out[r] += w * g[r];
+    return;
+  }
+  const int s = index[t];
+  for (int q = range_begin[s]; q < range_begin[s + 1]; ++q) {
+    for (int r = ranges[q].first; r < ranges[q].second; ++r) out[r] += w * g[r];
   }
 }
-}  // namespace
+
+double QpColumns::MaskedDot(int a, int b, const char* mask) const {
+  const double* ga = Column(a);
+  const double* gb = Column(b);
+  double sum = 0.0;
+  if (range_begin == nullptr) {
+    for (int r = 0; r < rows; ++r) {
+      if (mask[r]) sum += ga[r] * gb[r];
+    }
+    return sum;
+  }
+  const int s = index[a];  // b is zero outside its ranges, so a's ranges suffice
+  for (int q = range_begin[s]; q < range_begin[s + 1]; ++q) {
+    for (int r = ranges[q].first; r < ranges[q].second; ++r) {
+      if (mask[r]) sum += ga[r] * gb[r];
+    }
+  }
+  return sum;
+}
 
 SimplexQp::SimplexQp(int max_variables, int max_pieces, const SimplexQpOptions& options)
     : options_(options), max_variables_(max_variables), max_pieces_(max_pieces) {
   mu_.setZero(max_pieces);
   mu_hat_.setZero(max_pieces);
   mu_old_.setZero(max_pieces);
-  dv_.setZero(max_variables);
   d_.setZero(max_pieces);
   grad_.setZero(max_pieces);
   pieces_value_.setZero(max_pieces);
   v_.setZero(max_variables);
+  dv_.setZero(max_variables);
   hv_.setZero(max_variables);
   bound_value_.setZero(max_variables);
   free_.assign(max_variables, 1);
   in_support_.assign(max_pieces, 0);
   support_.reserve(max_pieces);
+  identity_.resize(max_pieces);
+  std::iota(identity_.begin(), identity_.end(), 0);
   kkt_.setZero(max_pieces + 1, max_pieces + 1);
   rhs_.setZero(max_pieces + 1);
 }
 
-double SimplexQp::Primal(const Eigen::Ref<const Eigen::MatrixXd>& G,
-                         const Eigen::Ref<const Eigen::VectorXd>& c, int pieces, double delta,
-                         const Eigen::Ref<const Eigen::VectorXd>& h) {
-  pieces_value_.head(pieces).noalias() = G.leftCols(pieces).transpose() * h;
-  pieces_value_.head(pieces) += c.head(pieces);
-  return pieces_value_.head(pieces).maxCoeff() + 0.5 * delta * h.squaredNorm();
+void SimplexQp::Combine(const Columns& G, const Eigen::VectorXd& w, Eigen::VectorXd* out) {
+  out->head(G.rows).setZero();
+  for (int i = 0; i < G.count; ++i) {
+    if (w(i) != 0.0) G.Axpy(i, w(i), out->data());
+  }
 }
 
-bool SimplexQp::SolveOnSupport(const Eigen::Ref<const Eigen::MatrixXd>& G, double delta) {
+void SimplexQp::Transpose(const Columns& G, const double* y, Eigen::VectorXd* out) {
+  for (int i = 0; i < G.count; ++i) (*out)(i) = G.Dot(i, y);
+}
+
+double SimplexQp::Primal(const Columns& G, const Eigen::Ref<const Eigen::VectorXd>& c,
+                         double delta, const Eigen::Ref<const Eigen::VectorXd>& h) {
+  double max_piece = -std::numeric_limits<double>::infinity();
+  for (int i = 0; i < G.count; ++i) max_piece = std::max(max_piece, c(i) + G.Dot(i, h.data()));
+  return max_piece + 0.5 * delta * h.squaredNorm();
+}
+
+bool SimplexQp::SolveOnSupport(const Columns& G, double delta) {
   const int s = static_cast<int>(support_.size());
-  const int n = static_cast<int>(G.rows());
   // KKT system of min (1/2) mu^T H mu - d^T mu s.t. 1^T mu = 1 on the support:
   //   [H  -1] [mu    ]   [d]
   //   [1^T 0] [lambda] = [1],   H = (1/delta) G_FS^T G_FS + reg I.
@@ -58,14 +102,8 @@ bool SimplexQp::SolveOnSupport(const Eigen::Ref<const Eigen::MatrixXd>& G, doubl
   const int m = s + 1;
   double max_diag = 0.0;
   for (int a = 0; a < s; ++a) {
-    const double* ga = G.col(support_[a]).data();
     for (int b = 0; b <= a; ++b) {
-      const double* gb = G.col(support_[b]).data();
-      double sum = 0.0;
-      for (int r = 0; r < n; ++r) {
-        if (free_[r]) sum += ga[r] * gb[r];
-      }
-      kkt_(a, b) = kkt_(b, a) = sum / delta;
+      kkt_(a, b) = kkt_(b, a) = G.MaskedDot(support_[a], support_[b], free_.data()) / delta;
     }
     max_diag = std::max(max_diag, kkt_(a, a));
     kkt_(a, s) = -1.0;
@@ -105,9 +143,9 @@ bool SimplexQp::SolveOnSupport(const Eigen::Ref<const Eigen::MatrixXd>& G, doubl
   return true;
 }
 
-int SimplexQp::SolveSimplexQuadratic(const Eigen::Ref<const Eigen::MatrixXd>& G, int pieces,
-                                     double delta) {
-  const int n = static_cast<int>(G.rows());
+int SimplexQp::SolveSimplexQuadratic(const Columns& G, double delta) {
+  const int n = G.rows;
+  const int pieces = G.count;
   const int max_inner =
       options_.max_inner_iterations > 0 ? options_.max_inner_iterations : 5 * pieces + 50;
   support_.clear();
@@ -154,11 +192,11 @@ int SimplexQp::SolveSimplexQuadratic(const Eigen::Ref<const Eigen::MatrixXd>& G,
     }
     // Optimal on the support; price the others: grad_i = (1/delta) <G_F,i, G_F mu> - d_i.
     hv_.head(n).setZero();
-    for (int i : support_) hv_.head(n) += mu_(i) * G.col(i);
+    for (int i : support_) G.Axpy(i, mu_(i), hv_.data());
     for (int r = 0; r < n; ++r) {
       if (!free_[r]) hv_(r) = 0.0;
     }
-    grad_.head(pieces).noalias() = G.leftCols(pieces).transpose() * hv_.head(n);
+    Transpose(G, hv_.data(), &grad_);
     grad_.head(pieces) = grad_.head(pieces) / delta - d_.head(pieces);
     double lambda = 0.0, scale = 1.0;
     for (int i : support_) lambda += mu_(i) * grad_(i);
@@ -180,15 +218,15 @@ int SimplexQp::SolveSimplexQuadratic(const Eigen::Ref<const Eigen::MatrixXd>& G,
   return iterations;
 }
 
-void SimplexQp::LineSearchDual(const Eigen::Ref<const Eigen::MatrixXd>& G,
-                               const Eigen::Ref<const Eigen::VectorXd>& c, int pieces,
+void SimplexQp::LineSearchDual(const Columns& G, const Eigen::Ref<const Eigen::VectorXd>& c,
                                double delta, const Eigen::Ref<const Eigen::VectorXd>& lower,
                                const Eigen::Ref<const Eigen::VectorXd>& upper) {
-  const int n = static_cast<int>(G.rows());
+  const int n = G.rows;
+  const int pieces = G.count;
   // phi(t) = q(mu_old + t dmu); phi'(t) = <c, dmu> + <h(t), G dmu>, decreasing in t.
   mu_hat_.head(pieces) = mu_.head(pieces) - mu_old_.head(pieces);  // dmu
-  CombineColumns(G, mu_hat_.head(pieces), pieces, dv_.head(n));
-  CombineColumns(G, mu_old_.head(pieces), pieces, v_.head(n));
+  Combine(G, mu_hat_, &dv_);
+  Combine(G, mu_old_, &v_);
   const double c_dmu = c.head(pieces).dot(mu_hat_.head(pieces));
   auto slope = [&](double t) {
     double sum = c_dmu;
@@ -222,7 +260,21 @@ SimplexQpResult SimplexQp::Solve(const Eigen::Ref<const Eigen::MatrixXd>& G,
                                  double delta, const Eigen::Ref<const Eigen::VectorXd>& lower,
                                  const Eigen::Ref<const Eigen::VectorXd>& upper, bool warm_start,
                                  Eigen::Ref<Eigen::VectorXd> h, Eigen::Ref<Eigen::VectorXd> mu) {
-  const int n = static_cast<int>(G.rows());
+  QpColumns columns;
+  columns.data = G.data();
+  columns.rows = static_cast<int>(G.rows());
+  columns.stride = static_cast<int>(G.outerStride());
+  columns.index = identity_.data();
+  columns.count = pieces;
+  return Solve(columns, c, delta, lower, upper, warm_start, h, mu);
+}
+
+SimplexQpResult SimplexQp::Solve(const QpColumns& G, const Eigen::Ref<const Eigen::VectorXd>& c,
+                                 double delta, const Eigen::Ref<const Eigen::VectorXd>& lower,
+                                 const Eigen::Ref<const Eigen::VectorXd>& upper, bool warm_start,
+                                 Eigen::Ref<Eigen::VectorXd> h, Eigen::Ref<Eigen::VectorXd> mu) {
+  const int n = G.rows;
+  const int pieces = G.count;
   SimplexQpResult result;
   mu_.head(pieces).setZero();
   if (warm_start) {
@@ -239,7 +291,7 @@ SimplexQpResult SimplexQp::Solve(const Eigen::Ref<const Eigen::MatrixXd>& G,
     int best = 0;
     double best_value = -std::numeric_limits<double>::infinity();
     for (int i = 0; i < pieces; ++i) {
-      const double value = c(i) - G.col(i).squaredNorm() / (2.0 * delta);
+      const double value = c(i) - G.Dot(i, G.Column(i)) / (2.0 * delta);
       if (value > best_value) {
         best_value = value;
         best = i;
@@ -252,7 +304,7 @@ SimplexQpResult SimplexQp::Solve(const Eigen::Ref<const Eigen::MatrixXd>& G,
   for (int outer = 0; outer < options_.max_outer_iterations; ++outer) {
     result.outer_iterations = outer + 1;
     // Clipped set of h(mu) = clip(-G mu / delta).
-    CombineColumns(G, mu_.head(pieces), pieces, v_.head(n));
+    Combine(G, mu_, &v_);
     for (int r = 0; r < n; ++r) {
       const double unclipped = -v_(r) / delta;
       char is_free = 1;
@@ -268,19 +320,19 @@ SimplexQpResult SimplexQp::Solve(const Eigen::Ref<const Eigen::MatrixXd>& G,
       bound_value_(r) = bound;
     }
     // d = c + G_B^T b (the clipped components' contribution is linear in mu).
-    d_.head(pieces).noalias() = G.leftCols(pieces).transpose() * bound_value_.head(n);
+    Transpose(G, bound_value_.data(), &d_);
     d_.head(pieces) += c.head(pieces);
     mu_old_.head(pieces) = mu_.head(pieces);
-    result.inner_iterations += SolveSimplexQuadratic(G, pieces, delta);
+    result.inner_iterations += SolveSimplexQuadratic(G, delta);
     // Globalisation: the piece's maximiser is an ascent direction of the true dual q (both
     // are tangent at mu_old); take the exact maximiser of the concave q on the segment.
-    LineSearchDual(G, c, pieces, delta, lower, upper);
+    LineSearchDual(G, c, delta, lower, upper);
 
-    CombineColumns(G, mu_.head(pieces), pieces, v_.head(n));
+    Combine(G, mu_, &v_);
     hv_.head(n) = (-v_.head(n) / delta).cwiseMax(lower).cwiseMin(upper);
     const double dual = c.head(pieces).dot(mu_.head(pieces)) + v_.head(n).dot(hv_.head(n)) +
                         0.5 * delta * hv_.head(n).squaredNorm();
-    const double primal = Primal(G, c, pieces, delta, hv_.head(n));
+    const double primal = Primal(G, c, delta, hv_.head(n));
     if (primal < best_primal) {
       best_primal = primal;
       result.primal = primal;

@@ -1,6 +1,7 @@
 #include "fleetrhc/optimization/solver.h"
 
 #include <numeric>
+#include <stdexcept>
 
 namespace fleetrhc {
 
@@ -24,6 +25,14 @@ void MinimaxProblem::ObjectiveSupport(int /*j*/, std::vector<int>* indices) cons
 void MinimaxProblem::ConstraintSupport(int /*k*/, std::vector<int>* indices) const {
   indices->resize(NumVariables());
   std::iota(indices->begin(), indices->end(), 0);
+}
+
+void MinimaxProblem::ObjectiveGradientOnSupport(int /*j*/, double* /*values*/) {
+  throw std::logic_error("MinimaxProblem: ObjectiveGradientOnSupport is not implemented");
+}
+
+void MinimaxProblem::ConstraintGradientOnSupport(int /*k*/, double* /*values*/) {
+  throw std::logic_error("MinimaxProblem: ConstraintGradientOnSupport is not implemented");
 }
 
 }  // namespace fleetrhc

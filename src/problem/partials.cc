@@ -60,6 +60,68 @@ void ChainRuleInitialState(const FleetTrajectory& trajectory, const Partials& pa
   }
 }
 
+GradientSupport SupportOf(const FleetFunction& f, const Fleet& fleet, int steps) {
+  std::vector<int> vehicles = f.Vehicles();
+  if (vehicles.empty()) {
+    for (int i = 0; i < fleet.size(); ++i) vehicles.push_back(i);
+  }
+  std::sort(vehicles.begin(), vehicles.end());
+  // Costs (no vehicle list) may read controls directly at any step.
+  const int last = f.Vehicles().empty() ? steps : std::min(steps, f.LastStateStep());
+  GradientSupport support;
+  for (int v : vehicles) {
+    support.blocks.emplace_back(v, last);
+    support.size += last * fleet.input_dim(v);
+  }
+  return support;
+}
+
+std::vector<int> SupportIndices(const GradientSupport& support, const Fleet& fleet, int steps) {
+  std::vector<int> indices;
+  indices.reserve(support.size);
+  for (const auto& [v, s] : support.blocks) {
+    const int begin = fleet.control_offset(v, steps);
+    for (int c = 0; c < s * fleet.input_dim(v); ++c) indices.push_back(begin + c);
+  }
+  return indices;
+}
+
+void ChainRuleOnSupport(const FleetTrajectory& trajectory, const Partials& partials,
+                        const GradientSupport& support, double* values) {
+  const Fleet& fleet = trajectory.fleet();
+  std::fill(values, values + support.size, 0.0);
+  auto block_offset = [&](int vehicle, int needed_steps) {
+    int offset = 0;
+    for (const auto& [v, s] : support.blocks) {
+      if (v == vehicle) {
+        if (needed_steps > s) break;
+        return offset;
+      }
+      offset += s * fleet.input_dim(v);
+    }
+    throw std::logic_error("ChainRuleOnSupport: a partial of vehicle " + std::to_string(vehicle) +
+                           " at step " + std::to_string(needed_steps) +
+                           " lies outside the support");
+  };
+  for (const Partials::Entry& e : partials.state()) {
+    if (e.step == 0) continue;
+    if (e.step > trajectory.sensitivity_steps()) {
+      throw std::logic_error("ChainRuleOnSupport: a partial at step " + std::to_string(e.step) +
+                             " needs sensitivities beyond step " +
+                             std::to_string(trajectory.sensitivity_steps()));
+    }
+    const int n = fleet.state_dim(e.vehicle);
+    const int columns = e.step * fleet.input_dim(e.vehicle);
+    double* g = values + block_offset(e.vehicle, e.step);
+    const double* s = trajectory.ControlSensitivityData(e.vehicle, e.step) + e.index;
+    for (int c = 0; c < columns; ++c) g[c] += e.value * s[c * n];
+  }
+  for (const Partials::Entry& e : partials.control()) {
+    values[block_offset(e.vehicle, e.step + 1) + e.step * fleet.input_dim(e.vehicle) + e.index] +=
+        e.value;
+  }
+}
+
 double EvaluateWithGradient(const FleetFunction& f, const FleetTrajectory& trajectory,
                             Partials* scratch, Eigen::Ref<Eigen::VectorXd> grad) {
   scratch->Clear();

@@ -22,7 +22,14 @@ Phi3Problem::Phi3Problem(const Fleet& fleet, const TimeGrid& grid, const Problem
       zeta_(Eigen::VectorXd::Zero(fleet.total_state_dim())),
       values_(fleet, grid, ValuesOnly()),
       sensitivities_(fleet, grid),
-      last_(&values_) {}
+      last_(&values_) {
+  for (const auto& f : functions_.separations) {
+    objective_support_.push_back(SupportOf(*f, fleet, grid.steps()));
+  }
+  for (const auto& g : functions_.constraints) {
+    constraint_support_.push_back(SupportOf(*g, fleet, grid.steps()));
+  }
+}
 
 void Phi3Problem::SetInitialState(const Eigen::VectorXd& zeta) {
   if (zeta.size() != fleet_->total_state_dim()) {
@@ -60,29 +67,26 @@ void Phi3Problem::ConstraintGradient(int k, Eigen::Ref<Eigen::VectorXd> grad) {
   EvaluateWithGradient(*functions_.constraints[k], sensitivities_, &partials_, grad);
 }
 
-void Phi3Problem::Support(const FleetFunction& f, std::vector<int>* indices) const {
-  indices->clear();
-  const int N = grid_.steps();
-  std::vector<int> vehicles = f.Vehicles();
-  if (vehicles.empty()) {
-    vehicles.resize(fleet_->size());
-    std::iota(vehicles.begin(), vehicles.end(), 0);
-  }
-  std::sort(vehicles.begin(), vehicles.end());
-  // z_i(k) depends on u_i(0..k-1) only.
-  const int steps = std::min(N, f.LastStateStep());
-  for (int i : vehicles) {
-    const int begin = fleet_->control_offset(i, N);
-    for (int c = 0; c < steps * fleet_->input_dim(i); ++c) indices->push_back(begin + c);
-  }
+void Phi3Problem::ObjectiveGradientOnSupport(int j, double* values) {
+  partials_.Clear();
+  functions_.separations[j]->Evaluate(sensitivities_, &partials_);
+  const GradientSupport& support = objective_support_[j];
+  ChainRuleOnSupport(sensitivities_, partials_, support, values);
+  for (int t = 0; t < support.size; ++t) values[t] = -values[t];
+}
+
+void Phi3Problem::ConstraintGradientOnSupport(int k, double* values) {
+  partials_.Clear();
+  functions_.constraints[k]->Evaluate(sensitivities_, &partials_);
+  ChainRuleOnSupport(sensitivities_, partials_, constraint_support_[k], values);
 }
 
 void Phi3Problem::ObjectiveSupport(int j, std::vector<int>* indices) const {
-  Support(*functions_.separations[j], indices);
+  *indices = SupportIndices(objective_support_[j], *fleet_, grid_.steps());
 }
 
 void Phi3Problem::ConstraintSupport(int k, std::vector<int>* indices) const {
-  Support(*functions_.constraints[k], indices);
+  *indices = SupportIndices(constraint_support_[k], *fleet_, grid_.steps());
 }
 
 }  // namespace fleetrhc

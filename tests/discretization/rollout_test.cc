@@ -262,8 +262,7 @@ TEST_P(RolloutSensitivityTest, ControlSensitivitiesMatchFiniteDifferences) {
         *y = plain.State(i, k);
       };
       const GradientCheckResult result =
-          CheckJacobian(state_k, ui, analytic, test::RolloutCheckOptions());
-      if (getenv("PRINT_ERR")) printf("%s %d %d %g\n", GetParam().name.c_str(), i, k, result.max_relative_error);
+          CheckJacobian(state_k, ui, analytic, test::ControlCheckOptions());
       EXPECT_TRUE(result.ok) << "vehicle " << i << " (" << fleet.model(i).Name() << ") step " << k
                              << ": " << result.Report();
     }
@@ -300,7 +299,7 @@ TEST_P(RolloutSensitivityTest, InitialStateSensitivitiesMatchFiniteDifferences) 
         };
         const GradientCheckResult result =
             CheckJacobian(state_k, zeta.segment(offset, n), t.InitialStateSensitivity(i, k),
-                          test::RolloutCheckOptions());
+                          test::InitialStateCheckOptions());
         EXPECT_TRUE(result.ok) << "vehicle " << i << " step " << k << ": " << result.Report();
       }
     }

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -83,23 +84,34 @@ class PieceProblem : public MinimaxProblem {
   void ConstraintSupport(int k, std::vector<int>* indices) const override {
     Support(constraints_[k], indices);
   }
+  bool HasSparseGradients() const override { return sparse_; }
+  void ObjectiveGradientOnSupport(int j, double* values) override {
+    GradientOnSupport(objectives_[j], values);
+  }
+  void ConstraintGradientOnSupport(int k, double* values) override {
+    GradientOnSupport(constraints_[k], values);
+  }
 
   void SetBounds(Eigen::VectorXd lower, Eigen::VectorXd upper) {
     lower_ = std::move(lower);
     upper_ = std::move(upper);
   }
   void set_poison_outside_support(bool poison) { poison_ = poison; }
+  // Offer the *OnSupport gradient path; the dense one then fails the test if called.
+  void set_sparse_gradients(bool sparse) { sparse_ = sparse; }
   // Evaluate returns false where fail(x) is true.
   void set_fail(std::function<bool(const Eigen::VectorXd&)> fail) { fail_ = std::move(fail); }
 
   const std::vector<Call>& calls() const { return calls_; }
   int gradient_requests_before_ready() const { return gradient_requests_before_ready_; }
+  int dense_requests_while_sparse() const { return dense_requests_while_sparse_; }
   const std::vector<Piece>& objectives() const { return objectives_; }
   const std::vector<Piece>& constraints() const { return constraints_; }
 
  private:
   void Gradient(const Piece& piece, Eigen::Ref<Eigen::VectorXd> grad) {
     if (!gradients_ready_) ++gradient_requests_before_ready_;
+    if (sparse_) ++dense_requests_while_sparse_;
     grad.setZero();
     piece.gradient(gradient_x_, grad);
     if (poison_ && !piece.support.empty()) {
@@ -109,6 +121,14 @@ class PieceProblem : public MinimaxProblem {
         if (!in_support[i]) grad[i] = std::numeric_limits<double>::quiet_NaN();
       }
     }
+  }
+  void GradientOnSupport(const Piece& piece, double* values) {
+    if (!gradients_ready_) ++gradient_requests_before_ready_;
+    Eigen::VectorXd grad = Eigen::VectorXd::Zero(n_);
+    piece.gradient(gradient_x_, grad);
+    std::vector<int> support;
+    Support(piece, &support);
+    for (std::size_t i = 0; i < support.size(); ++i) values[i] = grad[support[i]];
   }
   void Support(const Piece& piece, std::vector<int>* indices) const {
     if (piece.support.empty()) {
@@ -122,6 +142,8 @@ class PieceProblem : public MinimaxProblem {
   std::vector<Piece> objectives_, constraints_;
   Eigen::VectorXd lower_, upper_;
   bool poison_ = false;
+  bool sparse_ = false;
+  int dense_requests_while_sparse_ = 0;
   std::function<bool(const Eigen::VectorXd&)> fail_;
   Eigen::VectorXd gradient_x_;
   bool gradients_ready_ = false;
@@ -434,6 +456,22 @@ TEST(IpoptBackendTest, SparseChainWithPoisonedGradientsOutsideSupports) {
       CheckKkt(*problem, result, 1e-6);
     }
   }
+}
+
+TEST(IpoptBackendTest, SparseGradientPathGivesTheSameSolution) {
+  auto dense = SparseChain();
+  auto sparse = SparseChain();
+  sparse->set_sparse_gradients(true);
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Constant(kSparseN, 2.0);
+  const MinimaxResult a = SolveWithIpopt(*dense, x0);
+  const MinimaxResult b = SolveWithIpopt(*sparse, x0);
+  ASSERT_EQ(b.status, SolverStatus::kConverged) << b.message;
+  EXPECT_EQ(sparse->dense_requests_while_sparse(), 0);
+  EXPECT_EQ(sparse->gradient_requests_before_ready(), 0);
+  // Same Jacobian values in the same order: the same iterates, bit for bit.
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_NEAR(b.objective, 1.0, 1e-6);
 }
 
 TEST(IpoptBackendTest, EvaluationsAreCachedAndCounted) {

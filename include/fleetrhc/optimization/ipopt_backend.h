@@ -60,7 +60,8 @@ struct IpoptOptions {
 // and active_set_sizes empty (they are Polak-He notions).
 //
 // Contract on the problem: the gradient of each piece is zero outside its declared support
-// (entries outside it are ignored), and supports are ascending, without repeats.
+// (entries outside it are ignored), and supports are ascending, without repeats. When
+// HasSparseGradients() is true the *GradientOnSupport calls are used instead of the dense ones.
 //
 // Throws std::invalid_argument if the options fail Validate(), x0 has the wrong size or a
 // non-finite entry, a bound is NaN or lower > upper, the problem has no objective piece, or a

@@ -44,6 +44,13 @@ class MinimaxProblem {
   virtual void ObjectiveSupport(int j, std::vector<int>* indices) const;
   virtual void ConstraintSupport(int k, std::vector<int>* indices) const;
 
+  // Optional sparse path. When HasSparseGradients() is true, solvers may call the *OnSupport
+  // versions instead, which write only the gradient entries on the support, in the order of
+  // ObjectiveSupport / ConstraintSupport (same preconditions as the dense versions).
+  virtual bool HasSparseGradients() const { return false; }
+  virtual void ObjectiveGradientOnSupport(int j, double* values);
+  virtual void ConstraintGradientOnSupport(int k, double* values);
+
   // Optional names for logs.
   virtual std::string ObjectiveName(int j) const { return "f" + std::to_string(j); }
   virtual std::string ConstraintName(int k) const { return "g" + std::to_string(k); }

@@ -18,11 +18,35 @@
 #ifndef FLEETRHC_OPTIMIZATION_SIMPLEX_QP_H_
 #define FLEETRHC_OPTIMIZATION_SIMPLEX_QP_H_
 
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
 namespace fleetrhc {
+
+// The columns G_i of the subproblem, as a view on column-major storage: column t is storage
+// column index[t]. When `range_begin` is set, storage column s is zero outside its row ranges
+// ranges[range_begin[s]] .. ranges[range_begin[s + 1] - 1] (half-open [first, second)), and
+// every operation skips the zeros: the separation pieces of a fleet touch two vehicles and the
+// steps before theirs only.
+struct QpColumns {
+  const double* data = nullptr;
+  int rows = 0;
+  int stride = 0;  // distance between storage columns
+  const int* index = nullptr;
+  int count = 0;
+  const int* range_begin = nullptr;  // null: dense columns
+  const std::pair<int, int>* ranges = nullptr;
+
+  const double* Column(int t) const { return data + static_cast<size_t>(index[t]) * stride; }
+  // <G_t, y>.
+  double Dot(int t, const double* y) const;
+  // out += w G_t.
+  void Axpy(int t, double w, double* out) const;
+  // sum over rows r with mask[r] of G_a[r] G_b[r].
+  double MaskedDot(int a, int b, const char* mask) const;
+};
 
 struct SimplexQpOptions {
   // Stop when P(h) - q(mu) <= gap_tolerance * (1 + |P(h)|).
@@ -43,9 +67,14 @@ class SimplexQp {
  public:
   SimplexQp(int max_variables, int max_pieces, const SimplexQpOptions& options = {});
 
-  // Solves the subproblem for the first `pieces` columns of G (n x >= pieces) and c. Writes
-  // h (size n) and mu (size pieces, on the simplex). When warm_start is true, mu on entry is
+  // Solves the subproblem for the columns G (n = G.rows, p = G.count) and offsets c (size p).
+  // Writes h (size n) and mu (size p, on the simplex). When warm_start is true, mu on entry is
   // used as the starting multiplier (it must be on the simplex).
+  SimplexQpResult Solve(const QpColumns& G, const Eigen::Ref<const Eigen::VectorXd>& c,
+                        double delta, const Eigen::Ref<const Eigen::VectorXd>& lower,
+                        const Eigen::Ref<const Eigen::VectorXd>& upper, bool warm_start,
+                        Eigen::Ref<Eigen::VectorXd> h, Eigen::Ref<Eigen::VectorXd> mu);
+  // The same for the first `pieces` columns of a dense matrix.
   SimplexQpResult Solve(const Eigen::Ref<const Eigen::MatrixXd>& G,
                         const Eigen::Ref<const Eigen::VectorXd>& c, int pieces, double delta,
                         const Eigen::Ref<const Eigen::VectorXd>& lower,
@@ -53,21 +82,23 @@ class SimplexQp {
                         Eigen::Ref<Eigen::VectorXd> h, Eigen::Ref<Eigen::VectorXd> mu);
 
  private:
+  using Columns = QpColumns;
   // Maximises <d, mu> - (1 / (2 delta)) |G_F mu|^2 over the simplex, G_F the rows of G not
   // clipped (free_[r]); warm-started from mu_ / support_.
-  int SolveSimplexQuadratic(const Eigen::Ref<const Eigen::MatrixXd>& G, int pieces,
-                            double delta);
+  int SolveSimplexQuadratic(const Columns& G, double delta);
   // The equality-constrained step on the support (writes mu_hat_).
-  bool SolveOnSupport(const Eigen::Ref<const Eigen::MatrixXd>& G, double delta);
+  bool SolveOnSupport(const Columns& G, double delta);
   // Moves mu_ from mu_old_ toward the piece maximiser in mu_ to the maximiser of q on the
   // segment.
-  void LineSearchDual(const Eigen::Ref<const Eigen::MatrixXd>& G,
-                      const Eigen::Ref<const Eigen::VectorXd>& c, int pieces, double delta,
-                      const Eigen::Ref<const Eigen::VectorXd>& lower,
+  void LineSearchDual(const Columns& G, const Eigen::Ref<const Eigen::VectorXd>& c,
+                      double delta, const Eigen::Ref<const Eigen::VectorXd>& lower,
                       const Eigen::Ref<const Eigen::VectorXd>& upper);
-  double Primal(const Eigen::Ref<const Eigen::MatrixXd>& G,
-                const Eigen::Ref<const Eigen::VectorXd>& c, int pieces, double delta,
+  double Primal(const Columns& G, const Eigen::Ref<const Eigen::VectorXd>& c, double delta,
                 const Eigen::Ref<const Eigen::VectorXd>& h);
+  // out = sum_i w_i G_i over the nonzero w_i.
+  void Combine(const Columns& G, const Eigen::VectorXd& w, Eigen::VectorXd* out);
+  // out_i = <G_i, y> for every column.
+  void Transpose(const Columns& G, const double* y, Eigen::VectorXd* out);
 
   SimplexQpOptions options_;
   int max_variables_, max_pieces_;
@@ -75,6 +106,7 @@ class SimplexQp {
   Eigen::VectorXd mu_, mu_hat_, mu_old_, dv_, d_, grad_, v_, hv_, bound_value_, pieces_value_;
   std::vector<char> free_, in_support_;
   std::vector<int> support_;
+  std::vector<int> identity_;  // 0..max_pieces-1, the index of a dense view
   Eigen::MatrixXd kkt_;  // (|S| + 1)^2 KKT matrix, leading block used
   Eigen::VectorXd rhs_;
 };

@@ -90,6 +90,22 @@ void ChainRule(const FleetTrajectory& trajectory, const Partials& partials,
 void ChainRuleInitialState(const FleetTrajectory& trajectory, const Partials& partials,
                            Eigen::Ref<Eigen::VectorXd> grad);
 
+// The structural support of a function's gradient with respect to the stacked controls:
+// for each (vehicle, steps) block in order, the controls u_vehicle(0..steps-1). From
+// Vehicles() (all vehicles when it is empty) and LastStateStep() (z(k) depends on u(0..k-1)).
+// Functions with direct control partials (costs) cover all N steps.
+struct GradientSupport {
+  std::vector<std::pair<int, int>> blocks;  // (vehicle, steps), vehicles ascending
+  int size = 0;                             // sum of steps * m_vehicle
+};
+GradientSupport SupportOf(const FleetFunction& f, const Fleet& fleet, int steps);
+// The stacked-control indices of a support, ascending.
+std::vector<int> SupportIndices(const GradientSupport& support, const Fleet& fleet, int steps);
+// values[0..support.size) = the gradient's entries on the support, by the chain rule (the
+// compressed counterpart of ChainRule). Throws std::logic_error if a partial falls outside.
+void ChainRuleOnSupport(const FleetTrajectory& trajectory, const Partials& partials,
+                        const GradientSupport& support, double* values);
+
 // Value and gradient with respect to the controls in one call; `scratch` is cleared.
 double EvaluateWithGradient(const FleetFunction& f, const FleetTrajectory& trajectory,
                             Partials* scratch, Eigen::Ref<Eigen::VectorXd> grad);

@@ -35,6 +35,9 @@ class Phi3Problem : public MinimaxProblem {
   void ConstraintGradient(int k, Eigen::Ref<Eigen::VectorXd> grad) override;
   void ObjectiveSupport(int j, std::vector<int>* indices) const override;
   void ConstraintSupport(int k, std::vector<int>* indices) const override;
+  bool HasSparseGradients() const override { return true; }
+  void ObjectiveGradientOnSupport(int j, double* values) override;
+  void ConstraintGradientOnSupport(int k, double* values) override;
   std::string ObjectiveName(int j) const override { return functions_.separations[j]->Name(); }
   std::string ConstraintName(int k) const override { return functions_.constraints[k]->Name(); }
 
@@ -46,7 +49,6 @@ class Phi3Problem : public MinimaxProblem {
   const FleetTrajectory& last_trajectory() const { return *last_; }
 
  private:
-  void Support(const FleetFunction& f, std::vector<int>* indices) const;
 
   const Fleet* fleet_;
   TimeGrid grid_;
@@ -57,6 +59,7 @@ class Phi3Problem : public MinimaxProblem {
   FleetTrajectory values_, sensitivities_;
   const FleetTrajectory* last_;
   Partials partials_;
+  std::vector<GradientSupport> objective_support_, constraint_support_;
 };
 
 }  // namespace fleetrhc
