@@ -83,6 +83,12 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
                       std::to_string(n) + "; objectives: " + std::to_string(J));
   }
 
+  // Constraints enter the subproblem when within constraint_epsilon of psi+. When a step
+  // fails with that working set, the iteration is redone with the paper's epsilon, which
+  // also brings in the constraints that blocked the step.
+  const double reduced_epsilon =
+      options.constraint_epsilon < 0.0 ? options.epsilon : options.constraint_epsilon;
+  double constraint_epsilon = reduced_epsilon;
   // Workspace, allocated once.
   Eigen::VectorXd lower, upper;
   problem.Bounds(&lower, &upper);
@@ -162,7 +168,7 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
       if (f(j) >= psi0 - options.epsilon) active.push_back(j);
     }
     for (int k = 0; k < K; ++k) {
-      if (g(k) >= psi_plus - options.epsilon) active.push_back(J + k);
+      if (g(k) >= psi_plus - constraint_epsilon) active.push_back(J + k);
     }
     const int p = static_cast<int>(active.size());
     result.active_set_sizes.push_back(p);
@@ -266,8 +272,15 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
       if (accepted) break;
     }
     if (!accepted) {
+      if (constraint_epsilon < options.epsilon) {
+        constraint_epsilon = options.epsilon;  // retry this iteration with every constraint
+        result.active_set_sizes.pop_back();
+        --iteration;
+        continue;
+      }
       return finish(SolverStatus::kStepFailure, "no step passed the Armijo test");
     }
+    constraint_epsilon = reduced_epsilon;
     x = x_trial;
     if (accepted_at == 0) {
       f.swap(f_trial);

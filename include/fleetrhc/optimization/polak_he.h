@@ -27,6 +27,14 @@ struct PolakHeOptions {
   double alpha = 0.1;        // Armijo sufficient-decrease fraction, in (0, 1) (paper: 0.1)
   double beta = 0.85;        // step reduction factor, in (0, 1) (paper: 0.85)
   double epsilon = 1000.0;   // epsilon-active threshold, units of f (paper: 1000 m^2)
+  // Threshold for the constraints, units of g; < 0 means `epsilon` (the paper's rule). A
+  // strictly feasible constraint in the subproblem floors theta at its margin g_k when the
+  // box keeps its linearisation from decreasing (e.g. a speed bound 0.37 m/s away whose
+  // acceleration is at its bound): the paper's 1000 makes every speed bound (m/s) active and
+  // the method creep at that margin per iteration. 0.1 took ~90x fewer iterations on the
+  // paper's fleet (docs/solvers.md). A step that fails with the reduced set is retried
+  // with `epsilon`.
+  double constraint_epsilon = 0.1;
   // Converged when -theta <= optimality_tolerance * (1 + |psi0|) at a feasible point.
   double optimality_tolerance = 1e-9;
   // A point is feasible when psi <= feasibility_tolerance (the line search keeps psi <= this).
