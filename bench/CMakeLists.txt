@@ -10,3 +10,9 @@ target_link_libraries(core_benchmark PRIVATE fleetrhc_core benchmark::benchmark 
 add_executable(phi3_benchmark phi3_benchmark.cc)
 target_compile_definitions(phi3_benchmark PRIVATE FLEETRHC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(phi3_benchmark PRIVATE fleetrhc_io fleetrhc_safety fleetrhc_warnings)
+
+# The Polak-He direction subproblem: our SimplexQp against IPOPT on the same instances.
+add_executable(qp_benchmark qp_benchmark.cc)
+target_compile_definitions(qp_benchmark PRIVATE FLEETRHC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(qp_benchmark PRIVATE fleetrhc_io fleetrhc_safety benchmark::benchmark
+                      fleetrhc_warnings)
