@@ -21,9 +21,10 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
-# The paper's example (Sect. 5), end to end: validate the config, then check a Fig. 2-like
-# manoeuvre (two drones 23 m apart, head-on) with the independent checker, by the paper's
-# grid-point separation and by the exact continuous one.
+# The paper's example (Sect. 5), end to end: validate the config, check a Fig. 2-like
+# manoeuvre (two drones 23 m apart, head-on) with the independent checker by the paper's
+# grid-point separation and by the exact continuous one, then compute phi3 from that start
+# with both backends and re-check the solution.
 demo: build
 	@mkdir -p $(DEMO_DIR)
 	@echo "== fleetrhc validate examples/paper_drones.yaml"
@@ -38,7 +39,23 @@ demo: build
 	  --controls examples/paper_controls.json --separation continuous \
 	  --json $(DEMO_DIR)/rollout_continuous.json
 	@echo
-	@echo "Reports: $(DEMO_DIR)/rollout_grid.json, $(DEMO_DIR)/rollout_continuous.json"
+	@echo "== fleetrhc phi3: the best separation the fleet can keep from that start (Polak-He)"
+	@$(CLI) phi3 examples/paper_drones.yaml --zeta examples/paper_zeta.json \
+	  --json $(DEMO_DIR)/phi3.json
+	@echo
+	@echo "== phi3 with the separation measured between samples too"
+	@$(CLI) phi3 examples/paper_drones.yaml --zeta examples/paper_zeta.json \
+	  --separation continuous --json $(DEMO_DIR)/phi3_continuous.json
+	@echo
+	@echo "== the same by the IPOPT backend (the cross-check; slower)"
+	@$(CLI) phi3 examples/paper_drones.yaml --zeta examples/paper_zeta.json --backend ipopt \
+	  --starts 1 --json $(DEMO_DIR)/phi3_ipopt.json
+	@echo
+	@echo "== the phi3 solution fed back to the independent checker"
+	@$(CLI) rollout examples/paper_drones.yaml --zeta examples/paper_zeta.json \
+	  --controls $(DEMO_DIR)/phi3.json --json $(DEMO_DIR)/phi3_check.json
+	@echo
+	@echo "Reports in $(DEMO_DIR)/"
 
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
@@ -47,6 +64,9 @@ test: build
 bench: build
 	@$(BUILD_DIR)/bench/core_benchmark --benchmark_repetitions=10 \
 	  --benchmark_report_aggregates_only=true
+	@$(BUILD_DIR)/bench/qp_benchmark --benchmark_repetitions=3 \
+	  --benchmark_report_aggregates_only=true
+	@$(BUILD_DIR)/bench/phi3_benchmark --count 100 --ipopt-count 20
 
 clean:
 	@rm -rf $(BUILD_DIR)
