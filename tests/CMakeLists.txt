@@ -21,6 +21,7 @@ target_compile_definitions(cli_test PRIVATE
 add_dependencies(cli_test fleetrhc)
 target_compile_definitions(io_test PRIVATE FLEETRHC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fleetrhc_test(allocation_test discretization/allocation_test.cc)
+target_link_libraries(allocation_test PRIVATE fleetrhc_safety)
 fleetrhc_test(optimization_test optimization/test_problems.cc optimization/test_problems_test.cc
               optimization/simplex_qp_test.cc optimization/polak_he_test.cc)
 target_link_libraries(optimization_test PRIVATE fleetrhc_optimization)

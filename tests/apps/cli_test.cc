@@ -179,5 +179,42 @@ TEST_F(CliTest, ContinuousSeparationExposesTheGridsOverstatement) {
   EXPECT_EQ(report["violations"][0]["kind"], "min_separation");
 }
 
+TEST_F(CliTest, Phi3WritesTheContractAndItsControlsPassTheChecker) {
+  const std::string out = (dir_ / "phi3.json").string();
+  const CliRun r = Cli("phi3 " + Example("paper_drones.yaml") + " --zeta " +
+                       Example("paper_zeta.json") + " --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json doc = ReadJsonFile(out);
+  for (const char* key : {"phi3", "min_distance", "min_distance_grid", "min_distance_continuous",
+                          "status", "controls", "time_s", "starts", "iterations", "verified"}) {
+    EXPECT_TRUE(doc.contains(key)) << key;
+  }
+  EXPECT_EQ(doc["status"], "optimal");
+  EXPECT_NEAR(doc["min_distance"].get<double>(), std::sqrt(doc["phi3"].get<double>()), 1e-12);
+  // The result's controls go straight back into the checker.
+  const std::string check = (dir_ / "check.json").string();
+  const CliRun c = Cli("rollout " + Example("paper_drones.yaml") + " --zeta " +
+                       Example("paper_zeta.json") + " --controls " + out + " --json " + check);
+  ASSERT_EQ(c.code, 0) << c.err;
+  const nlohmann::json report = ReadJsonFile(check);
+  EXPECT_TRUE(report["violations"].empty()) << report["violations"].dump();
+  EXPECT_NEAR(report["min_distance"].get<double>(), doc["min_distance"].get<double>(), 1e-9);
+}
+
+TEST_F(CliTest, Phi3BadArgumentsExitTwo) {
+  const std::string base =
+      "phi3 " + Example("paper_drones.yaml") + " --zeta " + Example("paper_zeta.json");
+  CliRun r = Cli(base + " --backend lssol");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--backend: found 'lssol': expected 'polak-he' or 'ipopt'"),
+            std::string::npos)
+      << r.err;
+  r = Cli(base + " --starts 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--starts: found 0"), std::string::npos) << r.err;
+  r = Cli("phi3 " + Example("paper_drones.yaml"));
+  EXPECT_EQ(r.code, 2);
+}
+
 }  // namespace
 }  // namespace fleetrhc

@@ -8,7 +8,9 @@
 #include <gtest/gtest.h>
 
 #include "fleetrhc/models/builtin_models.h"
+#include "fleetrhc/optimization/polak_he.h"
 #include "fleetrhc/problem/fleet_problem.h"
+#include "fleetrhc/safety/phi3_problem.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -56,6 +58,33 @@ TEST(AllocationTest, RolloutAndSeparationGradientsDoNotAllocate) {
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_TRUE(std::isfinite(sum));
+}
+
+// Polak-He allocates its workspace once per solve: a solve of 40 iterations makes exactly as
+// many allocations as one of 5 (none per iteration).
+TEST(AllocationTest, PolakHeAllocatesNothingPerIteration) {
+  const Fleet fleet(std::vector<std::shared_ptr<const VehicleModel>>(
+      4, std::make_shared<UnicycleModel>()));
+  const TimeGrid grid(7.0, 35, 7.0);
+  ProblemSpec spec;
+  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
+  Phi3Problem problem(fleet, grid, spec);
+  Eigen::VectorXd zeta(16);
+  zeta << 0, 11.5, 16, -M_PI / 2, 0, -11.5, 16, M_PI / 2, -60, 10, 14, 0, 60, -10, 14, M_PI;
+  problem.SetInitialState(zeta);
+  Eigen::VectorXd u0 = Eigen::VectorXd::Zero(problem.NumVariables());
+  for (int i = 1; i < u0.size(); i += 2) u0(i) = 0.5;
+  auto count = [&](int iterations) {
+    PolakHeOptions options;
+    options.max_iterations = iterations;
+    const long before = g_allocations.load();
+    const MinimaxResult r = SolvePolakHe(problem, u0, options);
+    EXPECT_EQ(r.status, SolverStatus::kIterationLimit);  // still iterating: a fair comparison
+    EXPECT_EQ(r.iterations, iterations);
+    return g_allocations.load() - before;
+  };
+  count(5);  // warm up lazily grown buffers (e.g. Partials)
+  EXPECT_EQ(count(5), count(40));
 }
 
 }  // namespace

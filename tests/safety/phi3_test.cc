@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -148,6 +149,46 @@ TEST(Phi3Test, BackendsAgreeFromTheSameStarts) {
       EXPECT_LE(b.max_violation, 1e-6);
     }
   }
+}
+
+TEST(Phi3Test, RandomPaperConfigurationsAreAllVerified) {
+  // The paper's fleet (4 drones, N = 35) from random zeta in I(23): every returned solution
+  // passes the independent checker with the reported min distance.
+  DroneProblem s(4);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Phi3Solver solver(s.fleet, s.grid, s.spec);
+  int optimal = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    Eigen::VectorXd zeta(16);
+    bool separated = false;
+    while (!separated) {
+      for (int i = 0; i < 4; ++i) {
+        const double radius = 150.0 * std::sqrt(unit(rng)), angle = 2 * M_PI * unit(rng);
+        zeta.segment<4>(4 * i) << radius * std::cos(angle), radius * std::sin(angle),
+            13.0 + 3.0 * unit(rng), 2 * M_PI * unit(rng) - M_PI;
+      }
+      separated = true;
+      for (int i = 0; i < 4; ++i) {
+        for (int j = i + 1; j < 4; ++j) {
+          separated &= (zeta.segment<2>(4 * i) - zeta.segment<2>(4 * j)).norm() >= 23.0;
+        }
+      }
+    }
+    const Phi3Result r = solver.Solve(zeta);
+    ASSERT_NE(r.status, Phi3Status::kInfeasible) << "trial " << trial;
+    optimal += r.status == Phi3Status::kOptimal;
+    ExpectVerified(s, zeta, r);
+    // phi3 can never exceed the initial closest distance (k = 0 is one of the pieces).
+    double closest = INFINITY;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = i + 1; j < 4; ++j) {
+        closest = std::min(closest, (zeta.segment<2>(4 * i) - zeta.segment<2>(4 * j)).squaredNorm());
+      }
+    }
+    EXPECT_LE(r.phi3, closest + 1e-9);
+  }
+  EXPECT_EQ(optimal, 8);
 }
 
 TEST(Phi3Test, OptionsAreValidated) {
