@@ -58,7 +58,7 @@ TEST_P(BuiltinModelTest, DimensionsAndNamesAreConsistent) {
   // No other state is called a position coordinate.
   for (int r = 0; r < m.StateDim(); ++r) {
     if (distinct.count(r) > 0) continue;
-    const std::string& name = m.StateNames()[r];
+    const std::string name = m.StateNames()[r];  // a copy: StateNames() returns by value
     EXPECT_TRUE(name != "px" && name != "py" && name != "pz") << name;
   }
 }
