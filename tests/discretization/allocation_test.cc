@@ -16,6 +16,11 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+// Sanitizers replace operator new themselves; the count is only taken in plain builds.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define FLEETRHC_COUNT_ALLOCATIONS 0
+#else
+#define FLEETRHC_COUNT_ALLOCATIONS 1
 void* operator new(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
@@ -23,11 +28,13 @@ void* operator new(std::size_t size) {
 }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 namespace fleetrhc {
 namespace {
 
 TEST(AllocationTest, RolloutAndSeparationGradientsDoNotAllocate) {
+  if (!FLEETRHC_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocations are not counted under sanitizers";
   std::vector<std::shared_ptr<const VehicleModel>> models = {
       std::make_shared<UnicycleModel>(), std::make_shared<UnicycleModel>(),
       std::make_shared<KinematicBicycleModel>(), std::make_shared<DoubleIntegrator2dModel>()};
@@ -63,6 +70,7 @@ TEST(AllocationTest, RolloutAndSeparationGradientsDoNotAllocate) {
 // Polak-He allocates its workspace once per solve: a solve of 40 iterations makes exactly as
 // many allocations as one of 5 (none per iteration).
 TEST(AllocationTest, PolakHeAllocatesNothingPerIteration) {
+  if (!FLEETRHC_COUNT_ALLOCATIONS) GTEST_SKIP() << "allocations are not counted under sanitizers";
   const Fleet fleet(std::vector<std::shared_ptr<const VehicleModel>>(
       4, std::make_shared<UnicycleModel>()));
   const TimeGrid grid(7.0, 35, 7.0);
