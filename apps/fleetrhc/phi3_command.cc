@@ -19,8 +19,9 @@ Runner RegisterPhi3(CLI::App& app) {
   app.add_option("config", args->config, "Config file (YAML)")->required();
   app.add_option("--zeta", args->zeta, "Initial states: {\"r\": R, \"states\": [[...], ...]}")
       ->required();
-  app.add_option("--r", args->r, "Terminal separation r, m (default: ZETA.json's r, else the "
-                                 "config's safety.r)");
+  CLI::Option* app_r = app.add_option(
+      "--r", args->r, "Terminal separation r, m (default: ZETA.json's r, else the config's "
+                      "safety.r)");
   app.add_option("--backend", args->backend, "polak-he (default) | ipopt");
   app.add_option("--separation", args->separation,
                  "grid | continuous (default: the config's safety.separation)");
@@ -28,7 +29,7 @@ Runner RegisterPhi3(CLI::App& app) {
   app.add_option("--candidates", args->candidates,
                  "Candidate manoeuvres to rank (default 729)");
   app.add_option("--json", args->json, "Write the result here (JSON)");
-  return [args]() {
+  return [args, app_r]() {
     Config config = LoadConfig(args->config);
     Phi3Options options;
     if (!FromString(args->backend, &options.backend)) {
@@ -46,20 +47,36 @@ Runner RegisterPhi3(CLI::App& app) {
       throw InputError("--candidates: found " + std::to_string(args->candidates) +
                        ": expected >= 1");
     }
+    if (args->candidates > 1000000) {
+      throw InputError("--candidates: found " + std::to_string(args->candidates) +
+                       ": expected <= 1000000");
+    }
     options.local_solves = args->starts;
     options.max_candidates = args->candidates;
     const Fleet& fleet = *config.fleet;
+    if (fleet.size() < 2) {
+      throw InputError(args->config + ": fleet: found " + std::to_string(fleet.size()) +
+                       " vehicle: phi3 needs at least 2");
+    }
     const InitialStates zeta = ParseInitialStates(ReadJsonFile(args->zeta), fleet, args->zeta);
+    const bool r_given = app_r->count() > 0;
+    if (r_given && !(std::isfinite(args->r) && args->r > 0.0)) {
+      throw InputError("--r: found " + std::to_string(args->r) + ": expected a distance > 0 m");
+    }
     double& r = config.problem.safety.r;
-    if (!std::isnan(args->r)) {
+    if (r_given) {
       r = args->r;
     } else if (zeta.r) {
       r = *zeta.r;
     }
     std::string error;
     if (!ValidateProblemSpec(config.problem, fleet.position_dim(), &error)) {
-      throw InputError((std::isnan(args->r) ? args->zeta + ": " : "--r: ") + error);
+      throw InputError((r_given ? "--r: " : args->zeta + ": ") + error);
     }
+    if (!CheckInitialState(fleet, config.problem, zeta.zeta, r, &error, nullptr)) {
+      throw InputError(args->zeta + ": " + error);
+    }
+    CheckWritable(args->json);
     Phi3Solver solver(fleet, config.grid, config.problem, options);
     const Phi3Result result = solver.Solve(zeta.zeta);
     std::printf("phi3(r = %g m) = %.6f m^2 -> min distance %.4f m (%s separation), status %s%s\n",

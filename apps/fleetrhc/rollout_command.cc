@@ -46,13 +46,13 @@ Runner RegisterRollout(CLI::App& app) {
   app.add_option("--json", args->json, "Write the report here (JSON)");
   app.add_option("--separation", args->separation,
                  "grid | continuous (default: the config's safety.separation)");
-  app.add_option("--r", args->r,
-                 "Terminal separation r, m (default: ZETA.json's r, else the config's)");
+  CLI::Option* app_r = app.add_option(
+      "--r", args->r, "Terminal separation r, m (default: ZETA.json's r, else the config's)");
   app.add_option("--tolerance", args->tolerance,
                  "A constraint g <= 0 counts as violated when g > tolerance (default 1e-6)");
   app.add_flag("--fail-on-violation", args->fail_on_violation,
                "Exit with code 3 when a constraint is violated");
-  return [args]() {
+  return [args, app_r]() {
     Config config = LoadConfig(args->config);
     if (!args->separation.empty() &&
         !FromString(args->separation, &config.problem.safety.separation)) {
@@ -67,16 +67,21 @@ Runner RegisterRollout(CLI::App& app) {
     const InitialStates zeta = ParseInitialStates(ReadJsonFile(args->zeta), fleet, args->zeta);
     const Eigen::VectorXd u = ParseControls(ReadJsonFile(args->controls), fleet,
                                             config.grid.steps(), args->controls);
+    const bool r_given = app_r->count() > 0;
+    if (r_given && !(std::isfinite(args->r) && args->r > 0.0)) {
+      throw InputError("--r: found " + std::to_string(args->r) + ": expected a distance > 0 m");
+    }
     double& r = config.problem.safety.r;
-    if (!std::isnan(args->r)) {
+    if (r_given) {
       r = args->r;
     } else if (zeta.r) {
       r = *zeta.r;
     }
     std::string error;
     if (!ValidateProblemSpec(config.problem, fleet.position_dim(), &error)) {
-      throw InputError((std::isnan(args->r) ? args->zeta + ": " : "--r: ") + error);
+      throw InputError((r_given ? "--r: " : args->zeta + ": ") + error);
     }
+    CheckWritable(args->json);
 
     RolloutOptions options;
     options.control_sensitivities = false;

@@ -14,6 +14,10 @@ namespace {
 using internal::YamlReader;
 
 constexpr double kDegToRad = M_PI / 180.0;
+// Sizes beyond which a config is rejected rather than exhausting memory: the sensitivities
+// grow as N^2 per vehicle.
+constexpr int kMaxVehicles = 1000;
+constexpr int kMaxSteps = 10000;
 
 std::string Num(double v) {
   std::ostringstream out;
@@ -118,7 +122,14 @@ void ParseFleet(const YamlReader& root, Config* config) {
   for (const YamlReader& g : groups) {
     const std::string model = g.String("model");
     const int count = g.Has("count") ? g.Integer("count") : 1;
-    if (count < 1) g.FailKey("count", "found " + std::to_string(count) + ": expected >= 1");
+    if (count < 1 || count > kMaxVehicles) {
+      g.FailKey("count", "found " + std::to_string(count) + ": expected 1 to " +
+                             std::to_string(kMaxVehicles));
+    }
+    if (static_cast<int>(models.size()) + count > kMaxVehicles) {
+      g.FailKey("count", "the fleet would have more than " + std::to_string(kMaxVehicles) +
+                             " vehicles");
+    }
     const std::string name = g.String("name", model);
     auto m = ParseModel(g, model);
     for (int c = 0; c < count; ++c) {
@@ -148,11 +159,18 @@ void ParseGrid(const YamlReader& root, Config* config) {
   int steps = 0;
   if (g.Has("steps")) {
     steps = g.Integer("steps");
-    if (steps < 1) g.FailKey("steps", "found " + std::to_string(steps) + ": expected >= 1");
+    if (steps < 1 || steps > kMaxSteps) {
+      g.FailKey("steps", "found " + std::to_string(steps) + ": expected 1 to " +
+                             std::to_string(kMaxSteps));
+    }
   } else {
     const double step = Positive(g, "step");
     const double n = horizon / step;
-    if (std::abs(n - std::round(n)) > 1e-9 * n) {
+    if (!(n <= kMaxSteps)) {
+      g.FailKey("step", "found " + Num(step) + ": horizon / step = " + Num(n) +
+                            " steps, expected at most " + std::to_string(kMaxSteps));
+    }
+    if (std::abs(n - std::round(n)) > 1e-9 * n || std::round(n) < 1) {
       g.FailKey("step", "found " + Num(step) + ": expected horizon / step = " + Num(n) +
                             " to be an integer");
     }
@@ -160,7 +178,9 @@ void ParseGrid(const YamlReader& root, Config* config) {
   }
   std::string error;
   if (!TimeGrid::Create(horizon, steps, sample_time, &config->grid, &error)) {
-    g.FailKey("sample_time", error);
+    // The grid's message starts with the quantity at fault.
+    const std::string quantity = error.substr(0, error.find(' '));
+    g.FailKey(quantity == "steps" ? (g.Has("steps") ? "steps" : "step") : quantity, error);
   }
 }
 
@@ -192,11 +212,20 @@ void ParseProblem(const YamlReader& root, Config* config) {
 
   spec.cost.center = Eigen::VectorXd::Zero(d);
   if (const auto c = root.OptionalMap("cost")) {
-    c->RequireOnlyKeys({"type", "weight", "target_time", "center", "radius"});
     const std::string type = c->String("type");
     if (!FromString(type, &spec.cost.type)) {
       c->FailKey("type", "found '" + type +
                              "': expected one of none, fuel, arrival, join_holding, formation");
+    }
+    // Only the keys the cost uses: a key that would be ignored is an error.
+    switch (spec.cost.type) {
+      case CostType::kNone:
+      case CostType::kFuel: c->RequireOnlyKeys({"type"}); break;
+      case CostType::kArrival: c->RequireOnlyKeys({"type", "weight", "target_time"}); break;
+      case CostType::kJoinHolding:
+        c->RequireOnlyKeys({"type", "weight", "center", "radius"});
+        break;
+      case CostType::kFormation: c->RequireOnlyKeys({"type", "radius"}); break;
     }
     spec.cost.weight = c->Number("weight", 1.0);
     if (spec.cost.weight < 0.0) {

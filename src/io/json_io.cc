@@ -4,7 +4,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <vector>
+
+#include <unistd.h>
 
 namespace fleetrhc {
 
@@ -17,23 +21,57 @@ json ReadJsonFile(const std::string& path) {
   }
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open the JSON file for reading");
+  // Duplicate keys are rejected (nlohmann keeps the last one silently).
+  std::vector<std::set<std::string>> keys;
+  const json::parser_callback_t reject_duplicates = [&](int /*depth*/, json::parse_event_t event,
+                                                        json& parsed) {
+    if (event == json::parse_event_t::object_start) keys.emplace_back();
+    if (event == json::parse_event_t::object_end && !keys.empty()) keys.pop_back();
+    if (event == json::parse_event_t::key && !keys.empty() &&
+        !keys.back().insert(parsed.get<std::string>()).second) {
+      throw InputError(path + ": duplicate key '" + parsed.get<std::string>() +
+                       "': expected each key once per object");
+    }
+    return true;
+  };
   try {
-    return json::parse(in);
+    return json::parse(in, reject_duplicates);
   } catch (const json::parse_error& e) {
     throw InputError(path + ": malformed JSON at byte " + std::to_string(e.byte) + ": " +
                      e.what());
+  } catch (const json::exception& e) {  // e.g. a number out of the range of double
+    throw InputError(path + ": invalid JSON value: " + e.what());
   }
 }
 
+void CheckWritable(const std::string& path) {
+  if (path.empty()) return;
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw InputError(path + ": is a directory: expected a file path for the output");
+  }
+  const bool existed = std::filesystem::exists(path, ec);
+  {
+    std::ofstream out(path, std::ios::app);
+    if (!out) throw InputError(path + ": cannot create the output file");
+  }
+  if (!existed) std::filesystem::remove(path, ec);
+}
+
 void WriteJsonFile(const std::string& path, const json& doc) {
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  std::error_code ec;
   {
     std::ofstream out(tmp);
     if (!out) throw InputError(path + ": cannot write the output file");
     out << doc.dump(2) << "\n";
-    if (!out) throw InputError(path + ": writing the output file failed");
+    if (!out) {
+      std::filesystem::remove(tmp, ec);
+      throw InputError(path + ": writing the output file failed");
+    }
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::filesystem::remove(tmp, ec);
     throw InputError(path + ": cannot replace the output file");
   }
 }

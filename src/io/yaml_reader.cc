@@ -1,5 +1,6 @@
 #include "io/yaml_reader.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "fleetrhc/io/input_error.h"
@@ -49,8 +50,15 @@ bool YamlReader::Has(const std::string& key) const {
 }
 
 void YamlReader::RequireOnlyKeys(const std::vector<std::string>& allowed) const {
+  std::vector<std::string> seen;
   for (const auto& entry : node_) {
+    if (!entry.first.IsScalar()) Fail("found a key that is not a plain name: expected names");
     const std::string key = entry.first.as<std::string>();
+    if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+      // yaml-cpp keeps the first; a second value is almost certainly a mistake.
+      FailKey(key, "duplicate key: expected each key once per mapping");
+    }
+    seen.push_back(key);
     bool known = false;
     for (const auto& a : allowed) known = known || a == key;
     if (!known) {

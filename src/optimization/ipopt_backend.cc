@@ -96,8 +96,9 @@ SolverStatus ToSolverStatus(Ipopt::ApplicationReturnStatus status) {
     case Ipopt::Infeasible_Problem_Detected:
       return SolverStatus::kInfeasible;
     case Ipopt::Maximum_Iterations_Exceeded:
-    case Ipopt::Maximum_CpuTime_Exceeded:
       return SolverStatus::kIterationLimit;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return SolverStatus::kTimeLimit;
     case Ipopt::Restoration_Failed:
     case Ipopt::Error_In_Step_Computation:
       return SolverStatus::kStepFailure;

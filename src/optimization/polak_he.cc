@@ -128,7 +128,7 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
   std::vector<int> active;  // piece index: j for objectives, J + k for constraints
   active.reserve(J + K);
   SimplexQp qp(n, J + K, options.qp);
-  result.active_set_sizes.reserve(options.max_iterations);
+  result.active_set_sizes.reserve(std::min(options.max_iterations, 100000));
 
   auto evaluate = [&](const Eigen::VectorXd& at, bool gradients, Eigen::VectorXd* fv,
                       Eigen::VectorXd* gv) {
@@ -159,7 +159,7 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     }
     if (options.max_time_s > 0.0 &&
         std::chrono::duration<double>(Clock::now() - start).count() > options.max_time_s) {
-      return finish(SolverStatus::kIterationLimit, "time limit reached");
+      return finish(SolverStatus::kTimeLimit, "time limit reached");
     }
     const bool feasible = psi <= options.feasibility_tolerance;
     // Epsilon-active pieces, their offsets c and gradients (columns of G).
@@ -275,6 +275,11 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
       if (constraint_epsilon < options.epsilon) {
         constraint_epsilon = options.epsilon;  // retry this iteration with every constraint
         result.active_set_sizes.pop_back();
+        // The full-step trial was evaluated with gradients: the problem's gradients now refer
+        // to that rejected point. Re-evaluate at x so the retry's subproblem is at x.
+        if (!evaluate(x, true, &f, &g)) {
+          return finish(SolverStatus::kNumericalFailure, "non-finite values at the iterate");
+        }
         --iteration;
         continue;
       }

@@ -10,6 +10,7 @@ std::string ToString(SolverStatus status) {
     case SolverStatus::kConverged: return "converged";
     case SolverStatus::kIterationLimit: return "iteration_limit";
     case SolverStatus::kEvaluationLimit: return "evaluation_limit";
+    case SolverStatus::kTimeLimit: return "time_limit";
     case SolverStatus::kStepFailure: return "step_failure";
     case SolverStatus::kInfeasible: return "infeasible";
     case SolverStatus::kNumericalFailure: return "numerical_failure";

@@ -53,11 +53,72 @@ bool Phi3Options::Validate(std::string* error) const {
   return true;
 }
 
+bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen::VectorXd& zeta,
+                       double r, std::string* error, std::string* note) {
+  auto fail = [&](const std::string& m) {
+    if (error != nullptr) *error = m;
+    return false;
+  };
+  if (zeta.size() != fleet.total_state_dim()) {
+    return fail("expected " + std::to_string(fleet.total_state_dim()) + " state entries, found " +
+                std::to_string(zeta.size()));
+  }
+  if (!zeta.allFinite()) return fail("expected finite states");
+  const TerminalSet& set = spec.safety.terminal_set;
+  auto position = [&](int i) {
+    Eigen::VectorXd p(fleet.position_dim());
+    for (int a = 0; a < fleet.position_dim(); ++a) {
+      p(a) = zeta(fleet.state_offset(i) + fleet.position_indices(i)[a]);
+    }
+    return p;
+  };
+  for (int i = 0; i < fleet.size(); ++i) {
+    const double distance = (position(i) - set.center).norm();
+    if (distance > set.radius) {
+      std::ostringstream out;
+      out << "vehicle " << i << " is " << distance << " m from the centre of S: expected <= "
+          << set.radius << " m (zeta must lie in S)";
+      return fail(out.str());
+    }
+    const VehicleModel& model = fleet.model(i);
+    const std::vector<StateBound> bounds = model.StateBounds();
+    const Eigen::VectorXd x = zeta.segment(fleet.state_offset(i), fleet.state_dim(i));
+    for (size_t b = 0; b < bounds.size(); ++b) {
+      const double value = model.EvaluateStateBound(static_cast<int>(b), x, nullptr);
+      if (value < bounds[b].lower || value > bounds[b].upper) {
+        std::ostringstream out;
+        out << "vehicle " << i << " " << bounds[b].name << " = " << value << ": expected ["
+            << bounds[b].lower << ", " << bounds[b].upper << "] (zeta must lie in S)";
+        return fail(out.str());
+      }
+    }
+  }
+  if (note != nullptr) note->clear();
+  for (int i = 0; i < fleet.size() && note != nullptr; ++i) {
+    for (int j = i + 1; j < fleet.size(); ++j) {
+      const double d = (position(i) - position(j)).norm();
+      if (d < r) {
+        std::ostringstream out;
+        out << "zeta is not in I(r): vehicles " << i << " and " << j << " are " << d
+            << " m apart, less than r = " << r << " m";
+        *note = out.str();
+        break;
+      }
+    }
+    if (!note->empty()) break;
+  }
+  return true;
+}
+
 Phi3Solver::Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                        const Phi3Options& options)
     : fleet_(&fleet), grid_(grid), spec_(spec), options_(options) {
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("phi3 options: " + error);
+  if (fleet.size() < 2) {
+    throw std::invalid_argument("phi3: the fleet has " + std::to_string(fleet.size()) +
+                                " vehicle: expected at least 2");
+  }
 }
 
 Phi3Problem& Phi3Solver::ProblemFor(double r) {
@@ -113,6 +174,12 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
   const auto start = Clock::now();
   Phi3Result result;
   result.r = r_override > 0.0 ? r_override : spec_.safety.r;
+  std::string error, note;
+  if (!CheckInitialState(*fleet_, spec_, zeta, result.r, &error, &note)) {
+    result.status = Phi3Status::kFailed;
+    result.message = "invalid initial state: " + error;
+    return result;
+  }
   Phi3Problem& problem = ProblemFor(result.r);
   problem.SetInitialState(zeta);
   const int N = grid_.steps();
@@ -201,11 +268,22 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
   }
   if (best_start >= 0) result.spread = best - worst;
 
-  // 3. Verify independently and report.
-  if (best_start < 0) {
+  // 3. Verify independently and report. Infeasible only on evidence: every local solve ran
+  // to a stationary point of the constraint violation.
+  bool all_infeasible = solves > 0;
+  for (const Phi3Start& local : result.starts) {
+    all_infeasible = all_infeasible && local.solver_status == SolverStatus::kInfeasible;
+  }
+  if (best_start < 0 && all_infeasible) {
     result.status = Phi3Status::kInfeasible;
     result.phi3 = 0.0;  // convention (42)
-    result.message = "no feasible control found from " + std::to_string(solves) + " starts";
+    result.message = "no feasible control: all " + std::to_string(solves) +
+                     " local solves converged to a minimum of the constraint violation";
+  } else if (best_start < 0) {
+    result.status = Phi3Status::kFailed;
+    result.phi3 = 0.0;
+    result.message = "no feasible control found, but not every local solve proved "
+                     "infeasibility (limits or failures); phi3 is unknown";
   } else {
     FleetTrajectory t(*fleet_, grid_, RolloutOptions{false, false, -1});
     t.Compute(zeta, result.controls);
@@ -239,6 +317,7 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
                        ToString(best_status) + " (a lower bound on phi3)";
     }
   }
+  if (!note.empty()) result.message += "; note: " + note;
   result.time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return result;
 }

@@ -130,6 +130,24 @@ TEST_F(CliTest, BadJsonInputsExitTwo) {
           " --controls " + broken);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(broken + ": malformed JSON"), std::string::npos) << r.err;
+  const std::string huge = Write("huge.json", R"({"states": [[1e400, 0, 13, 0], [0, 30, 13, 0],
+      [30, 0, 13, 0], [0, -30, 13, 0]]})");
+  r = Cli("rollout " + Example("paper_drones.yaml") + " --zeta " + huge + " --controls " +
+          Example("paper_controls.json"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find(huge + ": invalid JSON value"), std::string::npos) << r.err;
+  const std::string duplicate = Write("dup.json", R"({"r": 23, "r": 30, "states": []})");
+  r = Cli("rollout " + Example("paper_drones.yaml") + " --zeta " + duplicate + " --controls " +
+          Example("paper_controls.json"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find(duplicate + ": duplicate key 'r'"), std::string::npos) << r.err;
+  r = Cli(PaperRolloutArgs() + " --r nan");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--r: found nan"), std::string::npos) << r.err;
+  r = Cli(PaperRolloutArgs() + " --json " + dir_.string());
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("is a directory"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << "checked before computing: " << r.out;
 }
 
 TEST_F(CliTest, RolloutReportMatchesTheLibrary) {
@@ -214,6 +232,12 @@ TEST_F(CliTest, Phi3BadArgumentsExitTwo) {
   EXPECT_NE(r.err.find("--starts: found 0"), std::string::npos) << r.err;
   r = Cli("phi3 " + Example("paper_drones.yaml"));
   EXPECT_EQ(r.code, 2);
+  const std::string fast = Write("fast.json", R"({"states": [[0, 11.5, 16.05, 0], [0, -11.5, 16, 0],
+      [-60, 10, 14, 0], [60, -10, 14, 3]]})");
+  r = Cli("phi3 " + Example("paper_drones.yaml") + " --zeta " + fast);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(fast + ": vehicle 0 speed = 16.05: expected [13, 16]"), std::string::npos)
+      << r.err;
 }
 
 }  // namespace

@@ -539,13 +539,13 @@ TEST(IpoptBackendTest, IterationLimit) {
   CheckRecomputed(*problem, result);
 }
 
-TEST(IpoptBackendTest, CpuTimeLimitIsAnIterationLimit) {
+TEST(IpoptBackendTest, CpuTimeLimitIsATimeLimit) {
   auto problem = SparseChain();
   IpoptOptions options;
   options.max_cpu_time_s = 1e-9;
   const MinimaxResult result =
       SolveWithIpopt(*problem, Eigen::VectorXd::Constant(kSparseN, 2.0), options);
-  EXPECT_EQ(result.status, SolverStatus::kIterationLimit) << result.message;
+  EXPECT_EQ(result.status, SolverStatus::kTimeLimit) << result.message;
   EXPECT_NE(result.message.find("Maximum_CpuTime_Exceeded"), std::string::npos) << result.message;
 }
 

@@ -78,6 +78,38 @@ TEST(Phi3Test, NoFeasibleControlGivesZeroAndInfeasible) {
   const Phi3Result r = solver.Solve(zeta);
   EXPECT_EQ(r.status, Phi3Status::kInfeasible);
   EXPECT_EQ(r.phi3, 0.0);
+  ASSERT_FALSE(r.starts.empty());
+  for (const Phi3Start& start : r.starts) {
+    EXPECT_EQ(start.solver_status, SolverStatus::kInfeasible);  // the evidence
+  }
+}
+
+TEST(Phi3Test, SolvesStoppedByLimitsAreFailedNotInfeasible) {
+  DroneProblem s(2, 35, 100.0);
+  const Eigen::VectorXd zeta = States({{0, 11.5, 16, -M_PI / 2}, {0, -11.5, 16, M_PI / 2}});
+  Phi3Options options;
+  options.polak_he.max_iterations = 1;
+  const Phi3Result r = Phi3Solver(s.fleet, s.grid, s.spec, options).Solve(zeta);
+  EXPECT_NE(r.status, Phi3Status::kInfeasible) << r.message;
+  EXPECT_NE(r.status, Phi3Status::kOptimal) << r.message;
+}
+
+TEST(Phi3Test, InitialStatesOutsideSAreRejected) {
+  DroneProblem s(2);
+  Phi3Solver solver(s.fleet, s.grid, s.spec);
+  const Phi3Result fast = solver.Solve(States({{-15, 0, 16.05, M_PI}, {15, 0, 14, 0}}));
+  EXPECT_EQ(fast.status, Phi3Status::kFailed);
+  EXPECT_NE(fast.message.find("vehicle 0 speed = 16.05: expected [13, 16]"), std::string::npos)
+      << fast.message;
+  const Phi3Result far = solver.Solve(States({{-15, 0, 14, M_PI}, {200, 0, 14, 0}}));
+  EXPECT_EQ(far.status, Phi3Status::kFailed);
+  EXPECT_NE(far.message.find("vehicle 1 is 200 m from the centre of S"), std::string::npos)
+      << far.message;
+  // Closer than r is allowed (phi3 is defined on S), with a note.
+  const Phi3Result close = solver.Solve(States({{-5, 0, 14, M_PI}, {5, 0, 14, 0}}));
+  EXPECT_EQ(close.status, Phi3Status::kOptimal);
+  EXPECT_NE(close.message.find("not in I(r)"), std::string::npos) << close.message;
+  EXPECT_THROW(Phi3Solver(DroneProblem(1).fleet, s.grid, s.spec), std::invalid_argument);
 }
 
 TEST(Phi3Test, HeadOnPairTurnsAwayAndIsVerified) {
@@ -189,6 +221,82 @@ TEST(Phi3Test, RandomPaperConfigurationsAreAllVerified) {
     EXPECT_LE(r.phi3, closest + 1e-9);
   }
   EXPECT_EQ(optimal, 8);
+}
+
+// Wraps a problem and records every gradient request that does not directly follow an
+// Evaluate(x, true, ...): per the MinimaxProblem contract such a gradient would belong to
+// another point than the solver believes.
+class GradientContractSpy : public MinimaxProblem {
+ public:
+  explicit GradientContractSpy(MinimaxProblem& inner) : inner_(inner) {}
+  int NumVariables() const override { return inner_.NumVariables(); }
+  int NumObjectives() const override { return inner_.NumObjectives(); }
+  int NumConstraints() const override { return inner_.NumConstraints(); }
+  void Bounds(Eigen::VectorXd* lower, Eigen::VectorXd* upper) const override {
+    inner_.Bounds(lower, upper);
+  }
+  bool Evaluate(const Eigen::VectorXd& x, bool with_gradients, Eigen::VectorXd* f,
+                Eigen::VectorXd* g) override {
+    last_with_gradients_ = with_gradients;
+    if (with_gradients) ++gradient_evaluations_;
+    return inner_.Evaluate(x, with_gradients, f, g);
+  }
+  void ObjectiveGradient(int j, Eigen::Ref<Eigen::VectorXd> grad) override {
+    stale_ += !last_with_gradients_;
+    inner_.ObjectiveGradient(j, grad);
+  }
+  void ConstraintGradient(int k, Eigen::Ref<Eigen::VectorXd> grad) override {
+    stale_ += !last_with_gradients_;
+    inner_.ConstraintGradient(k, grad);
+  }
+  void ObjectiveSupport(int j, std::vector<int>* indices) const override {
+    inner_.ObjectiveSupport(j, indices);
+  }
+  void ConstraintSupport(int k, std::vector<int>* indices) const override {
+    inner_.ConstraintSupport(k, indices);
+  }
+  bool HasSparseGradients() const override { return inner_.HasSparseGradients(); }
+  void ObjectiveGradientOnSupport(int j, double* values) override {
+    stale_ += !last_with_gradients_;
+    inner_.ObjectiveGradientOnSupport(j, values);
+  }
+  void ConstraintGradientOnSupport(int k, double* values) override {
+    stale_ += !last_with_gradients_;
+    inner_.ConstraintGradientOnSupport(k, values);
+  }
+  int stale() const { return stale_; }
+
+ private:
+  MinimaxProblem& inner_;
+  bool last_with_gradients_ = false;
+  int stale_ = 0, gradient_evaluations_ = 0;
+};
+
+TEST(Phi3Test, PolakHeOnlyUsesGradientsOfTheCurrentPoint) {
+  // Random paper configurations from straight and hard-turn starts; these include line
+  // searches that fail with the reduced constraint set and are retried (a path that once
+  // reused the rejected trial's gradients).
+  DroneProblem s(4);
+  Phi3Problem problem(s.fleet, s.grid, s.spec);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int nu = problem.NumVariables();
+  for (int trial = 0; trial < 40; ++trial) {
+    Eigen::VectorXd zeta(16);
+    for (int i = 0; i < 4; ++i) {
+      const double radius = 150.0 * std::sqrt(unit(rng)), angle = 2 * M_PI * unit(rng);
+      zeta.segment<4>(4 * i) << radius * std::cos(angle), radius * std::sin(angle),
+          13.0 + 3.0 * unit(rng), 2 * M_PI * unit(rng) - M_PI;
+    }
+    problem.SetInitialState(zeta);
+    for (double turn : {0.0, 1.0, -1.0}) {
+      Eigen::VectorXd u0 = Eigen::VectorXd::Zero(nu);
+      for (int c = 0; c < nu; ++c) u0(c) = c % 2 == 0 ? 0.5 * turn : 0.5236 * turn;
+      GradientContractSpy spy(problem);
+      SolvePolakHe(spy, u0);
+      EXPECT_EQ(spy.stale(), 0) << "trial " << trial << " turn " << turn;
+    }
+  }
 }
 
 TEST(Phi3Test, OptionsAreValidated) {

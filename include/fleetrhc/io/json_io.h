@@ -18,8 +18,12 @@ namespace fleetrhc {
 
 // Reads and parses a JSON file; throws InputError naming the file on failure.
 nlohmann::json ReadJsonFile(const std::string& path);
-// Writes `doc` (pretty-printed) atomically: to a temporary file, then renamed over `path`.
+// Writes `doc` (pretty-printed) atomically: to a temporary file beside `path`, then renamed
+// over it; on failure the temporary file is removed and InputError names the path.
 void WriteJsonFile(const std::string& path, const nlohmann::json& doc);
+// Throws InputError unless a file can be created at `path` (checked before a long
+// computation whose result goes there). An empty path passes.
+void CheckWritable(const std::string& path);
 
 // ZETA.json: {"r": 23.0, "states": [[px, py, v, theta], ...]}, one state per vehicle in the
 // model's state order; "r" is optional.

@@ -16,6 +16,7 @@ enum class SolverStatus {
   kConverged,         // optimality measure below tolerance at a feasible point
   kIterationLimit,    // max_iterations reached; x is the best feasible iterate if any
   kEvaluationLimit,   // max_evaluations reached
+  kTimeLimit,         // the wall-clock limit was reached
   kStepFailure,       // the line search found no acceptable step
   kInfeasible,        // converged to a point that violates a constraint (a local minimum of
                       // the constraint violation): no feasible point was found
@@ -33,7 +34,9 @@ struct MinimaxResult {
   int iterations = 0;
   int evaluations = 0;        // value evaluations (Evaluate calls)
   int gradient_evaluations = 0;
-  // Multipliers at the final iterate: on each f_j (sum to 1) and on each g_k (>= 0).
+  // Multipliers of the last direction subproblem solved (at the final iterate when the solve
+  // converged; at the previous one when a limit stopped it): on each f_j (sum to 1) and on
+  // each g_k (>= 0).
   Eigen::VectorXd objective_multipliers, constraint_multipliers;
   std::vector<int> active_set_sizes;  // epsilon-active pieces per iteration
   double time_s = 0.0;

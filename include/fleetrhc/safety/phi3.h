@@ -64,7 +64,15 @@ struct Phi3Result {
   double time_s = 0.0;
 };
 
-// Per-thread solver (it owns the problem workspaces). `fleet` must outlive it.
+// Checks that zeta lies in S^Nv (24), the domain of phi3: finite, every position inside the
+// terminal set's disk/ball, every model state bound satisfied. False with a message naming
+// the vehicle, the quantity, its value and the range otherwise. `note` (may be null) is set
+// when zeta is not in I(r) (25) (two vehicles closer than r): phi3 is still defined there.
+bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen::VectorXd& zeta,
+                       double r, std::string* error, std::string* note);
+
+// Per-thread solver (it owns the problem workspaces). `fleet` must outlive it; it needs at
+// least two vehicles (throws std::invalid_argument otherwise).
 class Phi3Solver {
  public:
   Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
