@@ -147,7 +147,7 @@ inline Eigen::VectorXd RandomState(const VehicleModel& model, std::mt19937* rng,
       speed_lo = b.lower;
       speed_hi = b.upper;
     } else if (b.name == "speed_squared") {
-      speed_lo = std::sqrt(b.lower);
+      speed_lo = b.lower > 0.0 ? std::sqrt(b.lower) : 0.0;  // -inf: no lower bound
       speed_hi = std::sqrt(b.upper);
     }
   }

@@ -1,3 +1,5 @@
+#include <limits>
+
 #include "fleetrhc/models/builtin_models.h"
 #include "models/model_util.h"
 #include "models/param_checks.h"
@@ -40,7 +42,10 @@ std::vector<int> DoubleIntegratorModel<D>::PositionIndices() const {
 
 template <int D>
 std::vector<StateBound> DoubleIntegratorModel<D>::StateBounds() const {
-  return {{"speed_squared", params_.v_min * params_.v_min, params_.v_max * params_.v_max}};
+  // v_min = 0 is no lower bound (|v|^2 >= 0 always holds and has a zero gradient at rest).
+  const double lower = params_.v_min > 0.0 ? params_.v_min * params_.v_min
+                                           : -std::numeric_limits<double>::infinity();
+  return {{"speed_squared", lower, params_.v_max * params_.v_max}};
 }
 
 template <int D>

@@ -8,6 +8,7 @@ namespace fleetrhc {
 
 bool FixedWingParams::Validate(std::string* error) const {
   using namespace internal;
+  if (v_min < 0.0) return Fail(error, "v_min = " + Num(v_min) + ": expected a speed >= 0");
   if (!CheckOrdered("v_min", v_min, "v_max", v_max, error) ||
       !CheckPositive("accel_max", accel_max, error) ||
       !CheckPositive("yaw_rate_max", yaw_rate_max, error) ||

@@ -78,12 +78,18 @@ void AppendStateBounds(const Fleet& fleet, int first, int last, const std::strin
 }
 }  // namespace
 
-FunctionList MakeTerminalSetConstraints(const Fleet& fleet, int k, const Eigen::VectorXd& center,
-                                        double radius) {
+FunctionList MakeTerminalRegionConstraints(const Fleet& fleet, int k,
+                                           const Eigen::VectorXd& center, double radius) {
   FunctionList out;
   for (int i = 0; i < fleet.size(); ++i) {
     out.push_back(std::make_unique<RegionConstraint>("terminal_region", i, k, center, radius));
   }
+  return out;
+}
+
+FunctionList MakeTerminalSetConstraints(const Fleet& fleet, int k, const Eigen::VectorXd& center,
+                                        double radius) {
+  FunctionList out = MakeTerminalRegionConstraints(fleet, k, center, radius);
   AppendStateBounds(fleet, k, k, "terminal_", &out);
   return out;
 }

@@ -107,8 +107,11 @@ ProblemFunctions BuildProblemFunctions(const Fleet& fleet, const TimeGrid& grid,
   ProblemFunctions out;
   out.separations = MakeSeparationPieces(nv, nd, spec.safety.separation);
   Append(&out.constraints, MakeTerminalSeparationConstraints(nv, nd, spec.safety.r));
-  Append(&out.constraints, MakeTerminalSetConstraints(fleet, nd, spec.safety.terminal_set.center,
-                                                      spec.safety.terminal_set.radius));
+  // S at N_Delta: the region here; its state bounds are those of (53)-(54) at k = N_Delta,
+  // already in the list below (repeating them would duplicate constraints).
+  Append(&out.constraints,
+         MakeTerminalRegionConstraints(fleet, nd, spec.safety.terminal_set.center,
+                                       spec.safety.terminal_set.radius));
   Append(&out.constraints, MakeStateBoundConstraints(fleet, first_state_step, N));
   if (spec.holding_pattern) {
     Append(&out.constraints,

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <stdexcept>
 
@@ -154,7 +155,8 @@ int ExtremumFunction::ArgExtremum(const FleetTrajectory& trajectory) const {
   double best_value = pieces_[0]->Evaluate(trajectory, nullptr);
   for (size_t i = 1; i < pieces_.size(); ++i) {
     const double v = pieces_[i]->Evaluate(trajectory, nullptr);
-    if (type_ == Type::kMax ? v > best_value : v < best_value) {
+    if (std::isnan(best_value)) break;  // a NaN piece makes the extremum NaN
+    if (std::isnan(v) || (type_ == Type::kMax ? v > best_value : v < best_value)) {
       best = static_cast<int>(i);
       best_value = v;
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 
 namespace fleetrhc {
 
@@ -119,13 +120,17 @@ SeparationSummary SummarizeSeparation(const FleetTrajectory& t, int last_step,
       if (kind == SeparationKind::kGrid) {
         for (int k = 0; k <= last_step; ++k) {
           const double v = PairDistanceSquared(i, j, k).Evaluate(t, nullptr);
-          if (v < best.distance_squared) best = {v, i, j, k, 0.0};
+          if (std::isnan(v) || v < best.distance_squared) best = {v, i, j, k, 0.0};
+          if (std::isnan(v)) return best;  // NaN propagates: never a finite minimum
         }
       } else {
         for (int k = 0; k < last_step; ++k) {
           const SegmentDistanceSquared seg(i, j, k);
           const double v = seg.Evaluate(t, nullptr);
-          if (v < best.distance_squared) best = {v, i, j, k, seg.ClosestParameter(t)};
+          if (std::isnan(v) || v < best.distance_squared) {
+            best = {v, i, j, k, seg.ClosestParameter(t)};
+          }
+          if (std::isnan(v)) return best;
         }
       }
     }

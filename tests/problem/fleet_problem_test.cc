@@ -49,13 +49,11 @@ TEST(BuildProblemFunctionsTest, PaperSpecCounts) {
   const ProblemFunctions p = BuildProblemFunctions(fleet, test::PaperGrid(), PaperSpec());
   EXPECT_EQ(p.separations.size(), 6u * 36u);  // d^2_ij(k), 6 pairs, k = 0..35
   for (const auto& f : p.separations) EXPECT_EQ(f->Kind(), "pair_distance_sq");
-  // 6 terminal separation + 4 terminal region + 4 x 2 terminal speed + 4 x 2 x 35 speed
-  // bounds at k = 1..35.
-  EXPECT_EQ(p.constraints.size(), 6u + 4u + 8u + 280u);
+  // 6 terminal separation + 4 terminal region + 4 x 2 x 35 speed bounds at k = 1..35 (those
+  // at k = 35 are also S's speed range, not repeated).
+  EXPECT_EQ(p.constraints.size(), 6u + 4u + 280u);
   EXPECT_EQ(CountKinds(p.constraints), (std::map<std::string, int>{{"terminal_separation", 6},
                                                                    {"terminal_region", 4},
-                                                                   {"terminal_speed_max", 4},
-                                                                   {"terminal_speed_min", 4},
                                                                    {"speed_max", 140},
                                                                    {"speed_min", 140}}));
   int first_bound_step = 1000;

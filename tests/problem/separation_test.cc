@@ -439,5 +439,21 @@ TEST(ChainRuleTest, ThrowsWithoutControlSensitivities) {
   }
 }
 
+// A NaN anywhere in the trajectory makes the minimum NaN: it is never skipped in favour of a
+// finite piece (the checker would otherwise report a finite min distance for a broken run).
+TEST(SeparationNanTest, NanPropagatesToTheMinimum) {
+  const Fleet fleet = test::MakePaperFleet(3);
+  std::mt19937 rng(4);
+  Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng);
+  Eigen::VectorXd u = test::RandomControls(fleet, 35, &rng);
+  u(fleet.control_offset(2, 35) + 2 * 10) = std::numeric_limits<double>::quiet_NaN();
+  FleetTrajectory t(fleet, TimeGrid(7.0, 35, 7.0));
+  t.Compute(zeta, u);
+  for (SeparationKind kind : {SeparationKind::kGrid, SeparationKind::kContinuous}) {
+    EXPECT_TRUE(std::isnan(SummarizeSeparation(t, 35, kind).distance_squared));
+    EXPECT_TRUE(std::isnan(MakeMinSeparation(3, 35, kind)->Evaluate(t, nullptr)));
+  }
+}
+
 }  // namespace
 }  // namespace fleetrhc

@@ -66,8 +66,10 @@ class StateBoundConstraint : public FleetFunction {
 // Builders for the constraint families, one function per vehicle (pair) and step.
 // (17) for every pair at step k.
 FunctionList MakeTerminalSeparationConstraints(int num_vehicles, int k, double r);
-// (18)/(50): every vehicle inside the disk/ball at step k, and every model state bound
-// (e.g. the speed range) at step k.
+// The position part of (18)/(50): every vehicle inside the disk/ball at step k.
+FunctionList MakeTerminalRegionConstraints(const Fleet& fleet, int k,
+                                           const Eigen::VectorXd& center, double radius);
+// (18)/(50) whole: the region, and every model state bound (e.g. the speed range) at step k.
 FunctionList MakeTerminalSetConstraints(const Fleet& fleet, int k, const Eigen::VectorXd& center,
                                         double radius);
 // (53)-(54): every model state bound of every vehicle at steps first..last. Infinite limits

@@ -63,8 +63,9 @@ struct ProblemFunctions {
   // Pieces whose minimum is phi2 (41) (separation kGrid: d^2_ij(k), k = 0..N_Delta) or its
   // continuous counterpart (segments of steps 0..N_Delta-1).
   FunctionList separations;
-  // g(u) <= 0: terminal separation (17), terminal set (18)/(50), state bounds (53)-(54) at
-  // k = first_state_step..N, and the holding pattern (38) if configured.
+  // g(u) <= 0: terminal separation (17), the region of the terminal set (18)/(50), state
+  // bounds (53)-(54) at k = first_state_step..N (which include S's speed range at N_Delta),
+  // and the holding pattern (38) if configured.
   FunctionList constraints;
   // f^0, or null for CostType::kNone.
   std::unique_ptr<FleetFunction> cost;
