@@ -69,6 +69,9 @@ SimplexQp::SimplexQp(int max_variables, int max_pieces, const SimplexQpOptions& 
   support_.reserve(max_pieces);
   identity_.resize(max_pieces);
   std::iota(identity_.begin(), identity_.end(), 0);
+  // Sized for the largest possible support. (At a vertex at most n + 1 pieces carry weight,
+  // but degenerate active-set paths can pass through larger supports; for fleets of tens of
+  // vehicles this buffer, (J + K + 1)^2 doubles, is the memory to trim next.)
   kkt_.setZero(max_pieces + 1, max_pieces + 1);
   rhs_.setZero(max_pieces + 1);
 }

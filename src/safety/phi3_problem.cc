@@ -21,8 +21,7 @@ Phi3Problem::Phi3Problem(const Fleet& fleet, const TimeGrid& grid, const Problem
       num_variables_(fleet.total_control_dim(grid.steps())),
       zeta_(Eigen::VectorXd::Zero(fleet.total_state_dim())),
       values_(fleet, grid, ValuesOnly()),
-      sensitivities_(fleet, grid),
-      last_(&values_) {
+      sensitivities_(fleet, grid) {
   for (const auto& f : functions_.separations) {
     objective_support_.push_back(SupportOf(*f, fleet, grid.steps()));
   }
@@ -48,7 +47,6 @@ bool Phi3Problem::Evaluate(const Eigen::VectorXd& x, bool with_gradients, Eigen:
                            Eigen::VectorXd* g) {
   FleetTrajectory& t = with_gradients ? sensitivities_ : values_;
   t.Compute(zeta_, x);
-  last_ = &t;
   for (int j = 0; j < NumObjectives(); ++j) {
     (*f)(j) = -functions_.separations[j]->Evaluate(t, nullptr);  // (45): max of -d^2
   }

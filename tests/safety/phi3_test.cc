@@ -50,10 +50,33 @@ void ExpectVerified(const DroneProblem& s, const Eigen::VectorXd& zeta, const Ph
   for (const Violation& v : CheckTrajectory(t, spec, 1e-6)) {
     EXPECT_EQ(v.kind, "min_separation") << v.constraint << " violated by " << v.value;
   }
-  const SeparationSummary sep =
-      SummarizeSeparation(t, s.grid.sample_steps(), s.spec.safety.separation);
-  EXPECT_NEAR(sep.distance_squared, r.phi3, 1e-9 * (1 + r.phi3));
-  EXPECT_NEAR(std::sqrt(sep.distance_squared), r.min_distance, 1e-9);
+  // The min distance from the raw positions, not from the library's separation functions:
+  // grid points, and for the continuous measure a fine sampling of each straight step.
+  const int nd = s.grid.sample_steps();
+  double grid_min = INFINITY, fine_min = INFINITY;
+  for (int i = 0; i < s.fleet.size(); ++i) {
+    for (int j = i + 1; j < s.fleet.size(); ++j) {
+      auto rel = [&](int k) {
+        return Eigen::Vector2d(t.Position(i, k, 0) - t.Position(j, k, 0),
+                               t.Position(i, k, 1) - t.Position(j, k, 1));
+      };
+      for (int k = 0; k <= nd; ++k) grid_min = std::min(grid_min, rel(k).squaredNorm());
+      for (int k = 0; k < nd; ++k) {
+        for (int q = 0; q <= 1000; ++q) {
+          const double a = q / 1000.0;
+          fine_min = std::min(fine_min, ((1 - a) * rel(k) + a * rel(k + 1)).squaredNorm());
+        }
+      }
+    }
+  }
+  if (s.spec.safety.separation == SeparationKind::kGrid) {
+    EXPECT_NEAR(grid_min, r.phi3, 1e-9 * (1 + r.phi3));
+  } else {
+    // Sampling finds the closest approach from above, within the sampling resolution.
+    EXPECT_GE(fine_min, r.phi3 - 1e-9 * (1 + r.phi3));
+    EXPECT_LE(fine_min, r.phi3 + 1e-3 * (1 + r.phi3));
+  }
+  EXPECT_NEAR(std::sqrt(grid_min), r.min_distance_grid, 1e-9);
   EXPECT_LE(r.min_distance_continuous, r.min_distance_grid + 1e-12);
   EXPECT_TRUE(r.verified);
 }
@@ -120,9 +143,9 @@ TEST(Phi3Test, HeadOnPairTurnsAwayAndIsVerified) {
     Phi3Solver solver(s.fleet, s.grid, s.spec);
     const Phi3Result r = solver.Solve(zeta);
     EXPECT_EQ(r.status, Phi3Status::kOptimal) << r.message;
-    // They cannot keep 23 m (they close at 32 m/s, turning at 30 deg/s), nor collide.
-    EXPECT_GT(r.phi3, 4.0);
-    EXPECT_LT(r.phi3, 23.0 * 23.0);
+    // They cannot keep 23 m (they close at 32 m/s, turning at 30 deg/s), nor collide; the
+    // values are those the IPOPT backend's multi-start also finds (docs/solvers.md).
+    EXPECT_NEAR(r.phi3, kind == SeparationKind::kGrid ? 20.0873 : 9.9020, 1e-4);
     ExpectVerified(s, zeta, r);
     // Every local solve from a different manoeuvre reports its value; the best is phi3.
     for (const Phi3Start& start : r.starts) {
@@ -176,7 +199,7 @@ TEST(Phi3Test, BackendsAgreeFromTheSameStarts) {
       ASSERT_EQ(a.status, SolverStatus::kConverged) << a.message;
       ASSERT_EQ(b.status, SolverStatus::kConverged) << b.message;
       // Local solutions of a non-convex problem: from the same start both find the same one.
-      EXPECT_NEAR(a.objective, b.objective, 1e-3 * std::abs(b.objective)) << "turn " << turn;
+      EXPECT_NEAR(a.objective, b.objective, 1e-6 * std::abs(b.objective)) << "turn " << turn;
       EXPECT_LE(a.max_violation, 1e-6);
       EXPECT_LE(b.max_violation, 1e-6);
     }

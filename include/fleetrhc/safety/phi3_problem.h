@@ -45,8 +45,6 @@ class Phi3Problem : public MinimaxProblem {
   const TimeGrid& grid() const { return grid_; }
   const ProblemSpec& spec() const { return spec_; }
   const ProblemFunctions& functions() const { return functions_; }
-  // The trajectory of the last Evaluate (values only or with sensitivities).
-  const FleetTrajectory& last_trajectory() const { return *last_; }
 
  private:
 
@@ -57,7 +55,6 @@ class Phi3Problem : public MinimaxProblem {
   int num_variables_;
   Eigen::VectorXd zeta_;
   FleetTrajectory values_, sensitivities_;
-  const FleetTrajectory* last_;
   Partials partials_;
   std::vector<GradientSupport> objective_support_, constraint_support_;
 };
