@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
                          ? std::min(zetas.size(), static_cast<size_t>(ipopt_count + 1))
                          : zetas.size();
     std::vector<double> full, local, values, iterations;
-    int verified = 0;
+    int verified = 0, optimal = 0;
     for (size_t z = 0; z < n; ++z) {
       const auto t0 = std::chrono::steady_clock::now();
       const fleetrhc::Phi3Result result = solver.Solve(zetas[z], r);
@@ -106,15 +106,16 @@ int main(int argc, char** argv) {
       }
       values.push_back(result.phi3);
       verified += result.verified;
+      optimal += result.status == fleetrhc::Phi3Status::kOptimal;
     }
     const Stats f = Summarize(full), l = Summarize(local), it = Summarize(iterations);
     double sum = 0.0;
     for (double v : values) sum += v;
     std::printf("%-9s zeta %3zu | local solve: median %8.2f ms, p95 %8.2f ms, median %4.0f "
                 "iterations | full phi3: median %8.2f ms, p95 %8.2f ms | verified %d/%zu | "
-                "head-on phi3 %.6f m^2, mean phi3 %.4f m^2\n",
+                "optimal %d/%zu | head-on phi3 %.6f m^2, mean phi3 %.4f m^2\n",
                 fleetrhc::ToString(backend).c_str(), n, 1e3 * l.median, 1e3 * l.p95, it.median,
-                1e3 * f.median, 1e3 * f.p95, verified, n, values[0], sum / n);
+                1e3 * f.median, 1e3 * f.p95, verified, n, optimal, n, values[0], sum / n);
     std::fflush(stdout);
     all_values.push_back(values);
   }
