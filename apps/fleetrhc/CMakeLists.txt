@@ -1,3 +1,3 @@
-add_executable(fleetrhc main.cc rollout_command.cc phi3_command.cc)
+add_executable(fleetrhc main.cc common.cc rollout_command.cc phi3_command.cc)
 target_compile_definitions(fleetrhc PRIVATE FLEETRHC_VERSION="${PROJECT_VERSION}")
 target_link_libraries(fleetrhc PRIVATE fleetrhc_io CLI11::CLI11 fleetrhc_warnings)

@@ -7,9 +7,19 @@
 
 #include <CLI/CLI.hpp>
 
+#include "fleetrhc/io/config.h"
+#include "fleetrhc/io/json_io.h"
+
 namespace fleetrhc::cli {
 
 using Runner = std::function<int()>;
+
+// The terminal separation r in force: --r when given (validated), else ZETA.json's r, else
+// the config's; writes it into config->problem and validates the problem, naming the source
+// of a bad value. Returns r.
+double ApplyTerminalSeparation(const CLI::Option& r_option, double r_argument,
+                               const InitialStates& zeta, const std::string& zeta_path,
+                               Config* config);
 
 Runner RegisterRollout(CLI::App& app);
 Runner RegisterPhi3(CLI::App& app);

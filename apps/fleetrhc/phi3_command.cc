@@ -59,20 +59,8 @@ Runner RegisterPhi3(CLI::App& app) {
                        " vehicle: phi3 needs at least 2");
     }
     const InitialStates zeta = ParseInitialStates(ReadJsonFile(args->zeta), fleet, args->zeta);
-    const bool r_given = app_r->count() > 0;
-    if (r_given && !(std::isfinite(args->r) && args->r > 0.0)) {
-      throw InputError("--r: found " + std::to_string(args->r) + ": expected a distance > 0 m");
-    }
-    double& r = config.problem.safety.r;
-    if (r_given) {
-      r = args->r;
-    } else if (zeta.r) {
-      r = *zeta.r;
-    }
+    const double r = ApplyTerminalSeparation(*app_r, args->r, zeta, args->zeta, &config);
     std::string error;
-    if (!ValidateProblemSpec(config.problem, fleet.position_dim(), &error)) {
-      throw InputError((r_given ? "--r: " : args->zeta + ": ") + error);
-    }
     if (!CheckInitialState(fleet, config.problem, zeta.zeta, r, &error, nullptr)) {
       throw InputError(args->zeta + ": " + error);
     }

@@ -67,20 +67,7 @@ Runner RegisterRollout(CLI::App& app) {
     const InitialStates zeta = ParseInitialStates(ReadJsonFile(args->zeta), fleet, args->zeta);
     const Eigen::VectorXd u = ParseControls(ReadJsonFile(args->controls), fleet,
                                             config.grid.steps(), args->controls);
-    const bool r_given = app_r->count() > 0;
-    if (r_given && !(std::isfinite(args->r) && args->r > 0.0)) {
-      throw InputError("--r: found " + std::to_string(args->r) + ": expected a distance > 0 m");
-    }
-    double& r = config.problem.safety.r;
-    if (r_given) {
-      r = args->r;
-    } else if (zeta.r) {
-      r = *zeta.r;
-    }
-    std::string error;
-    if (!ValidateProblemSpec(config.problem, fleet.position_dim(), &error)) {
-      throw InputError((r_given ? "--r: " : args->zeta + ": ") + error);
-    }
+    const double r = ApplyTerminalSeparation(*app_r, args->r, zeta, args->zeta, &config);
     CheckWritable(args->json);
 
     RolloutOptions options;
