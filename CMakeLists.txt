@@ -75,6 +75,7 @@ target_link_libraries(fleetrhc_ipopt PUBLIC fleetrhc_optimization PRIVATE PkgCon
 add_library(fleetrhc_safety
   src/safety/phi3_problem.cc
   src/safety/phi3.cc
+  src/safety/initial_state_sampler.cc
 )
 target_include_directories(fleetrhc_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fleetrhc_safety PUBLIC fleetrhc_core fleetrhc_optimization fleetrhc_ipopt

@@ -12,44 +12,16 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "fleetrhc/io/config.h"
+#include "fleetrhc/safety/initial_state_sampler.h"
 #include "fleetrhc/safety/phi3.h"
 
 namespace {
 
 using fleetrhc::Config;
-
-// Uniform over I(r) for the paper's drones: positions uniform in the disk of S with pairwise
-// distance >= r (rejection), speed uniform in [v_min, v_max], heading uniform.
-Eigen::VectorXd SampleZeta(const Config& config, double r, std::mt19937_64& rng) {
-  const int nv = config.fleet->size();
-  const double radius = config.problem.safety.terminal_set.radius;
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  Eigen::VectorXd zeta(4 * nv);
-  for (;;) {
-    for (int i = 0; i < nv; ++i) {
-      double x, y;
-      do {
-        x = radius * (2 * unit(rng) - 1);
-        y = radius * (2 * unit(rng) - 1);
-      } while (x * x + y * y > radius * radius);
-      zeta.segment<2>(4 * i) << x, y;
-      zeta(4 * i + 2) = 13.0 + 3.0 * unit(rng);
-      zeta(4 * i + 3) = 2 * M_PI * unit(rng) - M_PI;
-    }
-    bool ok = true;
-    for (int i = 0; i < nv && ok; ++i) {
-      for (int j = i + 1; j < nv && ok; ++j) {
-        ok = (zeta.segment<2>(4 * i) - zeta.segment<2>(4 * j)).norm() >= r;
-      }
-    }
-    if (ok) return zeta;
-  }
-}
 
 struct Stats {
   double median, p95;
@@ -76,12 +48,19 @@ int main(int argc, char** argv) {
   }
   const Config config = fleetrhc::LoadConfig(FLEETRHC_SOURCE_DIR "/examples/paper_drones.yaml");
   const double r = 23.0;
-  std::mt19937_64 rng(seed);
+  const fleetrhc::InitialStateSampler sampler(*config.fleet, config.problem, r, seed);
   std::vector<Eigen::VectorXd> zetas;
   Eigen::VectorXd head_on(16);  // Fig. 2: two drones 23 m apart facing each other
   head_on << 0, 11.5, 16, -M_PI / 2, 0, -11.5, 16, M_PI / 2, -60, 10, 14, 0, 60, -10, 14, M_PI;
   zetas.push_back(head_on);
-  for (int i = 0; i < count; ++i) zetas.push_back(SampleZeta(config, r, rng));
+  for (int i = 0; i < count; ++i) {
+    Eigen::VectorXd zeta;
+    if (!sampler.Sample(i, &zeta)) {
+      std::fprintf(stderr, "%s\n", sampler.Diagnose().c_str());
+      return 1;
+    }
+    zetas.push_back(zeta);
+  }
 
   std::vector<std::vector<double>> all_values;
   std::printf("phi3 benchmark: paper fleet, r = %g m, %zu zeta (head-on pair + %d random in I(r))\n",

@@ -27,5 +27,5 @@ fleetrhc_test(optimization_test optimization/test_problems.cc optimization/test_
 target_link_libraries(optimization_test PRIVATE fleetrhc_optimization)
 fleetrhc_test(ipopt_test optimization/ipopt_backend_test.cc)
 target_link_libraries(ipopt_test PRIVATE fleetrhc_ipopt)
-fleetrhc_test(safety_test safety/phi3_test.cc)
+fleetrhc_test(safety_test safety/phi3_test.cc safety/initial_state_sampler_test.cc)
 target_link_libraries(safety_test PRIVATE fleetrhc_safety)

@@ -1,3 +1,4 @@
+#include <cmath>
 #include <limits>
 
 #include "fleetrhc/models/builtin_models.h"
@@ -68,6 +69,27 @@ std::vector<std::pair<int, int>> DoubleIntegratorModel<D>::StateJacobianPattern(
   std::vector<std::pair<int, int>> pattern;
   for (int i = 0; i < D; ++i) pattern.emplace_back(i, D + i);
   return pattern;
+}
+
+template <int D>
+void DoubleIntegratorModel<D>::SampleState(const Eigen::VectorXd& position,
+                                           const std::function<double()>& uniform,
+                                           VectorRef x) const {
+  // Speed uniform in [v_min, v_max], direction uniform on the circle / sphere.
+  const double speed = params_.v_min + (params_.v_max - params_.v_min) * uniform();
+  Eigen::Matrix<double, D, 1> direction;
+  const double phi = 2.0 * M_PI * uniform();
+  if (D == 2) {
+    direction(0) = std::cos(phi);
+    direction(1) = std::sin(phi);
+  } else {
+    const double z = 2.0 * uniform() - 1.0, ring = std::sqrt(1.0 - z * z);
+    direction(0) = ring * std::cos(phi);
+    direction(1) = ring * std::sin(phi);
+    direction(D - 1) = z;
+  }
+  x.template head<D>() = position.template head<D>();
+  x.template tail<D>() = speed * direction;
 }
 
 template class DoubleIntegratorModel<2>;

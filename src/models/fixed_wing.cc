@@ -49,4 +49,11 @@ std::vector<std::pair<int, int>> FixedWingModel::StateJacobianPattern() const {
   return {{0, 3}, {0, 4}, {1, 3}, {1, 4}};
 }
 
+void FixedWingModel::SampleState(const Eigen::VectorXd& position,
+                                 const std::function<double()>& uniform, VectorRef x) const {
+  x.head<3>() = position.head<3>();
+  x(3) = params_.v_min + (params_.v_max - params_.v_min) * uniform();
+  x(4) = M_PI * (2.0 * uniform() - 1.0);
+}
+
 }  // namespace fleetrhc

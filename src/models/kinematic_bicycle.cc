@@ -41,4 +41,13 @@ std::vector<std::pair<int, int>> KinematicBicycleModel::StateJacobianPattern() c
   return {{0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
 }
 
+void KinematicBicycleModel::SampleState(const Eigen::VectorXd& position,
+                                        const std::function<double()>& uniform,
+                                        VectorRef x) const {
+  x(0) = position(0);
+  x(1) = position(1);
+  x(2) = M_PI * (2.0 * uniform() - 1.0);
+  x(3) = params_.v_min + (params_.v_max - params_.v_min) * uniform();
+}
+
 }  // namespace fleetrhc

@@ -53,4 +53,12 @@ std::vector<std::string> BuiltinModelNames() {
           "fixed_wing"};
 }
 
+void UnicycleModel::SampleState(const Eigen::VectorXd& position,
+                                const std::function<double()>& uniform, VectorRef x) const {
+  x(0) = position(0);
+  x(1) = position(1);
+  x(2) = params_.v_min + (params_.v_max - params_.v_min) * uniform();
+  x(3) = M_PI * (2.0 * uniform() - 1.0);
+}
+
 }  // namespace fleetrhc

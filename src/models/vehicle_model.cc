@@ -9,6 +9,11 @@ double VehicleModel::EvaluateStateBound(int index, const ConstVectorRef& /*x*/,
   throw std::out_of_range(Name() + ": no state bound with index " + std::to_string(index));
 }
 
+void VehicleModel::SampleState(const Eigen::VectorXd& /*position*/,
+                               const std::function<double()>& /*uniform*/, VectorRef /*x*/) const {
+  throw std::logic_error(Name() + ": SampleState is not implemented for this model");
+}
+
 std::vector<std::pair<int, int>> VehicleModel::StateJacobianPattern() const {
   std::vector<std::pair<int, int>> pattern;
   const int n = StateDim();

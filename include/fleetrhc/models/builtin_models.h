@@ -40,6 +40,8 @@ class UnicycleModel : public AutoDiffModel<UnicycleModel, 4, 2> {
   std::vector<StateBound> StateBounds() const override;
   double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override;
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
+  void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
+                   VectorRef x) const override;
 
   template <typename T>
   void EvaluateDynamics(const Eigen::Matrix<T, 4, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
@@ -88,6 +90,8 @@ class DoubleIntegratorModel : public AutoDiffModel<DoubleIntegratorModel<D>, 2 *
   std::vector<StateBound> StateBounds() const override;
   double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override;
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
+  void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
+                   VectorRef x) const override;
 
   template <typename T>
   void EvaluateDynamics(const Eigen::Matrix<T, 2 * D, 1>& x, const Eigen::Matrix<T, D, 1>& u,
@@ -130,6 +134,8 @@ class KinematicBicycleModel : public AutoDiffModel<KinematicBicycleModel, 4, 2> 
   std::vector<StateBound> StateBounds() const override;
   double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override;
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
+  void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
+                   VectorRef x) const override;
 
   template <typename T>
   void EvaluateDynamics(const Eigen::Matrix<T, 4, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
@@ -178,6 +184,8 @@ class FixedWingModel : public AutoDiffModel<FixedWingModel, 5, 3> {
   std::vector<StateBound> StateBounds() const override;
   double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override;
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
+  void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
+                   VectorRef x) const override;
 
   template <typename T>
   void EvaluateDynamics(const Eigen::Matrix<T, 5, 1>& x, const Eigen::Matrix<T, 3, 1>& u,

@@ -4,6 +4,7 @@
 #ifndef FLEETRHC_MODELS_VEHICLE_MODEL_H_
 #define FLEETRHC_MODELS_VEHICLE_MODEL_H_
 
+#include <functional>
 #include <limits>
 #include <string>
 #include <utility>
@@ -57,6 +58,12 @@ class VehicleModel {
   // dfdx = dh/dx (n x n), dfdu = dh/du (n x m); exact. Must not allocate.
   virtual void Jacobians(const ConstVectorRef& x, const ConstVectorRef& u, MatrixRef dfdx,
                          MatrixRef dfdu) const = 0;
+
+  // A state at `position` (size d) whose other entries are drawn with `uniform` (values in
+  // [0, 1)): every state bound uniform within its range, angles uniform in [-pi, pi). The
+  // samplers of I(r) (25) use it. Default: throws std::logic_error (a model must opt in).
+  virtual void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
+                           VectorRef x) const;
 
   // Entries (row, col) of dh/dx that can be nonzero anywhere; the rollout propagates
   // sensitivities through these only. Default: dense.

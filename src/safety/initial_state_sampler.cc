@@ -1,0 +1,103 @@
+#include "fleetrhc/safety/initial_state_sampler.h"
+
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include "fleetrhc/safety/phi3.h"
+
+namespace fleetrhc {
+
+namespace {
+
+// SplitMix64 finaliser: decorrelates (seed, index) pairs into generator seeds.
+uint64_t Mix(uint64_t z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+// U[0, 1) from mt19937_64, whose output the C++ standard fixes: the same on every platform
+// (unlike std::uniform_real_distribution).
+class Uniform {
+ public:
+  explicit Uniform(uint64_t seed) : engine_(seed) {}
+  double operator()() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+// One configuration drawn uniformly from S^Nv (positions by rejection from the cube).
+void DrawConfiguration(const Fleet& fleet, const TerminalSet& set, Uniform& uniform,
+                       Eigen::VectorXd* zeta) {
+  const int d = fleet.position_dim();
+  Eigen::VectorXd position(d);
+  const std::function<double()> draw = [&uniform] { return uniform(); };
+  for (int i = 0; i < fleet.size(); ++i) {
+    do {
+      for (int a = 0; a < d; ++a) position(a) = set.radius * (2.0 * uniform() - 1.0);
+    } while (position.squaredNorm() > set.radius * set.radius);
+    position += set.center;
+    fleet.model(i).SampleState(position, draw,
+                               zeta->segment(fleet.state_offset(i), fleet.state_dim(i)));
+  }
+}
+
+}  // namespace
+
+InitialStateSampler::InitialStateSampler(const Fleet& fleet, const ProblemSpec& spec, double r,
+                                         uint64_t seed, int max_attempts)
+    : fleet_(&fleet), spec_(spec), r_(r), seed_(seed), max_attempts_(max_attempts) {
+  if (!(r > 0.0) || !std::isfinite(r)) {
+    throw std::invalid_argument("InitialStateSampler: r = " + std::to_string(r) +
+                                ": expected a finite distance > 0 m");
+  }
+  if (max_attempts < 1) throw std::invalid_argument("InitialStateSampler: max_attempts < 1");
+}
+
+bool InitialStateSampler::Sample(uint64_t index, Eigen::VectorXd* zeta) const {
+  zeta->resize(fleet_->total_state_dim());
+  Uniform uniform(Mix(Mix(seed_) ^ index));
+  std::string error, note;
+  for (int attempt = 0; attempt < max_attempts_; ++attempt) {
+    DrawConfiguration(*fleet_, spec_.safety.terminal_set, uniform, zeta);
+    if (CheckInitialState(*fleet_, spec_, *zeta, r_, &error, &note) && note.empty()) return true;
+  }
+  return false;
+}
+
+double InitialStateSampler::EstimateAcceptance(int draws) const {
+  Uniform uniform(Mix(seed_ ^ 0x5ca1ab1eULL));
+  Eigen::VectorXd zeta(fleet_->total_state_dim());
+  std::string error, note;
+  int accepted = 0;
+  for (int k = 0; k < draws; ++k) {
+    DrawConfiguration(*fleet_, spec_.safety.terminal_set, uniform, &zeta);
+    accepted += CheckInitialState(*fleet_, spec_, zeta, r_, &error, &note) && note.empty();
+  }
+  return draws > 0 ? static_cast<double>(accepted) / draws : 0.0;
+}
+
+std::string InitialStateSampler::Diagnose() const {
+  const int nv = fleet_->size();
+  const int d = fleet_->position_dim();
+  const double rho = spec_.safety.terminal_set.radius;
+  std::ostringstream out;
+  // Disjoint balls of radius r/2 centred in the ball of radius rho lie in the ball of radius
+  // rho + r/2: a volume bound.
+  if (nv * std::pow(r_ / 2.0, d) > std::pow(rho + r_ / 2.0, d)) {
+    out << "I(r) is empty for r = " << r_ << " m: " << nv << " vehicles at least r apart do not "
+        << "fit in the region of radius " << rho << " m (volume bound)";
+    return out.str();
+  }
+  const double acceptance = EstimateAcceptance(20000);
+  if (acceptance < 1e-4) {
+    out << "I(r) is nearly empty for r = " << r_ << " m: " << acceptance
+        << " of 20000 uniform configurations of S lie in it";
+  }
+  return out.str();
+}
+
+}  // namespace fleetrhc
