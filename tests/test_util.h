@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -291,6 +292,13 @@ inline Eigen::VectorXd UnicycleState(double px, double py, double v, double thet
   Eigen::VectorXd x(4);
   x << px, py, v, theta;
   return x;
+}
+
+// How many functions of each Kind() a list holds.
+inline std::map<std::string, int> CountKinds(const FunctionList& functions) {
+  std::map<std::string, int> counts;
+  for (const auto& f : functions) ++counts[f->Kind()];
+  return counts;
 }
 
 }  // namespace fleetrhc::test

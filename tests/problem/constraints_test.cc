@@ -33,12 +33,6 @@ struct Frozen {
   FleetTrajectory t;
 };
 
-std::map<std::string, int> CountKinds(const FunctionList& functions) {
-  std::map<std::string, int> counts;
-  for (const auto& f : functions) ++counts[f->Kind()];
-  return counts;
-}
-
 TEST(TerminalSeparationConstraintTest, ValueAtKnownPositions) {
   Frozen f(test::MakePaperFleet(2));
   Eigen::VectorXd zeta(8);
@@ -186,7 +180,7 @@ TEST(ConstraintBuildersTest, TerminalSeparationForEveryPair) {
 TEST(ConstraintBuildersTest, TerminalSetIsRegionPlusStateBounds) {
   const Fleet fleet = test::MakePaperFleet();
   const FunctionList g = MakeTerminalSetConstraints(fleet, 35, Eigen::Vector2d::Zero(), 150.0);
-  const std::map<std::string, int> counts = CountKinds(g);
+  const std::map<std::string, int> counts = test::CountKinds(g);
   EXPECT_EQ(g.size(), 12u);
   EXPECT_EQ(counts.at("terminal_region"), 4);
   EXPECT_EQ(counts.at("terminal_speed_max"), 4);
@@ -198,7 +192,7 @@ TEST(ConstraintBuildersTest, StateBoundsPerVehicleSideAndStep) {
   const Fleet fleet = test::MakePaperFleet();
   const FunctionList g = MakeStateBoundConstraints(fleet, 1, 35);
   ASSERT_EQ(g.size(), 4u * 2u * 35u);
-  std::map<std::string, int> counts = CountKinds(g);
+  std::map<std::string, int> counts = test::CountKinds(g);
   EXPECT_EQ(counts.at("speed_max"), 140);
   EXPECT_EQ(counts.at("speed_min"), 140);
   std::vector<std::vector<int>> seen(4, std::vector<int>(36, 0));
@@ -213,13 +207,13 @@ TEST(ConstraintBuildersTest, StateBoundsPerVehicleSideAndStep) {
 // finite altitude limit gives one side.
 TEST(ConstraintBuildersTest, InfiniteLimitsGiveNoFunction) {
   const Fleet unbounded({test::MakeBuiltinModel("fixed_wing")});
-  EXPECT_EQ(CountKinds(MakeStateBoundConstraints(unbounded, 0, 9)),
+  EXPECT_EQ(test::CountKinds(MakeStateBoundConstraints(unbounded, 0, 9)),
             (std::map<std::string, int>{{"speed_max", 10}, {"speed_min", 10}}));
   FixedWingParams params;
   params.altitude_max = 500.0;
   const Fleet ceiling({std::make_shared<const FixedWingModel>(params)});
   EXPECT_EQ(
-      CountKinds(MakeStateBoundConstraints(ceiling, 0, 9)),
+      test::CountKinds(MakeStateBoundConstraints(ceiling, 0, 9)),
       (std::map<std::string, int>{{"speed_max", 10}, {"speed_min", 10}, {"altitude_max", 10}}));
 }
 

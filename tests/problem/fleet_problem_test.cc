@@ -38,12 +38,6 @@ ProblemSpec PaperSpec() {
   return spec;
 }
 
-std::map<std::string, int> CountKinds(const FunctionList& functions) {
-  std::map<std::string, int> counts;
-  for (const auto& f : functions) ++counts[f->Kind()];
-  return counts;
-}
-
 TEST(BuildProblemFunctionsTest, PaperSpecCounts) {
   const Fleet fleet = test::MakePaperFleet();
   const ProblemFunctions p = BuildProblemFunctions(fleet, test::PaperGrid(), PaperSpec());
@@ -52,7 +46,7 @@ TEST(BuildProblemFunctionsTest, PaperSpecCounts) {
   // 6 terminal separation + 4 terminal region + 4 x 2 x 35 speed bounds at k = 1..35 (those
   // at k = 35 are also S's speed range, not repeated).
   EXPECT_EQ(p.constraints.size(), 6u + 4u + 280u);
-  EXPECT_EQ(CountKinds(p.constraints), (std::map<std::string, int>{{"terminal_separation", 6},
+  EXPECT_EQ(test::CountKinds(p.constraints), (std::map<std::string, int>{{"terminal_separation", 6},
                                                                    {"terminal_region", 4},
                                                                    {"speed_max", 140},
                                                                    {"speed_min", 140}}));
@@ -77,7 +71,7 @@ TEST(BuildProblemFunctionsTest, ContinuousSeparationAndCheckerSteps) {
   for (const auto& f : p.separations) EXPECT_EQ(f->Kind(), "segment_distance_sq");
   // first_state_step = 0 (the checker): state bounds at k = 0..35.
   const ProblemFunctions checker = BuildProblemFunctions(fleet, test::PaperGrid(), spec, 0);
-  EXPECT_EQ(CountKinds(checker.constraints).at("speed_max"), 4 * 36);
+  EXPECT_EQ(test::CountKinds(checker.constraints).at("speed_max"), 4 * 36);
 }
 
 TEST(BuildProblemFunctionsTest, HorizonBeyondSampleTime) {
@@ -87,7 +81,7 @@ TEST(BuildProblemFunctionsTest, HorizonBeyondSampleTime) {
   spec.holding_pattern = HoldingPattern{Eigen::Vector2d(1.0, 2.0), 200.0};
   const ProblemFunctions p = BuildProblemFunctions(fleet, grid, spec);
   EXPECT_EQ(p.separations.size(), 6u * 36u);  // separations over [0, Delta] only
-  const std::map<std::string, int> counts = CountKinds(p.constraints);
+  const std::map<std::string, int> counts = test::CountKinds(p.constraints);
   EXPECT_EQ(counts.at("speed_max"), 4 * 70);        // k = 1..N
   EXPECT_EQ(counts.at("holding_pattern"), 4 * 70);  // k = 1..N
   for (const auto& g : p.constraints) {
