@@ -1,6 +1,8 @@
 #include "fleetrhc/io/config.h"
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -81,6 +83,22 @@ TEST(ConfigTest, LineNumbersPointAtTheKey) {
     // v_max is on line 7 of kValid (line 1 is empty).
     EXPECT_EQ(std::string(e.what()).rfind("bad.yaml:7:", 0), 0u) << e.what();
   }
+}
+
+// The example in docs/config.md is a valid config (the docs stay true to the parser).
+TEST(ConfigTest, DocumentedExampleParses) {
+  std::ifstream in(std::string(FLEETRHC_SOURCE_DIR) + "/docs/config.md");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string doc = buffer.str();
+  const size_t begin = doc.find("```yaml\n");
+  ASSERT_NE(begin, std::string::npos);
+  const size_t end = doc.find("```", begin + 8);
+  ASSERT_NE(end, std::string::npos);
+  const Config c = ParseConfig(doc.substr(begin + 8, end - begin - 8), "docs/config.md");
+  EXPECT_EQ(c.fleet->size(), 4);
+  EXPECT_EQ(c.problem.cost.type, CostType::kFormation);
+  EXPECT_TRUE(c.problem.holding_pattern.has_value());
 }
 
 TEST(ConfigTest, MissingFileIsAnInputError) {
