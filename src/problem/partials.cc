@@ -22,6 +22,29 @@ std::string FleetFunction::Name() const {
   return name;
 }
 
+namespace {
+// g[0 .. k m) += value * row `index` of dz_i(k)/du_i(0..k-1), for one state partial at step
+// k >= 1: the chain rule through the rollout's sensitivities. `caller` names the function in
+// the messages of the checks.
+void AccumulateStatePartial(const FleetTrajectory& trajectory, const Partials::Entry& e,
+                            const char* caller, double* g) {
+  if (!trajectory.options().control_sensitivities) {
+    throw std::logic_error(std::string(caller) + ": the rollout has no control sensitivities "
+                           "(RolloutOptions.control_sensitivities = false)");
+  }
+  if (e.step > trajectory.sensitivity_steps()) {
+    throw std::logic_error(std::string(caller) + ": a partial at step " +
+                           std::to_string(e.step) + " needs sensitivities beyond step " +
+                           std::to_string(trajectory.sensitivity_steps()));
+  }
+  const Fleet& fleet = trajectory.fleet();
+  const int n = fleet.state_dim(e.vehicle);
+  const int columns = e.step * fleet.input_dim(e.vehicle);
+  const double* s = trajectory.ControlSensitivityData(e.vehicle, e.step) + e.index;
+  for (int c = 0; c < columns; ++c) g[c] += e.value * s[c * n];
+}
+}  // namespace
+
 void ChainRule(const FleetTrajectory& trajectory, const Partials& partials,
                Eigen::Ref<Eigen::VectorXd> grad) {
   const Fleet& fleet = trajectory.fleet();
@@ -29,20 +52,8 @@ void ChainRule(const FleetTrajectory& trajectory, const Partials& partials,
   grad.setZero();
   for (const Partials::Entry& e : partials.state()) {
     if (e.step == 0) continue;  // z(0) = zeta does not depend on the controls
-    if (!trajectory.options().control_sensitivities) {
-      throw std::logic_error("ChainRule: the rollout has no control sensitivities "
-                             "(RolloutOptions.control_sensitivities = false)");
-    }
-    if (e.step > trajectory.sensitivity_steps()) {
-      throw std::logic_error("ChainRule: a partial at step " + std::to_string(e.step) +
-                             " needs sensitivities beyond step " +
-                             std::to_string(trajectory.sensitivity_steps()));
-    }
-    const int n = fleet.state_dim(e.vehicle);
-    const int columns = e.step * fleet.input_dim(e.vehicle);
-    const double* s = trajectory.ControlSensitivityData(e.vehicle, e.step) + e.index;
-    double* g = grad.data() + fleet.control_offset(e.vehicle, N);
-    for (int c = 0; c < columns; ++c) g[c] += e.value * s[c * n];  // row `index` of dz/du
+    AccumulateStatePartial(trajectory, e, "ChainRule",
+                           grad.data() + fleet.control_offset(e.vehicle, N));
   }
   for (const Partials::Entry& e : partials.control()) {
     grad(fleet.control_offset(e.vehicle, N) + e.step * fleet.input_dim(e.vehicle) + e.index) +=
@@ -106,16 +117,8 @@ void ChainRuleOnSupport(const FleetTrajectory& trajectory, const Partials& parti
   };
   for (const Partials::Entry& e : partials.state()) {
     if (e.step == 0) continue;
-    if (e.step > trajectory.sensitivity_steps()) {
-      throw std::logic_error("ChainRuleOnSupport: a partial at step " + std::to_string(e.step) +
-                             " needs sensitivities beyond step " +
-                             std::to_string(trajectory.sensitivity_steps()));
-    }
-    const int n = fleet.state_dim(e.vehicle);
-    const int columns = e.step * fleet.input_dim(e.vehicle);
-    double* g = values + block_offset(e.vehicle, e.step);
-    const double* s = trajectory.ControlSensitivityData(e.vehicle, e.step) + e.index;
-    for (int c = 0; c < columns; ++c) g[c] += e.value * s[c * n];
+    AccumulateStatePartial(trajectory, e, "ChainRuleOnSupport",
+                           values + block_offset(e.vehicle, e.step));
   }
   for (const Partials::Entry& e : partials.control()) {
     values[block_offset(e.vehicle, e.step + 1) + e.step * fleet.input_dim(e.vehicle) + e.index] +=
