@@ -17,6 +17,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(SQLite3 REQUIRED)
 
 # Warnings for our own targets only; third-party headers come in as SYSTEM.
 add_library(fleetrhc_warnings INTERFACE)
@@ -76,20 +78,31 @@ add_library(fleetrhc_safety
   src/safety/phi3_problem.cc
   src/safety/phi3.cc
   src/safety/initial_state_sampler.cc
+  src/safety/initial_state_domain.cc
+  src/safety/psi_search.cc
 )
 target_include_directories(fleetrhc_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fleetrhc_safety PUBLIC fleetrhc_core fleetrhc_optimization fleetrhc_ipopt
-                      PRIVATE fleetrhc_warnings)
+                      Threads::Threads PRIVATE fleetrhc_warnings)
 
-# I/O: YAML configs and JSON documents.
+# I/O: YAML configs, JSON documents and the SQLite result store.
 add_library(fleetrhc_io
   src/io/yaml_reader.cc
   src/io/config.cc
   src/io/json_io.cc
+  src/io/sqlite_store.cc
 )
 target_include_directories(fleetrhc_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core fleetrhc_safety nlohmann_json::nlohmann_json
-                      PRIVATE yaml-cpp fleetrhc_warnings)
+                      PRIVATE yaml-cpp SQLite::SQLite3 fleetrhc_warnings)
+
+# Figures (SVG and PNG) of rollouts, like the paper's Fig. 2. Cairo stays private.
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+add_library(fleetrhc_viz src/viz/trajectory_figure.cc)
+target_include_directories(fleetrhc_viz PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(fleetrhc_viz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fleetrhc_viz PUBLIC fleetrhc_core PRIVATE PkgConfig::CAIRO fleetrhc_warnings)
 
 add_subdirectory(apps/fleetrhc)
 

@@ -13,6 +13,8 @@ packages=(
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # bench/
   coinor-libipopt-dev    # IPOPT backend of the min-max problem (44)
+  libsqlite3-dev         # resumable result store
+  libcairo2-dev          # SVG/PNG figures
 )
 
 missing=()

@@ -23,6 +23,8 @@ double ApplyTerminalSeparation(const CLI::Option& r_option, double r_argument,
 
 Runner RegisterRollout(CLI::App& app);
 Runner RegisterPhi3(CLI::App& app);
+Runner RegisterPsi(CLI::App& app);
+Runner RegisterCertify(CLI::App& app);
 Runner RegisterValidate(CLI::App& app);
 Runner RegisterModels(CLI::App& app);
 

@@ -26,6 +26,11 @@ int main(int argc, char** argv) {
   add("phi3", "Compute phi3(r, zeta) (42): the best minimum separation the fleet can keep over "
       "[0, Delta] from given initial states, with a multi-start of local min-max solves.",
       fleetrhc::cli::RegisterPhi3);
+  add("psi", "Compute psi(r) (43), the worst case of phi3 over initial configurations in I(r), "
+      "by a parallel, resumable search; certified when psi >= rho_min^2 (Prop. 3.2).",
+      fleetrhc::cli::RegisterPsi);
+  add("certify", "Find the smallest r with psi(r) >= rho_min^2 by bisection and write a "
+      "certificate.", fleetrhc::cli::RegisterCertify);
   add("validate", "Read and validate a config; print what it describes.",
       fleetrhc::cli::RegisterValidate);
   add("models", "List the built-in vehicle models with their states, inputs and bounds.",

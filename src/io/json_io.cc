@@ -289,10 +289,41 @@ json Phi3ResultToJson(const Fleet& fleet, int steps, const Phi3Result& result,
                       {"feasible", s.feasible},
                       {"value", s.feasible ? json(s.value) : json(nullptr)},
                       {"solver_status", ToString(s.solver_status)},
+                      {"optimality", s.optimality},
                       {"iterations", s.iterations},
                       {"time_s", s.time_s}});
   }
   doc["starts"] = starts;
+  doc["time_s"] = result.time_s;
+  return doc;
+}
+
+json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result) {
+  json doc;
+  doc["r"] = result.r;
+  doc["status"] = ToString(result.status);
+  doc["message"] = result.message;
+  const bool ok = result.status == PsiStatus::kOk;
+  // Never a non-finite number reported as a result: null when psi is unknown.
+  doc["psi"] = ok ? json(result.psi) : json(nullptr);
+  doc["psi_distance"] = ok ? json(result.psi_distance) : json(nullptr);
+  doc["certified"] = ok && result.certified;
+  const Phi3Record& worst = result.worst;
+  doc["worst_zeta"] = ok ? InitialStatesToJson(fleet, worst.zeta, result.r) : json(nullptr);
+  doc["worst_controls"] = ok && worst.controls.size() == fleet.total_control_dim(steps)
+                              ? ControlsToJson(fleet, steps, worst.controls)["controls"]
+                              : json::array();
+  doc["worst_status"] = ToString(worst.status);
+  doc["worst_min_distance_grid"] = worst.min_distance_grid;
+  doc["worst_min_distance_continuous"] = worst.min_distance_continuous;
+  doc["phi3_evaluations"] = result.evaluations;
+  doc["optimal"] = result.optimal;
+  doc["infeasible"] = result.infeasible;
+  doc["failed"] = result.failed;
+  doc["restarts"] = result.restarts;
+  json history = json::array();
+  for (const auto& [evaluations, psi] : result.history) history.push_back({evaluations, psi});
+  doc["history"] = history;
   doc["time_s"] = result.time_s;
   return doc;
 }

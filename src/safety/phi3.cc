@@ -1,6 +1,7 @@
 #include "fleetrhc/safety/phi3.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -43,6 +44,9 @@ bool Phi3Options::Validate(std::string* error) const {
   }
   if (local_solves < 1) {
     return fail("local_solves = " + std::to_string(local_solves) + ": expected >= 1");
+  }
+  if (!(accept_optimality >= 0.0) || !std::isfinite(accept_optimality)) {
+    return fail("accept_optimality: expected a finite number >= 0");
   }
   if (!(feasibility_tolerance >= 0.0) || !std::isfinite(feasibility_tolerance)) {
     return fail("feasibility_tolerance: expected a finite number >= 0");
@@ -169,7 +173,8 @@ std::vector<std::vector<Eigen::VectorXd>> InputLevels(const Fleet& fleet) {
 
 }  // namespace
 
-Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
+Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
+                             const Eigen::VectorXd* warm_start) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   Phi3Result result;
@@ -185,11 +190,16 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
   const int N = grid_.steps();
   const int nv = fleet_->size();
   const int J = problem.NumObjectives(), K = problem.NumConstraints();
-  Eigen::VectorXd f(J), g(K);
+  Eigen::VectorXd f(J), g(K), lower, upper;
+  problem.Bounds(&lower, &upper);
 
-  // 1. Rank candidate manoeuvres by one rollout each.
+  // 1. Rank candidate manoeuvres by one rollout each: every vehicle holds an input level
+  // either for the whole horizon or for its first quarter (an evasive manoeuvre, then straight
+  // on: full-horizon turns often leave S or end too close).
   const auto levels = InputLevels(*fleet_);
-  double total = 1.0;
+  const int short_hold = std::max(1, N / 4);
+  const std::array<int, 2> holds = {N, short_hold};
+  double total = 2.0;
   for (const auto& l : levels) total *= static_cast<double>(l.size());
   const bool enumerate = total <= options_.max_candidates;
   const int count = enumerate ? static_cast<int>(total) : options_.max_candidates;
@@ -197,22 +207,25 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
   std::vector<int> choice(nv, 0);
   struct Candidate {
     std::vector<int> choice;
+    int hold;
     double separation, violation;
   };
   std::vector<Candidate> candidates;
   candidates.reserve(count);
   Eigen::VectorXd u(problem.NumVariables());
-  auto fill = [&](const std::vector<int>& ch) {
+  auto fill = [&](const Candidate& candidate) {
     for (int i = 0; i < nv; ++i) {
       const int m = fleet_->input_dim(i);
+      const Eigen::VectorXd& level = levels[i][candidate.choice[i]];
+      const Eigen::VectorXd& rest = levels[i][0];  // zero, clamped into the box
       for (int k = 0; k < N; ++k) {
-        u.segment(fleet_->control_offset(i, N) + k * m, m) = levels[i][ch[i]];
+        u.segment(fleet_->control_offset(i, N) + k * m, m) = k < candidate.hold ? level : rest;
       }
     }
   };
   for (int c = 0; c < count; ++c) {
     if (enumerate) {
-      int rest = c;
+      int rest = c / 2;
       for (int i = 0; i < nv; ++i) {
         choice[i] = rest % static_cast<int>(levels[i].size());
         rest /= static_cast<int>(levels[i].size());
@@ -222,33 +235,82 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
         choice[i] = static_cast<int>(rng() % levels[i].size());
       }
     }
-    fill(choice);
+    Candidate candidate{choice, holds[c % 2], 0.0, 0.0};
+    fill(candidate);
     if (!problem.Evaluate(u, false, &f, &g)) continue;
-    candidates.push_back({choice, -f.maxCoeff(), K > 0 ? g.maxCoeff() : -INFINITY});
+    candidate.separation = -f.maxCoeff();
+    candidate.violation = K > 0 ? g.maxCoeff() : -INFINITY;
+    candidates.push_back(std::move(candidate));
   }
   result.candidates_ranked = static_cast<int>(candidates.size());
   const double tol = options_.feasibility_tolerance;
-  // Feasible candidates first (largest separation first), then the least infeasible.
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [tol](const Candidate& a, const Candidate& b) {
-                     const bool fa = a.violation <= tol, fb = b.violation <= tol;
-                     if (fa != fb) return fa;
-                     if (fa) return a.separation > b.separation;
-                     return a.violation < b.violation;
-                   });
+  // Two orders, interleaved: feasible candidates first (largest separation first, then the
+  // least infeasible), and by separation alone. The second matters where the best manoeuvre
+  // held constant would leave S or end too close: the local solve repairs that late in the
+  // horizon, while the separation, won early, stays.
+  std::vector<int> feasible_first(candidates.size()), by_separation(candidates.size());
+  std::iota(feasible_first.begin(), feasible_first.end(), 0);
+  std::iota(by_separation.begin(), by_separation.end(), 0);
+  std::stable_sort(feasible_first.begin(), feasible_first.end(), [&](int ia, int ib) {
+    const Candidate& a = candidates[ia];
+    const Candidate& b = candidates[ib];
+    const bool fa = a.violation <= tol, fb = b.violation <= tol;
+    if (fa != fb) return fa;
+    if (fa) return a.separation > b.separation;
+    return a.violation < b.violation;
+  });
+  std::stable_sort(by_separation.begin(), by_separation.end(), [&](int ia, int ib) {
+    return candidates[ia].separation > candidates[ib].separation;
+  });
 
-  // 2. Local solves from the best few.
-  const int solves = std::min<int>(options_.local_solves, static_cast<int>(candidates.size()));
+  // 2. Local solves: the warm start first, then from the best few candidates. Distinct starts
+  // only: candidates that differ just in vehicles far from the binding pair rank with the
+  // same separation and would all lead to the same local solution.
+  std::vector<int> chosen;
+  size_t next_a = 0, next_b = 0;
+  auto distinct = [&](int c) {
+    for (int k : chosen) {
+      if (k == c) return false;
+      if (std::abs(candidates[k].separation - candidates[c].separation) <=
+              1e-9 * (1.0 + std::abs(candidates[c].separation)) &&
+          std::abs(candidates[k].violation - candidates[c].violation) <=
+              1e-9 * (1.0 + std::abs(candidates[c].violation))) {
+        return false;
+      }
+    }
+    return true;
+  };
+  for (int turn = 0; static_cast<int>(chosen.size()) < options_.local_solves &&
+                     (next_a < candidates.size() || next_b < candidates.size());
+       ++turn) {
+    std::vector<int>& order = turn % 2 == 0 ? feasible_first : by_separation;
+    size_t& next = turn % 2 == 0 ? next_a : next_b;
+    while (next < order.size() && !distinct(order[next])) ++next;
+    if (next < order.size()) chosen.push_back(order[next++]);
+  }
+  const bool warm = warm_start != nullptr && warm_start->size() == u.size();
+  const int solves = static_cast<int>(chosen.size()) + (warm ? 1 : 0);
   double best = -INFINITY, worst = INFINITY;
   int best_start = -1;
+  MinimaxResult best_local;
   for (int s = 0; s < solves; ++s) {
-    fill(candidates[s].choice);
-    const auto local_start = Clock::now();
-    const MinimaxResult local = SolveLocal(zeta, u, result.r);
     Phi3Start entry;
-    entry.candidate_separation = candidates[s].separation;
-    entry.candidate_violation = candidates[s].violation;
+    if (warm && s == 0) {
+      u = warm_start->cwiseMax(lower).cwiseMin(upper);
+      if (problem.Evaluate(u, false, &f, &g)) {
+        entry.candidate_separation = -f.maxCoeff();
+        entry.candidate_violation = K > 0 ? g.maxCoeff() : -INFINITY;
+      }
+    } else {
+      const Candidate& candidate = candidates[chosen[s - (warm ? 1 : 0)]];
+      fill(candidate);
+      entry.candidate_separation = candidate.separation;
+      entry.candidate_violation = candidate.violation;
+    }
+    const auto local_start = Clock::now();
+    MinimaxResult local = SolveLocal(zeta, u, result.r);
     entry.solver_status = local.status;
+    entry.optimality = local.optimality;
     entry.iterations = local.iterations;
     entry.time_s = std::chrono::duration<double>(Clock::now() - local_start).count();
     result.iterations += local.iterations;
@@ -262,6 +324,7 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
         best = entry.value;
         best_start = s;
         result.controls = local.x;
+        best_local = std::move(local);
       }
     }
     result.starts.push_back(entry);
@@ -304,13 +367,28 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override) {
     result.min_distance_grid = std::sqrt(grid_sep.distance_squared);
     result.min_distance_continuous = std::sqrt(cont_sep.distance_squared);
     result.verified = feasible && std::abs(in_force - best) <= 1e-9 * (1.0 + std::abs(best));
-    const SolverStatus best_status = result.starts[best_start].solver_status;
+    const Phi3Start& best_entry = result.starts[best_start];
+    const SolverStatus best_status = best_entry.solver_status;
+    const bool stalled_near_stationary =
+        (best_status == SolverStatus::kStepFailure ||
+         best_status == SolverStatus::kIterationLimit) &&
+        best_entry.optimality <= options_.accept_optimality * (1.0 + std::abs(best));
     if (!result.verified) {
       result.status = Phi3Status::kFailed;
       result.message = "the checker disagrees with the solver's solution";
-    } else if (best_status == SolverStatus::kConverged) {
+    } else if (best_status == SolverStatus::kConverged || stalled_near_stationary) {
       result.status = Phi3Status::kOptimal;
-      result.message = "best of " + std::to_string(solves) + " local solves, converged";
+      std::ostringstream m;
+      m << "best of " << solves << " local solves, ";
+      if (best_status == SolverStatus::kConverged) {
+        m << "converged";
+      } else {
+        m << "stopped by " << ToString(best_status) << " at stationarity " << best_entry.optimality
+          << " (accepted: <= " << options_.accept_optimality << " (1 + |phi3|))";
+      }
+      result.message = m.str();
+      result.zeta_gradient = problem.InitialStateGradient(
+          result.controls, best_local.objective_multipliers, best_local.constraint_multipliers);
     } else {
       result.status = Phi3Status::kFailed;
       result.message = "best feasible value from a local solve that ended with " +

@@ -79,6 +79,35 @@ void Phi3Problem::ConstraintGradientOnSupport(int k, double* values) {
   ChainRuleOnSupport(sensitivities_, partials_, constraint_support_[k], values);
 }
 
+Eigen::VectorXd Phi3Problem::InitialStateGradient(const Eigen::VectorXd& x,
+                                                  const Eigen::VectorXd& objective_multipliers,
+                                                  const Eigen::VectorXd& constraint_multipliers) {
+  if (zeta_sensitivities_ == nullptr) {
+    RolloutOptions options;
+    options.control_sensitivities = false;
+    options.initial_state_sensitivities = true;
+    zeta_sensitivities_ = std::make_unique<FleetTrajectory>(*fleet_, grid_, options);
+  }
+  FleetTrajectory& t = *zeta_sensitivities_;
+  t.Compute(zeta_, x);
+  Eigen::VectorXd gradient = Eigen::VectorXd::Zero(fleet_->total_state_dim());
+  Eigen::VectorXd piece(fleet_->total_state_dim());
+  auto add = [&](const FleetFunction& function, double weight) {
+    if (weight == 0.0) return;
+    partials_.Clear();
+    function.Evaluate(t, &partials_);
+    ChainRuleInitialState(t, partials_, piece);
+    gradient += weight * piece;
+  };
+  for (int j = 0; j < objective_multipliers.size() && j < NumObjectives(); ++j) {
+    add(*functions_.separations[j], objective_multipliers(j));
+  }
+  for (int k = 0; k < constraint_multipliers.size() && k < NumConstraints(); ++k) {
+    add(*functions_.constraints[k], -constraint_multipliers(k));
+  }
+  return gradient;
+}
+
 void Phi3Problem::ObjectiveSupport(int j, std::vector<int>* indices) const {
   *indices = SupportIndices(objective_support_[j], *fleet_, grid_.steps());
 }

@@ -1,5 +1,6 @@
 // Runs the fleetrhc binary as a user would: exit codes, messages, and the rollout report
 // checked against the library.
+#include <signal.h>
 #include <sys/wait.h>
 
 #include <unistd.h>
@@ -238,6 +239,172 @@ TEST_F(CliTest, Phi3BadArgumentsExitTwo) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find(fast + ": vehicle 0 speed = 16.05: expected [13, 16]"), std::string::npos)
       << r.err;
+}
+
+// A small psi problem for the CLI: three of the paper's drones over Delta = 7 s.
+std::string SmallPsiConfig() {
+  return R"(name: small psi
+fleet:
+  - model: unicycle
+    count: 3
+    v_min: 13.0
+    v_max: 16.0
+    accel_max: 0.5
+    yaw_rate_max_deg_s: 30
+grid:
+  horizon: 7.0
+  steps: 35
+  sample_time: 7.0
+safety:
+  rho_min: 4.0
+  r: 23.0
+  separation: grid
+  terminal_set:
+    center: [0.0, 0.0]
+    radius: 150.0
+)";
+}
+
+// The results of a psi document without what describes the run (wall times, threads, how
+// much came from the store): what must be identical between runs.
+nlohmann::json Results(nlohmann::json doc) {
+  doc.erase("run");
+  for (auto& r : doc["results"]) r.erase("time_s");
+  return doc["results"];
+}
+
+TEST_F(CliTest, PsiWritesTheContractTableAndFigures) {
+  const std::string config = Write("small.yaml", SmallPsiConfig());
+  const std::string out = (dir_ / "psi.json").string();
+  const CliRun r = Cli("psi " + config + " --r 23,25 --samples 24 --threads 2 --no-verify --out " +
+                       (dir_ / "figs").string() + " --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json doc = ReadJsonFile(out);
+  ASSERT_EQ(doc["results"].size(), 2u);
+  for (const auto& res : doc["results"]) {
+    for (const char* key : {"r", "psi", "psi_distance", "certified", "worst_zeta",
+                            "worst_controls", "phi3_evaluations", "time_s",
+                            "worst_min_distance_grid", "worst_min_distance_continuous"}) {
+      EXPECT_TRUE(res.contains(key)) << key;
+    }
+    EXPECT_EQ(res["phi3_evaluations"], 24);
+    const double psi = res["psi"].get<double>();
+    EXPECT_NEAR(res["psi_distance"].get<double>(), std::sqrt(psi), 1e-12);
+    EXPECT_EQ(res["certified"].get<bool>(), psi >= 16.0);
+    // The worst case goes back through the checker: its controls are feasible and keep
+    // exactly psi at grid points.
+    const std::string zeta = Write("zeta.json", res["worst_zeta"].dump());
+    const std::string controls =
+        Write("u.json", nlohmann::json{{"controls", res["worst_controls"]}}.dump());
+    const std::string check = (dir_ / "check.json").string();
+    const CliRun c = Cli("rollout " + config + " --zeta " + zeta + " --controls " + controls +
+                         " --json " + check);
+    ASSERT_EQ(c.code, 0) << c.err;
+    const nlohmann::json report = ReadJsonFile(check);
+    EXPECT_NEAR(report["min_distance"].get<double>(), res["psi_distance"].get<double>(), 1e-9);
+    for (const auto& v : report["violations"]) EXPECT_EQ(v["kind"], "min_separation") << v.dump();
+    const char* stem = res["r"].get<double>() == 23.0 ? "psi_r23" : "psi_r25";
+    EXPECT_GT(fs::file_size(dir_ / "figs" / (std::string(stem) + ".png")), 1000u);
+    EXPECT_GT(fs::file_size(dir_ / "figs" / (std::string(stem) + ".svg")), 1000u);
+  }
+  EXPECT_NE(r.out.find("certified"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("evaluations"), std::string::npos) << r.out;
+}
+
+TEST_F(CliTest, PsiIsIdenticalWithOneAndTwoThreadsAndAfterAKill) {
+  const std::string config = Write("small.yaml", SmallPsiConfig());
+  const std::string args = "psi " + config + " --r 23 --samples 80 --no-verify --quiet";
+  const std::string a = (dir_ / "a.json").string(), b = (dir_ / "b.json").string();
+  ASSERT_EQ(Cli(args + " --threads 1 --no-db --json " + a).code, 0);
+  ASSERT_EQ(Cli(args + " --threads 2 --no-db --json " + b).code, 0);
+  EXPECT_EQ(Results(ReadJsonFile(a)), Results(ReadJsonFile(b)));
+
+  // Kill a run part way (SIGKILL: no chance to clean up), then restart it.
+  const std::string db = (dir_ / "store.sqlite").string(), c = (dir_ / "c.json").string();
+  const std::string full = args + " --threads 2 --db " + db + " --json " + c;
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::execl("/bin/sh", "sh", "-c", (std::string(FLEETRHC_CLI) + " " + full + " >/dev/null 2>&1").c_str(),
+            static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Until the store holds some finished evaluations (its WAL grows), then kill.
+  for (int wait = 0; wait < 400; ++wait) {
+    ::usleep(25000);
+    std::error_code ec;
+    if (fs::exists(db + "-wal") && fs::file_size(db + "-wal", ec) > 40000) break;
+  }
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status) || WIFEXITED(status));
+  // sh was killed; its child may still run: kill the whole store writer if it survived.
+  std::system(("pkill -KILL -f -- '" + db + "' >/dev/null 2>&1").c_str());
+  ASSERT_FALSE(fs::exists(c)) << "the run finished before it was killed: the test proves nothing";
+  const CliRun resumed = Cli(full);
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  const nlohmann::json doc = ReadJsonFile(c);
+  EXPECT_EQ(Results(doc), Results(ReadJsonFile(a)));
+  EXPECT_GT(doc["run"]["reused_evaluations"][0].get<int>(), 0) << "nothing was reused";
+  EXPECT_LT(doc["run"]["reused_evaluations"][0].get<int>(), 80);
+}
+
+TEST_F(CliTest, PsiBadInputExitsTwoAndKeepsTheStore) {
+  const std::string config = Write("small.yaml", SmallPsiConfig());
+  const std::string base = "psi " + config + " --no-verify --quiet";
+  auto expect = [&](const std::string& args, const std::string& message) {
+    const CliRun r = Cli(base + " " + args);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  };
+  expect("--r 0 --no-db", "--r: found 0");
+  expect("--r -3 --no-db", "--r: found -3");
+  expect("--r 3 --no-db", "expected r >= rho_min = 4 m");
+  expect("--r 23 --samples 0 --no-db", "--samples: found 0");
+  expect("--r 23 --samples -5 --no-db", "--samples: found -5");
+  expect("--r 23 --threads -1 --no-db", "--threads: found -1");
+  expect("--r 23 --method random --no-db", "--method: found 'random'");
+  expect("--r 600 --no-db", "I(r) is empty for r = 600 m");
+  expect("--r 400 --no-db", "I(r) is nearly empty for r = 400 m");
+  // A file that is not a database is refused and left as it was.
+  const std::string junk = Write("junk.sqlite", "this is not a database\n");
+  expect("--r 23 --db " + junk, junk);
+  EXPECT_EQ(Slurp(junk), "this is not a database\n");
+  // A store made for another problem (here: continuous separation) is refused, and keeps
+  // its evaluations.
+  const std::string db = (dir_ / "grid.sqlite").string();
+  const std::string four = base + " --samples 4 --r 23 --db " + db;
+  ASSERT_EQ(Cli(four).code, 0);
+  expect("--samples 4 --r 23 --separation continuous --db " + db, "another problem");
+  const std::string again = (dir_ / "again.json").string();
+  ASSERT_EQ(Cli(four + " --json " + again).code, 0);
+  EXPECT_EQ(ReadJsonFile(again)["run"]["reused_evaluations"][0], 4);
+}
+
+TEST_F(CliTest, CertifyWritesACertificate) {
+  const std::string config = Write("small.yaml", SmallPsiConfig());
+  const std::string out = (dir_ / "cert.json").string();
+  const CliRun r = Cli("certify " + config + " --r-min 4 --r-max 40 --resolution 4 --samples 8 "
+                       "--no-verify --quiet --no-db --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err << r.out;
+  const nlohmann::json doc = ReadJsonFile(out);
+  EXPECT_TRUE(doc["found"].get<bool>());
+  const double r_star = doc["r_star"].get<double>();
+  EXPECT_GE(doc["at_r_star"]["psi"].get<double>(), 16.0);
+  EXPECT_TRUE(doc["at_r_star"]["certified"].get<bool>());
+  if (doc.contains("r_below")) {
+    EXPECT_LE(r_star - doc["r_below"].get<double>(), 4.0);
+    EXPECT_FALSE(doc["below_r_star"]["certified"].get<bool>());
+  }
+  for (const char* key : {"config", "config_hash", "samples", "seed", "software", "assumption",
+                          "evaluated", "monotonicity_violations"}) {
+    EXPECT_TRUE(doc.contains(key)) << key;
+  }
+  const CliRun bad = Cli("certify " + config + " --r-min 30 --r-max 20 --no-db");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--r-max: found 20"), std::string::npos) << bad.err;
 }
 
 }  // namespace

@@ -7,37 +7,10 @@
 #include <gtest/gtest.h>
 
 #include "fleetrhc/models/builtin_models.h"
+#include "safety/drone_problem.h"
 
 namespace fleetrhc {
 namespace {
-
-// The paper's drones on a grid of `steps` steps of 0.2 s (Delta = T).
-struct DroneProblem {
-  explicit DroneProblem(int vehicles, int steps = 35, double r = 23.0,
-                 SeparationKind kind = SeparationKind::kGrid)
-      : fleet(std::vector<std::shared_ptr<const VehicleModel>>(
-            vehicles, std::make_shared<UnicycleModel>())),
-        grid(0.2 * steps, steps, 0.2 * steps) {
-    spec.safety.rho_min = 4.0;
-    spec.safety.r = r;
-    spec.safety.separation = kind;
-    spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
-    spec.safety.terminal_set.radius = 150.0;
-  }
-  Fleet fleet;
-  TimeGrid grid;
-  ProblemSpec spec;
-};
-
-Eigen::VectorXd States(std::initializer_list<std::array<double, 4>> rows) {
-  Eigen::VectorXd z(4 * rows.size());
-  int i = 0;
-  for (const auto& r : rows) {
-    for (int c = 0; c < 4; ++c) z(4 * i + c) = r[c];
-    ++i;
-  }
-  return z;
-}
 
 // Re-verifies a result with the independent checker: feasible within 1e-6 and the same min
 // distance.

@@ -13,6 +13,7 @@
 #include "fleetrhc/io/input_error.h"
 #include "fleetrhc/problem/fleet_problem.h"
 #include "fleetrhc/safety/phi3.h"
+#include "fleetrhc/safety/psi_search.h"
 
 namespace fleetrhc {
 
@@ -52,6 +53,11 @@ nlohmann::json RolloutReport(const FleetTrajectory& trajectory, const ProblemSpe
 // min_distance_continuous (m), status, controls, time_s, plus the starts and counts.
 nlohmann::json Phi3ResultToJson(const Fleet& fleet, int steps, const Phi3Result& result,
                                 Phi3Backend backend, SeparationKind separation);
+
+// One entry of the psi document's "results" (DESIGN.md): r, psi (m^2), psi_distance (m),
+// certified, worst_zeta (as ZETA.json), worst_controls, phi3_evaluations, time_s, and the
+// worst case's distances at grid points and between samples, status counts and history.
+nlohmann::json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result);
 
 }  // namespace fleetrhc
 

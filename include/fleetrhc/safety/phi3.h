@@ -35,6 +35,11 @@ struct Phi3Options {
   int local_solves = 4;      // local solves from the best-ranked candidates
   uint64_t seed = 1;         // picks the candidates when there are more than max_candidates
   double feasibility_tolerance = 1e-6;  // a solution is feasible when every g <= this
+  // A local solve stopped early (step failure, iteration limit) still counts as converged when
+  // its stationarity measure -theta <= accept_optimality * (1 + |phi3|): Polak-He's Armijo
+  // step can stall within ~1e-5 relative of a stationary point (IPOPT then finds at most a
+  // few 1e-4 m^2 more), far below what psi is reported to.
+  double accept_optimality = 1e-4;
   bool Validate(std::string* error) const;
 };
 
@@ -45,6 +50,7 @@ struct Phi3Start {
   double value = 0.0;                 // m^2, phi2 at the local solution (if feasible)
   bool feasible = false;
   SolverStatus solver_status = SolverStatus::kNumericalFailure;
+  double optimality = 0.0;  // the solver's stationarity measure at its end (-theta)
   int iterations = 0;
   double time_s = 0.0;
 };
@@ -56,6 +62,9 @@ struct Phi3Result {
   double phi3 = 0.0;  // m^2 (0 when infeasible (42))
   double min_distance = 0.0, min_distance_grid = 0.0, min_distance_continuous = 0.0;  // m
   Eigen::VectorXd controls;  // stacked (fleet.h); the best feasible solution, if any
+  // d phi3 / d zeta at the best solution (Phi3Problem::InitialStateGradient); set when the
+  // status is kOptimal.
+  Eigen::VectorXd zeta_gradient;
   std::vector<Phi3Start> starts;
   int candidates_ranked = 0;
   double spread = 0.0;  // m^2, max - min of the feasible local values
@@ -77,8 +86,10 @@ class Phi3Solver {
  public:
   Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
              const Phi3Options& options = {});
-  // phi3(r, zeta); r > 0 overrides spec.safety.r.
-  Phi3Result Solve(const Eigen::VectorXd& zeta, double r = 0.0);
+  // phi3(r, zeta); r > 0 overrides spec.safety.r. A warm start (controls, e.g. the solution
+  // at a nearby zeta) is one more local solve, run before the candidates'.
+  Phi3Result Solve(const Eigen::VectorXd& zeta, double r = 0.0,
+                   const Eigen::VectorXd* warm_start = nullptr);
   // A local solve of (45) from given controls (no multi-start).
   MinimaxResult SolveLocal(const Eigen::VectorXd& zeta, const Eigen::VectorXd& u0, double r = 0.0);
   const Phi3Options& options() const { return options_; }

@@ -8,6 +8,7 @@
 #ifndef FLEETRHC_SAFETY_PHI3_PROBLEM_H_
 #define FLEETRHC_SAFETY_PHI3_PROBLEM_H_
 
+#include <memory>
 #include <vector>
 
 #include "fleetrhc/discretization/rollout.h"
@@ -41,6 +42,14 @@ class Phi3Problem : public MinimaxProblem {
   std::string ObjectiveName(int j) const override { return functions_.separations[j]->Name(); }
   std::string ConstraintName(int k) const override { return functions_.constraints[k]->Name(); }
 
+  // d phi3 / d zeta at the solution x of (45), by the envelope theorem (phi3 is the optimal
+  // value of a problem parametrised by zeta): with the solution's multipliers (objective
+  // ones summing to 1), sum_j mu_j grad d^2_j - sum_k lambda_k grad g_k. Exact where phi3
+  // is differentiable; where it is not (ties, degenerate multipliers) a descent heuristic.
+  Eigen::VectorXd InitialStateGradient(const Eigen::VectorXd& x,
+                                       const Eigen::VectorXd& objective_multipliers,
+                                       const Eigen::VectorXd& constraint_multipliers);
+
   const Fleet& fleet() const { return *fleet_; }
   const TimeGrid& grid() const { return grid_; }
   const ProblemSpec& spec() const { return spec_; }
@@ -55,6 +64,7 @@ class Phi3Problem : public MinimaxProblem {
   int num_variables_;
   Eigen::VectorXd zeta_;
   FleetTrajectory values_, sensitivities_;
+  std::unique_ptr<FleetTrajectory> zeta_sensitivities_;  // built on first use
   Partials partials_;
   std::vector<GradientSupport> objective_support_, constraint_support_;
 };

@@ -1,0 +1,401 @@
+// fleetrhc psi / certify: the worst-case search psi(r) (43) and the smallest certified r.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "commands.h"
+#include "fleetrhc/io/config.h"
+#include "fleetrhc/io/json_io.h"
+#include "fleetrhc/io/sqlite_store.h"
+#include "fleetrhc/problem/separation.h"
+#include "fleetrhc/safety/initial_state_sampler.h"
+#include "fleetrhc/safety/psi_search.h"
+#include "fleetrhc/viz/trajectory_figure.h"
+#include "progress.h"
+
+namespace fleetrhc::cli {
+
+namespace {
+
+// Options shared by psi and certify.
+struct SearchArgs {
+  std::string config, separation, method = "descent", db, json, out;
+  int samples = 5000;
+  int64_t seed = 1;
+  int threads = 0;
+  int starts = 4;
+  bool no_db = false, quiet = false, no_verify = false;
+};
+
+void AddSearchOptions(CLI::App& app, SearchArgs* args) {
+  app.add_option("config", args->config, "Config file (YAML)")->required();
+  app.add_option("--samples", args->samples,
+                 "phi3 evaluations per r: the vectors of I(r) the search evaluates (default "
+                 "5000, the paper's protocol)");
+  app.add_option("--seed", args->seed, "Seed of the random vectors of I(r) (default 1)");
+  app.add_option("--threads", args->threads, "Worker threads (default: all cores)");
+  app.add_option("--method", args->method,
+                 "descent (default: screening + descents along d phi3/d zeta) | hooke-jeeves "
+                 "(the paper's)");
+  app.add_option("--separation", args->separation,
+                 "grid | continuous (default: the config's safety.separation)");
+  app.add_option("--starts", args->starts,
+                 "Local solves per phi3 from the best candidate manoeuvres (default 4)");
+  app.add_option("--db", args->db,
+                 "Result store (SQLite): every phi3 evaluation is recorded there and reused "
+                 "when the run is restarted (default: DIR/fleetrhc-psi-<fingerprint>.sqlite, "
+                 "DIR = --out or the current directory)");
+  app.add_flag("--no-db", args->no_db, "Keep evaluations in memory only (not resumable)");
+  app.add_flag("--no-verify", args->no_verify,
+               "Skip the IPOPT multi-start re-verification of each worst case");
+  app.add_flag("--quiet", args->quiet, "No progress on stderr");
+  app.add_option("--json", args->json, "Write the results here (JSON)");
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+struct Search {
+  Config config;
+  PsiOptions options;
+  std::string config_hash, fingerprint, db_path;
+  std::unique_ptr<EvaluationStore> store;
+};
+
+void CheckR(double r, const Config& config, const std::string& what) {
+  if (!(std::isfinite(r) && r > 0.0)) {
+    throw InputError(what + ": found " + std::to_string(r) + ": expected a distance > 0 m");
+  }
+  const double rho = config.problem.safety.rho_min;
+  if (r < rho) {
+    std::ostringstream m;
+    m << what << ": found " << r << " m: expected r >= rho_min = " << rho
+      << " m (Proposition 3.2 certifies only r >= rho_min)";
+    throw InputError(m.str());
+  }
+}
+
+// I(r) must be sampleable: exit 2 when it is empty or nearly so.
+void CheckDomain(const Search& s, double r) {
+  InitialStateSampler sampler(*s.config.fleet, s.config.problem, r, s.options.seed,
+                              s.options.sampler_attempts);
+  const std::string diagnosis = sampler.Diagnose();
+  Eigen::VectorXd zeta;
+  // A nearly empty I(r) is refused too: its rejection sampler would take ~1e4+ draws per
+  // vector, and a search there would say little.
+  if (!diagnosis.empty() || !sampler.Sample(0, &zeta)) {
+    std::ostringstream m;
+    m << s.config.source << ": r = " << r << " m: "
+      << (diagnosis.empty() ? "no vector of I(r) could be drawn" : diagnosis)
+      << ": expected a smaller r or a larger terminal set";
+    throw InputError(m.str());
+  }
+}
+
+Search PrepareSearch(const SearchArgs& args) {
+  Search s;
+  s.config = LoadConfig(args.config);
+  const Fleet& fleet = *s.config.fleet;
+  if (fleet.size() < 2) {
+    throw InputError(args.config + ": fleet: found " + std::to_string(fleet.size()) +
+                     " vehicle: psi needs at least 2");
+  }
+  if (!args.separation.empty() &&
+      !FromString(args.separation, &s.config.problem.safety.separation)) {
+    throw InputError("--separation: found '" + args.separation +
+                     "': expected 'grid' or 'continuous'");
+  }
+  if (!FromString(args.method, &s.options.method)) {
+    throw InputError("--method: found '" + args.method + "': expected 'descent' or 'hooke-jeeves'");
+  }
+  if (args.samples < 1) {
+    throw InputError("--samples: found " + std::to_string(args.samples) + ": expected >= 1");
+  }
+  if (args.samples > 10000000) {
+    throw InputError("--samples: found " + std::to_string(args.samples) + ": expected <= 10000000");
+  }
+  if (args.seed < 0) {
+    throw InputError("--seed: found " + std::to_string(args.seed) + ": expected >= 0");
+  }
+  if (args.threads < 0 || args.threads > 1024) {
+    throw InputError("--threads: found " + std::to_string(args.threads) +
+                     ": expected 0 (all cores) to 1024");
+  }
+  if (args.starts < 1 || args.starts > 729) {
+    throw InputError("--starts: found " + std::to_string(args.starts) + ": expected 1 to 729");
+  }
+  if (args.no_db && !args.db.empty()) throw InputError("--db and --no-db: expected at most one");
+  s.options.samples = args.samples;
+  s.options.seed = static_cast<uint64_t>(args.seed);
+  s.options.threads = args.threads;
+  s.options.phi3.local_solves = args.starts;
+
+  // The store is valid for one problem: the config's contents, the separation in force and
+  // the phi3 solver settings (the seed, method and budget only choose which points are
+  // evaluated, and the keys name the points).
+  const std::string text = ReadFile(args.config);
+  s.config_hash = SqliteEvaluationStore::Fingerprint(text);
+  std::ostringstream problem;
+  problem << "fleetrhc " << FLEETRHC_VERSION << "\nconfig " << s.config_hash << "\nseparation "
+          << ToString(s.config.problem.safety.separation) << "\nstarts " << args.starts
+          << "\ncandidates " << s.options.phi3.max_candidates << "\n";
+  s.fingerprint = SqliteEvaluationStore::Fingerprint(problem.str());
+  if (!args.out.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(args.out, ec);
+    if (ec || !std::filesystem::is_directory(args.out)) {
+      throw InputError("--out: cannot create directory '" + args.out + "': " + ec.message());
+    }
+  }
+  CheckWritable(args.json);
+  if (!args.no_db) {
+    const std::string dir = args.out.empty() ? "." : args.out;
+    s.db_path = !args.db.empty() ? args.db : dir + "/fleetrhc-psi-" + s.fingerprint + ".sqlite";
+    s.store = std::make_unique<SqliteEvaluationStore>(
+        s.db_path, s.fingerprint,
+        args.config + " (config " + s.config_hash + ", " +
+            ToString(s.config.problem.safety.separation) + " separation)");
+  } else {
+    s.store = std::make_unique<MemoryEvaluationStore>();
+  }
+  return s;
+}
+
+// The worst case re-solved by the IPOPT backend's own multi-start (lowest candidates first,
+// until one holds): ours must be no lower than its value by more than 1e-3 relative.
+void VerifyWithIpopt(const Search& s, PsiResult* result) {
+  Phi3Options options = s.options.phi3;
+  options.backend = Phi3Backend::kIpopt;
+  options.local_solves = 8;
+  VerifyWorstCases(*s.config.fleet, s.config.grid, s.config.problem, options, 6, 1e-3, result);
+}
+
+nlohmann::json VerificationToJson(const PsiVerification& v) {
+  nlohmann::json doc = {{"performed", v.performed}};
+  if (!v.performed) return doc;
+  doc["backend"] = "ipopt";
+  doc["verified"] = v.verified;
+  doc["checked"] = v.checked;
+  doc["corrected"] = v.corrected;
+  doc["ipopt_phi3"] = v.verifier_phi3;
+  doc["relative_excess"] = v.relative_excess;
+  doc["message"] = v.message;
+  return doc;
+}
+
+void WriteWorstFigure(const Search& s, const PsiResult& result, const std::string& out) {
+  if (out.empty() || result.status != PsiStatus::kOk || result.worst.controls.size() == 0) return;
+  const Config& c = s.config;
+  FleetTrajectory trajectory(*c.fleet, c.grid, RolloutOptions{false, false, -1});
+  trajectory.Compute(result.worst.zeta, result.worst.controls);
+  const SeparationKind kind = c.problem.safety.separation;
+  const int nd = c.grid.sample_steps();
+  const SeparationSummary binding = SummarizeSeparation(trajectory, nd, kind);
+  TrajectoryFigure figure = MakeTrajectoryFigure(trajectory, nd, binding, kind);
+  for (size_t i = 0; i < figure.vehicles.size() && i < c.vehicle_names.size(); ++i) {
+    figure.vehicles[i].label = c.vehicle_names[i];
+  }
+  char title[128], subtitle[256];
+  std::snprintf(title, sizeof(title), "Worst case found, r = %g m", result.r);
+  std::snprintf(subtitle, sizeof(subtitle),
+                "psi = %.4f m (%s); %.4f m at grid points, %.4f m between samples",
+                result.psi_distance, ToString(kind).c_str(), result.worst.min_distance_grid,
+                result.worst.min_distance_continuous);
+  figure.title = title;
+  figure.subtitle = subtitle;
+  char stem[64];
+  std::snprintf(stem, sizeof(stem), "/psi_r%g", result.r);
+  std::string error;
+  if (!WriteFigure(figure, out + stem + ".svg", out + stem + ".png", &error)) {
+    throw InputError("--out: " + error);
+  }
+}
+
+nlohmann::json RunHeader(const Search& s, const SearchArgs& args) {
+  return {{"config", args.config},
+          {"config_hash", s.config_hash},
+          {"separation", ToString(s.config.problem.safety.separation)},
+          {"rho_min", s.config.problem.safety.rho_min},
+          {"method", ToString(s.options.method)},
+          {"samples", s.options.samples},
+          {"seed", s.options.seed},
+          {"starts", s.options.phi3.local_solves},
+          {"software", std::string("fleetrhc ") + FLEETRHC_VERSION}};
+}
+
+nlohmann::json RunInfo(const Search& s, const PsiSearch& search,
+                       const std::vector<PsiResult>& results) {
+  nlohmann::json run = {{"threads", search.threads()}, {"db", s.db_path}};
+  nlohmann::json reused = nlohmann::json::array();
+  double time = 0.0;
+  for (const PsiResult& r : results) {
+    reused.push_back(r.reused);
+    time += r.time_s;
+  }
+  run["reused_evaluations"] = reused;
+  run["time_s"] = time;
+  return run;
+}
+
+void PrintTable(const std::vector<PsiResult>& results, const Config& config) {
+  std::printf("%8s  %10s  %10s  %10s  %9s  %11s  %8s  %8s\n", "r (m)", "psi (m)", "grid (m)",
+              "cont. (m)", "certified", "evaluations", "time (s)", "IPOPT");
+  for (size_t i = 0; i < results.size(); ++i) {
+    const PsiResult& r = results[i];
+    const PsiVerification& v = r.verification;
+    const std::string ipopt = !v.performed ? "-" : (v.verified ? "verified" : "NOT VERIFIED");
+    if (r.status != PsiStatus::kOk) {
+      std::printf("%8g  %10s  %10s  %10s  %9s  %11d  %8.1f  %8s   %s\n", r.r, "-", "-", "-", "no",
+                  r.evaluations, r.time_s, "-", r.message.c_str());
+      continue;
+    }
+    std::printf("%8g  %10.4f  %10.4f  %10.4f  %9s  %11d  %8.1f  %8s\n", r.r, r.psi_distance,
+                r.worst.min_distance_grid, r.worst.min_distance_continuous,
+                r.certified ? "yes" : "no", r.evaluations, r.time_s, ipopt.c_str());
+  }
+  std::printf("separation in force: %s; certified means psi >= rho_min = %g m (Prop. 3.2)\n",
+              ToString(config.problem.safety.separation).c_str(), config.problem.safety.rho_min);
+}
+
+}  // namespace
+
+Runner RegisterPsi(CLI::App& app) {
+  auto args = std::make_shared<SearchArgs>();
+  auto rs = std::make_shared<std::vector<double>>();
+  AddSearchOptions(app, args.get());
+  app.add_option("--r", *rs, "Terminal separations r, m, comma-separated (default: the "
+                             "config's safety.r)")
+      ->delimiter(',');
+  app.add_option("--out", args->out,
+                 "Directory for the worst-case figures (psi_rR.svg/png) and the default store");
+  return [args, rs]() {
+    Search s = PrepareSearch(*args);
+    std::vector<double> radii = rs->empty() ? std::vector<double>{s.config.problem.safety.r} : *rs;
+    for (double r : radii) CheckR(r, s.config, "--r");
+    for (double r : radii) CheckDomain(s, r);
+    PsiSearch search(*s.config.fleet, s.config.grid, s.config.problem, s.options);
+    ProgressReporter progress(!args->quiet);
+    std::vector<PsiResult> results;
+    nlohmann::json doc = RunHeader(s, *args);
+    doc["results"] = nlohmann::json::array();
+    for (double r : radii) {
+      results.push_back(
+          search.Run(r, s.store.get(), [&](const PsiProgress& p) { progress.Update(p); }));
+      progress.Finish();
+      PsiResult& result = results.back();
+      if (result.status == PsiStatus::kEmptyDomain) throw InputError(s.config.source + ": " + result.message);
+      if (!args->no_verify) VerifyWithIpopt(s, &result);
+      WriteWorstFigure(s, result, args->out);
+      nlohmann::json entry = PsiResultToJson(*s.config.fleet, s.config.grid.steps(), result);
+      entry["verification"] = VerificationToJson(result.verification);
+      doc["results"].push_back(entry);
+      // Written after every r: a long multi-r run keeps what it finished.
+      doc["run"] = RunInfo(s, search, results);
+      if (!args->json.empty()) WriteJsonFile(args->json, doc);
+    }
+    PrintTable(results, s.config);
+    bool ok = true;
+    for (const PsiResult& r : results) ok = ok && r.status == PsiStatus::kOk;
+    return ok ? 0 : 1;
+  };
+}
+
+Runner RegisterCertify(CLI::App& app) {
+  auto args = std::make_shared<SearchArgs>();
+  struct Range {
+    double r_min = NAN, r_max = NAN, resolution = 0.25;
+  };
+  auto range = std::make_shared<Range>();
+  AddSearchOptions(app, args.get());
+  app.add_option("--r-min", range->r_min, "Smallest r tried, m (default rho_min)");
+  app.add_option("--r-max", range->r_max, "Largest r tried, m (default 2 x the config's r)");
+  app.add_option("--resolution", range->resolution, "Bisection resolution, m (default 0.25)");
+  app.add_option("--out", args->out, "Directory for the default store");
+  return [args, range]() {
+    Search s = PrepareSearch(*args);
+    const double rho = s.config.problem.safety.rho_min;
+    const double r_min = std::isnan(range->r_min) ? rho : range->r_min;
+    const double r_max = std::isnan(range->r_max) ? 2.0 * s.config.problem.safety.r : range->r_max;
+    CheckR(r_min, s.config, "--r-min");
+    CheckR(r_max, s.config, "--r-max");
+    if (r_max < r_min) {
+      throw InputError("--r-max: found " + std::to_string(r_max) + " m: expected >= --r-min = " +
+                       std::to_string(r_min) + " m");
+    }
+    if (!(std::isfinite(range->resolution) && range->resolution > 0.0)) {
+      throw InputError("--resolution: found " + std::to_string(range->resolution) +
+                       ": expected a distance > 0 m");
+    }
+    CheckDomain(s, r_max);
+    PsiSearch search(*s.config.fleet, s.config.grid, s.config.problem, s.options);
+    ProgressReporter progress(!args->quiet);
+    CertifyResult c = CertifySeparation(
+        search, r_min, r_max, range->resolution, s.store.get(), [&](const PsiProgress& p) {
+          progress.Update(p);
+        });
+    progress.Finish();
+    const int steps = s.config.grid.steps();
+    nlohmann::json doc = RunHeader(s, *args);
+    doc["r_min"] = r_min;
+    doc["r_max"] = r_max;
+    doc["resolution"] = range->resolution;
+    doc["found"] = c.found;
+    doc["message"] = c.message;
+    doc["assumption"] =
+        "bisection assumes psi(r) non-decreasing in r; r_star is certified by its own psi "
+        "whatever the assumption, and evaluated pairs contradicting it are listed";
+    doc["monotonicity_violations"] = c.monotonicity_violations;
+    nlohmann::json evaluated = nlohmann::json::array();
+    for (const PsiResult& r : c.evaluated) {
+      evaluated.push_back({{"r", r.r},
+                           {"psi", r.status == PsiStatus::kOk ? nlohmann::json(r.psi) : nullptr},
+                           {"psi_distance", r.status == PsiStatus::kOk
+                                                ? nlohmann::json(r.psi_distance)
+                                                : nullptr},
+                           {"certified", r.status == PsiStatus::kOk && r.certified},
+                           {"phi3_evaluations", r.evaluations},
+                           {"time_s", r.time_s}});
+    }
+    doc["evaluated"] = evaluated;
+    if (c.found) {
+      doc["r_star"] = c.r_star;
+      if (!args->no_verify) VerifyWithIpopt(s, &c.at_r_star);
+      doc["at_r_star"] = PsiResultToJson(*s.config.fleet, steps, c.at_r_star);
+      doc["at_r_star"]["verification"] = VerificationToJson(c.at_r_star.verification);
+      if (!c.at_r_star.certified) {
+        c.found = false;
+        c.message = "the worst case at r* = " + std::to_string(c.r_star) +
+                    " m did not survive re-verification: " + c.at_r_star.verification.message;
+        doc["found"] = false;
+        doc["message"] = c.message;
+      }
+      if (c.r_below > 0.0) {
+        doc["r_below"] = c.r_below;
+        doc["below_r_star"] = PsiResultToJson(*s.config.fleet, steps, c.below_r_star);
+      }
+    }
+    doc["run"] = RunInfo(s, search, c.evaluated);
+    if (!args->json.empty()) WriteJsonFile(args->json, doc);
+    for (const PsiResult& r : c.evaluated) {
+      std::printf("r = %8.4f m: psi = %s m  %s  (%d evaluations, %.1f s)\n", r.r,
+                  r.status == PsiStatus::kOk ? std::to_string(r.psi_distance).c_str() : "-",
+                  r.status == PsiStatus::kOk && r.certified ? "certified" : "not certified",
+                  r.evaluations, r.time_s);
+    }
+    std::printf("%s\n", c.message.c_str());
+    for (const std::string& v : c.monotonicity_violations) {
+      std::printf("warning: not monotone: %s\n", v.c_str());
+    }
+    return c.found ? 0 : 3;
+  };
+}
+
+}  // namespace fleetrhc::cli

@@ -1,0 +1,280 @@
+#include "fleetrhc/safety/psi_search.h"
+
+#include <cmath>
+#include <mutex>
+#include <random>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "fleetrhc/safety/initial_state_domain.h"
+#include "fleetrhc/safety/initial_state_sampler.h"
+#include "safety/drone_problem.h"
+
+namespace fleetrhc {
+namespace {
+
+// Records every evaluation the search asks for (it still answers from memory).
+class RecordingStore : public MemoryEvaluationStore {
+ public:
+  void Save(const std::string& key, const Phi3Record& record) override {
+    MemoryEvaluationStore::Save(key, record);
+    std::lock_guard<std::mutex> lock(mutex_);
+    saved_.push_back(record);
+    keys_.push_back(key);
+  }
+  std::vector<Phi3Record> saved_;
+  std::vector<std::string> keys_;
+  std::mutex mutex_;
+};
+
+double MinPairDistance(const Fleet& fleet, const Eigen::VectorXd& zeta) {
+  double best = INFINITY;
+  for (int i = 0; i < fleet.size(); ++i) {
+    for (int j = i + 1; j < fleet.size(); ++j) {
+      best = std::min(best, std::hypot(zeta(fleet.state_offset(i)) - zeta(fleet.state_offset(j)),
+                                       zeta(fleet.state_offset(i) + 1) -
+                                           zeta(fleet.state_offset(j) + 1)));
+    }
+  }
+  return best;
+}
+
+TEST(InitialStateDomainTest, RepairBringsNearbyPointsIntoIrAndLeavesInnerPointsAlone) {
+  DroneProblem p(4, 10);
+  InitialStateDomain domain(p.fleet, p.spec, 23.0);
+  InitialStateSampler sampler(p.fleet, p.spec, 23.0, 5);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (uint64_t s = 0; s < 50; ++s) {
+    Eigen::VectorXd zeta;
+    ASSERT_TRUE(sampler.Sample(s, &zeta));
+    Eigen::VectorXd same = zeta;
+    ASSERT_TRUE(domain.Repair(&same));
+    EXPECT_EQ(same, zeta) << "a point of I(r) must not move";
+    // Perturb hard: speeds out of [13, 16], positions out of the disk, pairs too close.
+    Eigen::VectorXd bad = zeta;
+    for (int c = 0; c < bad.size(); ++c) bad(c) += (c % 4 < 2 ? 60.0 : 3.0) * noise(rng);
+    bad(4) = bad(0) + 1.0;  // vehicle 1 one metre from vehicle 0
+    bad(5) = bad(1);
+    ASSERT_TRUE(domain.Repair(&bad)) << "sample " << s;
+    EXPECT_TRUE(domain.Contains(bad));
+    EXPECT_GE(MinPairDistance(p.fleet, bad), 23.0);
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_GE(bad(4 * i + 2), 13.0);
+      EXPECT_LE(bad(4 * i + 2), 16.0);
+      EXPECT_LE(std::hypot(bad(4 * i), bad(4 * i + 1)), 150.0);
+    }
+  }
+  // Scales: r/4 along positions, a quarter of the sampled spread otherwise.
+  EXPECT_DOUBLE_EQ(domain.scales()(0), 23.0 / 4.0);
+  EXPECT_GT(domain.scales()(2), 0.5);  // speed spread ~ 3 m/s
+  EXPECT_LE(domain.scales()(2), 0.75);
+  EXPECT_GT(domain.scales()(3), 1.0);  // heading spread ~ 2 pi
+}
+
+// d phi3 / d zeta from the multipliers (the envelope theorem) against central differences of
+// phi3 itself, each re-solved locally from the solution's controls.
+TEST(Phi3ZetaGradientTest, MatchesFiniteDifferencesOfPhi3) {
+  DroneProblem p(2, 20);
+  Phi3Solver solver(p.fleet, p.grid, p.spec);
+  // Head-on at 23 m with an offset: phi3 is set by one pair at one step, a smooth regime.
+  const Eigen::VectorXd zeta = States({{0, 0, 14, 0.3}, {23, 2, 15, 3.0}});
+  const Phi3Result at = solver.Solve(zeta);
+  ASSERT_EQ(at.status, Phi3Status::kOptimal) << at.message;
+  ASSERT_EQ(at.zeta_gradient.size(), zeta.size());
+  const double h = 1e-4;
+  int checked = 0;
+  for (int c = 0; c < zeta.size(); ++c) {
+    Eigen::VectorXd plus = zeta, minus = zeta;
+    plus(c) += h;
+    minus(c) -= h;
+    const MinimaxResult up = solver.SolveLocal(plus, at.controls);
+    const MinimaxResult down = solver.SolveLocal(minus, at.controls);
+    ASSERT_EQ(up.status, SolverStatus::kConverged);
+    ASSERT_EQ(down.status, SolverStatus::kConverged);
+    const double fd = (-up.objective - -down.objective) / (2.0 * h);
+    EXPECT_NEAR(at.zeta_gradient(c), fd, 1e-3 * (1.0 + std::abs(fd))) << "coordinate " << c;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 8);
+  EXPECT_GT(at.zeta_gradient.norm(), 1.0) << "a vacuous gradient would pass trivially";
+}
+
+PsiOptions SmallSearch(PsiMethod method, int samples, int threads) {
+  PsiOptions o;
+  o.method = method;
+  o.samples = samples;
+  o.threads = threads;
+  o.seed = 7;
+  o.descents = 4;
+  o.confirm_starts = 8;
+  return o;
+}
+
+class PsiSearchTest : public ::testing::TestWithParam<PsiMethod> {};
+
+// Every value entering psi is a verified phi3 at a point of I(r), psi is the least of them,
+// and the budget is spent exactly.
+TEST_P(PsiSearchTest, PsiIsTheLeastConfirmedPhi3OverPointsOfIr) {
+  DroneProblem p(3, 35);  // Delta = 7 s: every start can separate again by (17)
+  const double r = 20.0;
+  PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(GetParam(), 60, 2));
+  RecordingStore store;
+  const PsiResult result = search.Run(r, &store);
+  ASSERT_EQ(result.status, PsiStatus::kOk) << result.message;
+  EXPECT_EQ(result.evaluations, 60);
+  EXPECT_EQ(result.optimal + result.infeasible + result.failed, 60);
+  EXPECT_GE(result.restarts, 1);
+  InitialStateDomain domain(p.fleet, p.spec, r);
+  double least_confirmed = INFINITY;
+  for (size_t q = 0; q < store.saved_.size(); ++q) {
+    const Phi3Record& rec = store.saved_[q];
+    EXPECT_TRUE(domain.Contains(rec.zeta)) << "evaluated a point outside I(r)";
+    EXPECT_EQ(rec.r, r);
+    if (store.keys_[q].rfind("confirm:", 0) == 0 && rec.status != Phi3Status::kFailed) {
+      least_confirmed = std::min(least_confirmed, rec.value);
+    }
+  }
+  EXPECT_EQ(result.psi, least_confirmed);
+  EXPECT_DOUBLE_EQ(result.psi_distance, std::sqrt(result.psi));
+  EXPECT_EQ(result.certified, result.psi >= 16.0);
+  // The worst case re-solved from scratch by an independent solver with many starts.
+  Phi3Options wide;
+  wide.local_solves = 16;
+  Phi3Solver check(p.fleet, p.grid, p.spec, wide);
+  const Phi3Result again = check.Solve(result.worst.zeta, r);
+  ASSERT_EQ(again.status, Phi3Status::kOptimal)
+      << again.message << "; psi " << result.psi << " " << ToString(result.worst.status);
+  EXPECT_GT(result.psi, 0.0) << "a degenerate (infeasible) worst case would test little";
+  EXPECT_LE(again.phi3, result.psi * (1.0 + 1e-3) + 1e-9);
+  // History: decreasing, ending at psi.
+  ASSERT_FALSE(result.history.empty());
+  for (size_t h = 1; h < result.history.size(); ++h) {
+    EXPECT_LT(result.history[h].second, result.history[h - 1].second);
+    EXPECT_GT(result.history[h].first, result.history[h - 1].first);
+  }
+  EXPECT_EQ(result.history.back().second, result.psi);
+}
+
+// The same seed gives bit-identical results with 1 and 2 threads; a second run on the same
+// store replays every evaluation and ends identically.
+TEST_P(PsiSearchTest, DeterministicAcrossThreadCountsAndResumable) {
+  DroneProblem p(3, 20);
+  MemoryEvaluationStore store;
+  PsiSearch one(p.fleet, p.grid, p.spec, SmallSearch(GetParam(), 40, 1));
+  PsiSearch two(p.fleet, p.grid, p.spec, SmallSearch(GetParam(), 40, 2));
+  const PsiResult a = one.Run(20.0, nullptr);
+  const PsiResult b = two.Run(20.0, &store);
+  const PsiResult c = two.Run(20.0, &store);
+  for (const PsiResult* x : {&b, &c}) {
+    EXPECT_EQ(x->psi, a.psi);
+    EXPECT_EQ(x->worst.zeta, a.worst.zeta);
+    EXPECT_EQ(x->worst.controls, a.worst.controls);
+    EXPECT_EQ(x->history, a.history);
+    EXPECT_EQ(x->optimal, a.optimal);
+    EXPECT_EQ(x->restarts, a.restarts);
+  }
+  EXPECT_LT(b.reused, b.evaluations);  // only repeats within the run itself
+  EXPECT_EQ(c.reused, 40) << "the second run must not redo finished evaluations";
+}
+
+// A larger budget never finds less (the first evaluations of the search are the same).
+TEST_P(PsiSearchTest, MoreBudgetNeverWorse) {
+  DroneProblem p(3, 20);
+  PsiSearch small(p.fleet, p.grid, p.spec, SmallSearch(GetParam(), 20, 2));
+  PsiSearch large(p.fleet, p.grid, p.spec, SmallSearch(GetParam(), 60, 2));
+  const PsiResult a = small.Run(20.0, nullptr);
+  const PsiResult b = large.Run(20.0, nullptr);
+  ASSERT_EQ(a.status, PsiStatus::kOk);
+  ASSERT_EQ(b.status, PsiStatus::kOk);
+  EXPECT_LE(b.psi, a.psi);
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, PsiSearchTest,
+                         ::testing::Values(PsiMethod::kDescent, PsiMethod::kHookeJeeves),
+                         [](const auto& param_info) {
+                           return param_info.param == PsiMethod::kDescent ? "Descent" : "HookeJeeves";
+                         });
+
+// Both searches beat plain random sampling on the same budget on the paper's fleet.
+TEST(PsiSearchTest, SearchesImproveOnRandomSamplingOfTheSameBudget) {
+  DroneProblem p(4, 35);
+  const int budget = 120;
+  PsiOptions screen_only = SmallSearch(PsiMethod::kDescent, budget, 2);
+  screen_only.screen_fraction = 1.0;  // every evaluation a (seeded) random vector
+  PsiSearch random(p.fleet, p.grid, p.spec, screen_only);
+  PsiSearch descent(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kDescent, budget, 2));
+  const PsiResult base = random.Run(23.0, nullptr);
+  const PsiResult best = descent.Run(23.0, nullptr);
+  ASSERT_EQ(base.status, PsiStatus::kOk);
+  ASSERT_EQ(best.status, PsiStatus::kOk);
+  EXPECT_LT(best.psi, base.psi);
+}
+
+TEST(PsiSearchTest, EmptyDomainIsReportedNotGuessed) {
+  DroneProblem p(4, 10);
+  PsiOptions o = SmallSearch(PsiMethod::kDescent, 10, 1);
+  o.sampler_attempts = 200;
+  PsiSearch search(p.fleet, p.grid, p.spec, o);
+  const PsiResult result = search.Run(290.0, nullptr);  // 4 vehicles 290 m apart in a 150 m disk
+  EXPECT_EQ(result.status, PsiStatus::kEmptyDomain);
+  EXPECT_NE(result.message.find("I(r)"), std::string::npos) << result.message;
+  EXPECT_THROW(search.Run(-1.0, nullptr), std::invalid_argument);
+}
+
+TEST(PsiSearchTest, InvalidOptionsAreRejectedNamingTheField) {
+  DroneProblem p(2, 10);
+  PsiOptions o;
+  o.samples = 0;
+  try {
+    PsiSearch search(p.fleet, p.grid, p.spec, o);
+    FAIL() << "expected invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("samples"), std::string::npos);
+  }
+}
+
+TEST(EvaluationKeyTest, DependsOnEveryBitOfItsInputs) {
+  Eigen::VectorXd zeta = Eigen::VectorXd::LinSpaced(8, 1.0, 8.0);
+  Eigen::VectorXd warm = Eigen::VectorXd::Constant(4, 0.5);
+  std::set<std::string> keys;
+  keys.insert(EvaluationKey(23.0, zeta, nullptr));
+  keys.insert(EvaluationKey(23.0, zeta, &warm));
+  keys.insert(EvaluationKey(std::nextafter(23.0, 24.0), zeta, nullptr));
+  Eigen::VectorXd z2 = zeta;
+  z2(7) = std::nextafter(z2(7), 9.0);
+  keys.insert(EvaluationKey(23.0, z2, nullptr));
+  Eigen::VectorXd w2 = warm;
+  w2(0) = -0.5;
+  keys.insert(EvaluationKey(23.0, zeta, &w2));
+  EXPECT_EQ(keys.size(), 5u);
+  EXPECT_EQ(EvaluationKey(23.0, zeta, &warm), EvaluationKey(23.0, zeta, &warm));
+  EXPECT_EQ(EvaluationKey(23.0, zeta, nullptr).size(), 32u);
+}
+
+// Bisection: r* certified, the r below it not, within the resolution.
+TEST(CertifyTest, BisectionBracketsTheSmallestCertifiedR) {
+  DroneProblem p(2, 20);
+  PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kDescent, 24, 2));
+  MemoryEvaluationStore store;
+  const CertifyResult c = CertifySeparation(search, 4.0, 40.0, 1.0, &store);
+  ASSERT_TRUE(c.found) << c.message;
+  EXPECT_TRUE(c.at_r_star.certified);
+  EXPECT_GE(c.at_r_star.psi, 16.0);
+  EXPECT_EQ(c.at_r_star.r, c.r_star);
+  if (c.r_below > 0.0) {
+    EXPECT_FALSE(c.below_r_star.certified);
+    EXPECT_LE(c.r_star - c.r_below, 1.0);
+    EXPECT_LT(c.r_below, c.r_star);
+  }
+  EXPECT_GE(c.evaluated.size(), 2u);
+  for (const PsiResult& r : c.evaluated) {
+    if (r.r >= c.r_star && r.status == PsiStatus::kOk && c.monotonicity_violations.empty()) {
+      EXPECT_TRUE(r.certified) << r.r;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace fleetrhc
