@@ -24,7 +24,8 @@ build: configure
 # The paper's example (Sect. 5), end to end: validate the config, check a Fig. 2-like
 # manoeuvre (two drones 23 m apart, head-on) with the independent checker by the paper's
 # grid-point separation and by the exact continuous one, then compute phi3 from that start
-# with both backends and re-check the solution.
+# with both backends and re-check the solution; finally Table 1 (psi for r = 23, 25, 27 m)
+# with the paper's protocol, beside the paper's values.
 demo: build
 	@mkdir -p $(DEMO_DIR)
 	@echo "== fleetrhc validate examples/paper_drones.yaml"
@@ -54,6 +55,9 @@ demo: build
 	@echo "== the phi3 solution fed back to the independent checker"
 	@$(CLI) rollout examples/paper_drones.yaml --zeta examples/paper_zeta.json \
 	  --controls $(DEMO_DIR)/phi3.json --json $(DEMO_DIR)/phi3_check.json
+	@echo
+	@echo "== Table 1: psi(r) for r = 23, 25, 27 m, 5000 vectors of I(r) per r (fleetrhc psi)"
+	@bash scripts/table1.sh $(CLI) $(DEMO_DIR)/table1
 	@echo
 	@echo "Reports in $(DEMO_DIR)/"
 

@@ -325,8 +325,9 @@ TEST_F(CliTest, PsiIsIdenticalWithOneAndTwoThreadsAndAfterAKill) {
   const pid_t child = ::fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
-    ::execl("/bin/sh", "sh", "-c", (std::string(FLEETRHC_CLI) + " " + full + " >/dev/null 2>&1").c_str(),
-            static_cast<char*>(nullptr));
+    // `exec`: the shell becomes fleetrhc, so the SIGKILL below reaches it.
+    const std::string command = "exec " + std::string(FLEETRHC_CLI) + " " + full + " >/dev/null 2>&1";
+    ::execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   // Until the store holds some finished evaluations (its WAL grows), then kill.
@@ -338,9 +339,7 @@ TEST_F(CliTest, PsiIsIdenticalWithOneAndTwoThreadsAndAfterAKill) {
   ::kill(child, SIGKILL);
   int status = 0;
   ::waitpid(child, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status) || WIFEXITED(status));
-  // sh was killed; its child may still run: kill the whole store writer if it survived.
-  std::system(("pkill -KILL -f -- '" + db + "' >/dev/null 2>&1").c_str());
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run ended before it was killed";
   ASSERT_FALSE(fs::exists(c)) << "the run finished before it was killed: the test proves nothing";
   const CliRun resumed = Cli(full);
   ASSERT_EQ(resumed.code, 0) << resumed.err;
