@@ -169,19 +169,26 @@ Search PrepareSearch(const SearchArgs& args) {
   return s;
 }
 
-// The worst case re-solved by the IPOPT backend's own multi-start (lowest candidates first,
-// until one holds): ours must be no lower than its value by more than 1e-3 relative.
+// The worst case re-solved, lowest candidates first until one holds, by two verifiers:
+// Polak-He from every candidate manoeuvre (all 2 x 6561 ranked for the paper's fleet, up to
+// 1000 distinct local solves), then the IPOPT backend's own multi-start. Ours must be no
+// lower than either's value by more than 1e-3 relative.
 void VerifyWithIpopt(const Search& s, PsiResult* result) {
-  Phi3Options options = s.options.phi3;
-  options.backend = Phi3Backend::kIpopt;
-  options.local_solves = 8;
-  VerifyWorstCases(*s.config.fleet, s.config.grid, s.config.problem, options, 6, 1e-3, result);
+  Phi3Options wide = s.options.phi3;
+  wide.max_candidates = 20000;
+  wide.local_solves = 1000;
+  Phi3Options ipopt = s.options.phi3;
+  ipopt.backend = Phi3Backend::kIpopt;
+  ipopt.local_solves = 8;
+  VerifyWorstCases(*s.config.fleet, s.config.grid, s.config.problem, {wide, ipopt}, 8, 1e-3,
+                   result);
 }
 
 nlohmann::json VerificationToJson(const PsiVerification& v) {
   nlohmann::json doc = {{"performed", v.performed}};
   if (!v.performed) return doc;
-  doc["backend"] = "ipopt";
+  doc["verifiers"] = {"polak-he, every candidate manoeuvre (up to 1000 local solves)",
+                      "ipopt, 8 local solves"};
   doc["verified"] = v.verified;
   doc["checked"] = v.checked;
   doc["corrected"] = v.corrected;

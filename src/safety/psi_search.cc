@@ -203,7 +203,9 @@ class PsiSearch::Engine {
           record.r = r_;
           record.zeta = requests[q].zeta;
           record.status = phi3.status;
-          record.value = phi3.status == Phi3Status::kOptimal ? phi3.phi3 : 0.0;
+          // kFailed with a feasible solution: its value is a lower bound, kept so that the
+          // configuration can still be confirmed; it never enters psi unconfirmed.
+          record.value = phi3.status == Phi3Status::kInfeasible ? 0.0 : phi3.phi3;
           record.min_distance_grid = phi3.min_distance_grid;
           record.min_distance_continuous = phi3.min_distance_continuous;
           record.controls = phi3.controls;
@@ -238,7 +240,10 @@ class PsiSearch::Engine {
     std::vector<Request> confirm;
     std::vector<int> which;
     for (size_t q = 0; q < records.size(); ++q) {
-      if (Usable(records[q]) && records[q].value < best) {
+      // Failed evaluations that found a feasible manoeuvre are confirmed too: the search must
+      // not be blind where the first multi-start stopped early.
+      const bool candidate = Usable(records[q]) || records[q].controls.size() > 0;
+      if (candidate && records[q].value < best) {
         confirm.push_back({records[q].zeta, &records[q].controls});
         which.push_back(static_cast<int>(q));
       }
@@ -551,18 +556,24 @@ PsiResult PsiSearch::Run(double r, EvaluationStore* store, const PsiProgressCall
 }
 
 void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
-                      const Phi3Options& verifier, int max_checks, double tolerance,
-                      PsiResult* result) {
+                      const std::vector<Phi3Options>& verifiers, int max_checks,
+                      double tolerance, PsiResult* result) {
   PsiVerification& v = result->verification;
   v = PsiVerification{};
-  if (result->status != PsiStatus::kOk || result->confirmed.empty()) {
+  if (result->status != PsiStatus::kOk || result->confirmed.empty() || verifiers.empty()) {
     v.message = "nothing to verify";
     return;
   }
   v.performed = true;
-  Phi3Solver solver(fleet, grid, spec, verifier);
+  std::vector<std::unique_ptr<Phi3Solver>> solvers;
+  for (const Phi3Options& options : verifiers) {
+    solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, spec, options));
+  }
+  const size_t nv = solvers.size();
   std::vector<Phi3Record>& list = result->confirmed;
-  std::vector<bool> checked(list.size(), false);
+  // next[c]: the first verifier candidate c has yet to face. A verifier that raises a value
+  // supplies its own; those before it found no more than the old (smaller) value.
+  std::vector<size_t> next(list.size(), 0);
   std::vector<double> verifier_value(list.size(), 0.0), excess_at(list.size(), 0.0);
   auto lowest = [&] {
     return static_cast<size_t>(std::min_element(list.begin(), list.end(),
@@ -572,32 +583,33 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
                                list.begin());
   };
   size_t at = lowest();
-  while (!checked[at] && v.checked < max_checks) {
+  while (next[at] < nv && v.checked < max_checks) {
     Phi3Record& record = list[at];
-    checked[at] = true;
     ++v.checked;
-    const Phi3Result check = solver.Solve(record.zeta, result->r);
-    const double excess = check.status == Phi3Status::kOptimal
-                              ? (check.phi3 - record.value) / std::max(record.value, 1e-12)
-                              : 0.0;
-    verifier_value[at] = check.phi3;
-    excess_at[at] = excess;
-    if (check.status == Phi3Status::kOptimal && excess > tolerance) {
-      ++v.corrected;
-      record.value = check.phi3;
-      record.status = Phi3Status::kOptimal;
-      record.controls = check.controls;
-      record.min_distance_grid = check.min_distance_grid;
-      record.min_distance_continuous = check.min_distance_continuous;
-      record.zeta_gradient = check.zeta_gradient;
+    while (next[at] < nv) {
+      const Phi3Result check = solvers[next[at]++]->Solve(record.zeta, result->r);
+      if (check.status != Phi3Status::kOptimal) continue;
+      const double excess = (check.phi3 - record.value) / std::max(record.value, 1e-12);
+      verifier_value[at] = std::max(verifier_value[at], check.phi3);
+      excess_at[at] = std::max(excess_at[at], excess);
+      if (excess > tolerance) {
+        ++v.corrected;
+        record.value = check.phi3;
+        record.status = Phi3Status::kOptimal;
+        record.controls = check.controls;
+        record.min_distance_grid = check.min_distance_grid;
+        record.min_distance_continuous = check.min_distance_continuous;
+        record.zeta_gradient = check.zeta_gradient;
+        excess_at[at] = 0.0;
+        break;
+      }
     }
     at = lowest();
   }
-  v.verified = checked[at];
+  v.verified = next[at] >= nv;
   v.verifier_phi3 = verifier_value[at];
   v.relative_excess = excess_at[at];
   const Phi3Record worst = list[at];
-  // The verified figures belong to the final worst case only if it was the last checked.
   if (!(worst.zeta == result->worst.zeta) || v.corrected > 0) {
     result->worst = worst;
     result->psi = worst.value;
@@ -606,11 +618,12 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     result->certified = result->psi >= rho * rho;
   }
   std::ostringstream m;
-  m << v.checked << " worst-case candidates re-solved, " << v.corrected << " raised; ";
+  m << v.checked << " worst-case candidates re-solved by " << nv << " verifiers, " << v.corrected
+    << " raised; ";
   if (v.verified) {
-    m << "the worst case holds (verifier within " << tolerance << " relative)";
+    m << "the worst case holds (every verifier within " << tolerance << " relative)";
   } else {
-    m << "not verified within " << max_checks << " re-solves: psi is a lower estimate";
+    m << "not verified within " << max_checks << " candidates: psi is a lower estimate";
   }
   v.message = m.str();
   std::stable_sort(list.begin(), list.end(),

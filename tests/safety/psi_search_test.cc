@@ -1,5 +1,6 @@
 #include "fleetrhc/safety/psi_search.h"
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 #include <random>
@@ -251,6 +252,53 @@ TEST(EvaluationKeyTest, DependsOnEveryBitOfItsInputs) {
   EXPECT_EQ(keys.size(), 5u);
   EXPECT_EQ(EvaluationKey(23.0, zeta, &warm), EvaluationKey(23.0, zeta, &warm));
   EXPECT_EQ(EvaluationKey(23.0, zeta, nullptr).size(), 32u);
+}
+
+// A candidate whose phi3 was underestimated is raised by the verifier, and the next lowest
+// candidate is checked in its place; psi ends at the least verified value.
+TEST(VerifyWorstCasesTest, RaisesUnderestimatesAndMovesOnToTheNextCandidate) {
+  DroneProblem p(3, 35);
+  const double r = 20.0;
+  InitialStateSampler sampler(p.fleet, p.spec, r, 11);
+  Phi3Solver solver(p.fleet, p.grid, p.spec);
+  PsiResult result;
+  result.status = PsiStatus::kOk;
+  result.r = r;
+  std::vector<double> truth;
+  for (uint64_t s = 0; s < 3; ++s) {
+    Phi3Record record;
+    ASSERT_TRUE(sampler.Sample(s, &record.zeta));
+    const Phi3Result phi3 = solver.Solve(record.zeta, r);
+    ASSERT_EQ(phi3.status, Phi3Status::kOptimal);
+    record.r = r;
+    record.status = Phi3Status::kOptimal;
+    record.value = phi3.phi3;
+    record.controls = phi3.controls;
+    truth.push_back(phi3.phi3);
+    result.confirmed.push_back(record);
+  }
+  // The lowest true value, reported at a tenth of itself; another at half of the least.
+  const int least = static_cast<int>(std::min_element(truth.begin(), truth.end()) - truth.begin());
+  const int other = (least + 1) % 3;
+  result.confirmed[least].value = 0.1 * truth[least];
+  result.confirmed[other].value = 0.5 * truth[least];
+  result.worst = result.confirmed[least];
+  result.psi = result.worst.value;
+  Phi3Options verifier;
+  verifier.local_solves = 16;
+  VerifyWorstCases(p.fleet, p.grid, p.spec, {verifier}, 8, 1e-3, &result);
+  EXPECT_TRUE(result.verification.verified) << result.verification.message;
+  EXPECT_EQ(result.verification.corrected, 2);
+  // Both raised; the raised least is then the verifier's own value: no third solve.
+  EXPECT_EQ(result.verification.checked, 2);
+  EXPECT_NEAR(result.psi, truth[least], 1e-3 * truth[least]);
+  EXPECT_EQ(result.worst.zeta, result.confirmed.front().zeta);
+  EXPECT_DOUBLE_EQ(result.psi_distance, std::sqrt(result.psi));
+  // With a budget of one check it cannot vouch for the result.
+  result.confirmed[least].value = 0.1 * truth[least];
+  result.confirmed[other].value = 0.5 * truth[least];
+  VerifyWorstCases(p.fleet, p.grid, p.spec, {verifier}, 1, 1e-3, &result);
+  EXPECT_FALSE(result.verification.verified);
 }
 
 // Bisection: r* certified, the r below it not, within the resolution.

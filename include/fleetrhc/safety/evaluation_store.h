@@ -19,7 +19,9 @@ namespace fleetrhc {
 struct Phi3Record {
   double r = 0.0;                  // m
   Eigen::VectorXd zeta;            // stacked initial states
-  double value = 0.0;              // m^2; phi3 (0 when infeasible (42))
+  // m^2: phi3 (0 when infeasible (42)); for kFailed, the best feasible value found (a lower
+  // bound; 0 when none) that is never used as phi3.
+  double value = 0.0;
   Phi3Status status = Phi3Status::kFailed;
   double min_distance_grid = 0.0, min_distance_continuous = 0.0;  // m, of the solution
   Eigen::VectorXd controls;        // the solution (empty when none was found)

@@ -57,7 +57,7 @@ struct PsiOptions {
   // best manoeuvre. Every value that would become the new worst case is therefore first
   // re-solved with confirm_starts distinct starts (and the first solution as a warm start);
   // only confirmed values enter psi. These solves do not count against `samples`.
-  int confirm_starts = 64;
+  int confirm_starts = 128;
   Phi3Options phi3;
   bool Validate(std::string* error) const;
 };
@@ -82,7 +82,7 @@ std::string ToString(PsiStatus status);
 struct PsiVerification {
   bool performed = false;
   bool verified = false;     // the verifier found no more than (1 + tolerance) psi at the worst
-  int checked = 0;           // configurations re-solved
+  int checked = 0;           // candidate configurations re-solved
   int corrected = 0;         // of which the verifier raised (our phi3 there was too low)
   double verifier_phi3 = 0;  // m^2, at the final worst case
   double relative_excess = 0;  // (verifier_phi3 - psi) / psi there
@@ -110,14 +110,15 @@ struct PsiResult {
   double time_s = 0.0;
 };
 
-// Re-solves the worst-case candidates of `result`, lowest first, with `verifier` (e.g. the
-// IPOPT backend with many starts) until one holds: the verifier's phi3 there is no more than
-// (1 + tolerance) times ours. Where the verifier finds more, that value (and its manoeuvre)
-// replaces ours and the next candidate is checked; psi, the worst case and `certified` are
-// updated. At most max_checks re-solves; verification.verified says whether one held.
+// Re-solves the worst-case candidates of `result`, lowest first, with each of `verifiers` in
+// turn (e.g. Polak-He from every candidate manoeuvre, then the IPOPT backend's multi-start)
+// until one holds: no verifier finds more than (1 + tolerance) times our phi3 there. Where a
+// verifier finds more, its value (and manoeuvre) replaces ours and the next candidate is
+// checked; psi, the worst case and `certified` are updated (values only rise). At most
+// max_checks candidates; verification.verified says whether one held.
 void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
-                      const Phi3Options& verifier, int max_checks, double tolerance,
-                      PsiResult* result);
+                      const std::vector<Phi3Options>& verifiers, int max_checks,
+                      double tolerance, PsiResult* result);
 
 class PsiSearch {
  public:
