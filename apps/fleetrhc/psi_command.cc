@@ -1,6 +1,7 @@
 // fleetrhc psi / certify: the worst-case search psi(r) (43) and the smallest certified r.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -144,9 +145,18 @@ Search PrepareSearch(const SearchArgs& args) {
   const std::string text = ReadFile(args.config);
   s.config_hash = SqliteEvaluationStore::Fingerprint(text);
   std::ostringstream problem;
-  problem << "fleetrhc " << FLEETRHC_VERSION << "\nconfig " << s.config_hash << "\nseparation "
-          << ToString(s.config.problem.safety.separation) << "\nstarts " << args.starts
-          << "\ncandidates " << s.options.phi3.max_candidates << "\n";
+  // kStoreFormat changes whenever what a stored record means changes.
+  constexpr const char* kStoreFormat = "psi-store-2";
+  const PolakHeOptions& ph = s.options.phi3.polak_he;
+  problem.precision(17);
+  problem << kStoreFormat << "\nfleetrhc " << FLEETRHC_VERSION << "\nconfig " << s.config_hash
+          << "\nseparation " << ToString(s.config.problem.safety.separation) << "\nstarts "
+          << args.starts << "\ncandidates " << s.options.phi3.max_candidates << "\nconfirm "
+          << s.options.confirm_starts << "\naccept " << s.options.phi3.accept_optimality
+          << "\nfeasibility " << s.options.phi3.feasibility_tolerance << "\npolak-he " << ph.delta
+          << " " << ph.gamma << " " << ph.alpha << " " << ph.beta << " " << ph.epsilon << " "
+          << ph.constraint_epsilon << " " << ph.optimality_tolerance << " " << ph.max_iterations
+          << " " << ph.max_evaluations << " " << ph.max_step_reductions << "\n";
   s.fingerprint = SqliteEvaluationStore::Fingerprint(problem.str());
   if (!args.out.empty()) {
     std::error_code ec;
@@ -192,7 +202,7 @@ nlohmann::json VerificationToJson(const PsiVerification& v) {
   doc["verified"] = v.verified;
   doc["checked"] = v.checked;
   doc["corrected"] = v.corrected;
-  doc["ipopt_phi3"] = v.verifier_phi3;
+  doc["verifier_phi3"] = v.verifier_phi3;
   doc["relative_excess"] = v.relative_excess;
   doc["message"] = v.message;
   return doc;
@@ -222,6 +232,20 @@ void WriteWorstFigure(const Search& s, const PsiResult& result, const std::strin
   std::snprintf(stem, sizeof(stem), "/psi_r%g", result.r);
   std::string error;
   if (!WriteFigure(figure, out + stem + ".svg", out + stem + ".png", &error)) {
+    throw InputError("--out: " + error);
+  }
+  // A close-up of the encounter: the binding pair until a little after it binds.
+  if (figure.binding_i < 0 || figure.binding_j < 0) return;
+  TrajectoryFigure closeup = figure;
+  closeup.vehicles = {figure.vehicles[figure.binding_i], figure.vehicles[figure.binding_j]};
+  const size_t keep = static_cast<size_t>(std::min(nd, binding.step + 8)) + 1;
+  for (FigureVehicle& v : closeup.vehicles) {
+    if (v.path.size() > keep) v.path.resize(keep);
+  }
+  closeup.binding_i = 0;
+  closeup.binding_j = 1;
+  closeup.title = std::string(title) + ": the encounter";
+  if (!WriteFigure(closeup, out + stem + "_closeup.svg", out + stem + "_closeup.png", &error)) {
     throw InputError("--out: " + error);
   }
 }
@@ -254,11 +278,11 @@ nlohmann::json RunInfo(const Search& s, const PsiSearch& search,
 
 void PrintTable(const std::vector<PsiResult>& results, const Config& config) {
   std::printf("%8s  %10s  %10s  %10s  %9s  %11s  %8s  %8s\n", "r (m)", "psi (m)", "grid (m)",
-              "cont. (m)", "certified", "evaluations", "time (s)", "IPOPT");
+              "cont. (m)", "certified", "evaluations", "time (s)", "verified");
   for (size_t i = 0; i < results.size(); ++i) {
     const PsiResult& r = results[i];
     const PsiVerification& v = r.verification;
-    const std::string ipopt = !v.performed ? "-" : (v.verified ? "verified" : "NOT VERIFIED");
+    const std::string ipopt = !v.performed ? "-" : (v.verified ? "yes" : "NO");
     if (r.status != PsiStatus::kOk) {
       std::printf("%8g  %10s  %10s  %10s  %9s  %11d  %8.1f  %8s   %s\n", r.r, "-", "-", "-", "no",
                   r.evaluations, r.time_s, "-", r.message.c_str());
@@ -300,13 +324,13 @@ Runner RegisterPsi(CLI::App& app) {
       PsiResult& result = results.back();
       if (result.status == PsiStatus::kEmptyDomain) throw InputError(s.config.source + ": " + result.message);
       if (!args->no_verify) VerifyWithIpopt(s, &result);
-      WriteWorstFigure(s, result, args->out);
       nlohmann::json entry = PsiResultToJson(*s.config.fleet, s.config.grid.steps(), result);
       entry["verification"] = VerificationToJson(result.verification);
       doc["results"].push_back(entry);
-      // Written after every r: a long multi-r run keeps what it finished.
+      // Written after every r, before the figures: a long multi-r run keeps what it finished.
       doc["run"] = RunInfo(s, search, results);
       if (!args->json.empty()) WriteJsonFile(args->json, doc);
+      WriteWorstFigure(s, result, args->out);
     }
     PrintTable(results, s.config);
     bool ok = true;
@@ -337,9 +361,9 @@ Runner RegisterCertify(CLI::App& app) {
       throw InputError("--r-max: found " + std::to_string(r_max) + " m: expected >= --r-min = " +
                        std::to_string(r_min) + " m");
     }
-    if (!(std::isfinite(range->resolution) && range->resolution > 0.0)) {
+    if (!(std::isfinite(range->resolution) && range->resolution >= 1e-6)) {
       throw InputError("--resolution: found " + std::to_string(range->resolution) +
-                       ": expected a distance > 0 m");
+                       ": expected a distance >= 1e-6 m");
     }
     CheckDomain(s, r_max);
     PsiSearch search(*s.config.fleet, s.config.grid, s.config.problem, s.options);
@@ -377,13 +401,7 @@ Runner RegisterCertify(CLI::App& app) {
       if (!args->no_verify) VerifyWithIpopt(s, &c.at_r_star);
       doc["at_r_star"] = PsiResultToJson(*s.config.fleet, steps, c.at_r_star);
       doc["at_r_star"]["verification"] = VerificationToJson(c.at_r_star.verification);
-      if (!c.at_r_star.certified) {
-        c.found = false;
-        c.message = "the worst case at r* = " + std::to_string(c.r_star) +
-                    " m did not survive re-verification: " + c.at_r_star.verification.message;
-        doc["found"] = false;
-        doc["message"] = c.message;
-      }
+      // (Verification only raises values, so r* stays certified.)
       if (c.r_below > 0.0) {
         doc["r_below"] = c.r_below;
         doc["below_r_star"] = PsiResultToJson(*s.config.fleet, steps, c.below_r_star);

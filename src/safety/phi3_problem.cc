@@ -88,6 +88,8 @@ Eigen::VectorXd Phi3Problem::InitialStateGradient(const Eigen::VectorXd& x,
     options.initial_state_sensitivities = true;
     zeta_sensitivities_ = std::make_unique<FleetTrajectory>(*fleet_, grid_, options);
   }
+  // Without weight on the objective the multipliers do not describe phi3's sensitivity.
+  if (!(objective_multipliers.sum() > 0.0)) return Eigen::VectorXd();
   FleetTrajectory& t = *zeta_sensitivities_;
   t.Compute(zeta_, x);
   Eigen::VectorXd gradient = Eigen::VectorXd::Zero(fleet_->total_state_dim());

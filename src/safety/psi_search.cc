@@ -158,14 +158,21 @@ class PsiSearch::Engine {
 
   int remaining() const { return search_.options_.samples - result_.evaluations; }
   bool empty_domain() const { return result_.status == PsiStatus::kEmptyDomain; }
+  bool stopped() const { return empty_domain() || sampling_stopped_; }
 
-  // Random vector `next_sample_` of I(r); false (and the status set) when none can be drawn.
+  // Random vector `next_sample_` of I(r); false when none could be drawn. When the very
+  // first draw fails, I(r) is (nearly) empty; a later failure only ends the search early
+  // (it keeps what it found and says so).
   bool NextSample(Eigen::VectorXd* zeta) {
     if (sampler_.Sample(next_sample_++, zeta)) return true;
-    result_.status = PsiStatus::kEmptyDomain;
-    result_.message = "no vector of I(r) found in " +
-                      std::to_string(search_.options_.sampler_attempts) + " draws. " +
-                      sampler_.Diagnose();
+    if (next_sample_ == 1) {
+      result_.status = PsiStatus::kEmptyDomain;
+      result_.message = "no vector of I(r) found in " +
+                        std::to_string(search_.options_.sampler_attempts) + " draws. " +
+                        sampler_.Diagnose();
+    } else {
+      sampling_stopped_ = true;
+    }
     return false;
   }
 
@@ -253,14 +260,12 @@ class PsiSearch::Engine {
       for (size_t c = 0; c < confirmed.size(); ++c) {
         Phi3Record& original = records[which[c]];
         ++result_.confirmations;
-        // A wider multi-start can only find more (it starts from the first solution too);
-        // where it failed, the first value stands unconfirmed and is not used.
+        // A wider multi-start can only find more (it starts from the first solution too).
+        // Where it failed, a verified first value stands (psi stays conservative there); an
+        // unverified one stays failed and waits for the final verification.
         if (Usable(confirmed[c]) && confirmed[c].value >= original.value) {
           if (confirmed[c].value > original.value * (1.0 + 1e-6) + 1e-12) ++result_.corrected;
           original = std::move(confirmed[c]);
-          Remember(original);
-        } else {
-          original.status = Phi3Status::kFailed;
         }
       }
     }
@@ -274,16 +279,25 @@ class PsiSearch::Engine {
     return records.empty() ? Phi3Record{} : records[0];
   }
 
-  // Keeps a confirmed record as a worst-case candidate (one per configuration).
-  void Remember(const Phi3Record& record) {
-    for (const Phi3Record& known : result_.confirmed) {
-      if (known.zeta == record.zeta) return;
+  // Keeps a record as a worst-case candidate: one per configuration, the best estimate of
+  // phi3 there (phi3 is a max: a higher verified value is the better one).
+  void Keep(const Phi3Record& record) {
+    if (!Usable(record) && record.controls.size() == 0) return;
+    const std::string key = EvaluationKey(r_, record.zeta, nullptr);
+    auto [it, inserted] = candidate_index_.emplace(key, result_.candidates.size());
+    if (inserted) {
+      result_.candidates.push_back(record);
+      return;
     }
-    result_.confirmed.push_back(record);
+    Phi3Record& known = result_.candidates[it->second];
+    const bool better = Usable(record) != Usable(known) ? Usable(record)
+                                                        : record.value > known.value;
+    if (better) known = record;
   }
 
   void Account(const Phi3Record& record) {
     ++result_.evaluations;
+    Keep(record);
     switch (record.status) {
       case Phi3Status::kOptimal: ++result_.optimal; break;
       case Phi3Status::kInfeasible: ++result_.infeasible; break;
@@ -510,10 +524,20 @@ class PsiSearch::Engine {
   }
 
   void Finish() {
-    std::stable_sort(result_.confirmed.begin(), result_.confirmed.end(),
+    std::stable_sort(result_.candidates.begin(), result_.candidates.end(),
                      [](const Phi3Record& a, const Phi3Record& b) { return a.value < b.value; });
     result_.time_s = std::chrono::duration<double>(Clock::now() - start_).count();
     if (empty_domain()) return;
+    // The worst case: the least best-estimate over configurations (not the search's running
+    // minimum, which may have seen a configuration's lower estimate first).
+    have_best_ = false;
+    for (const Phi3Record& candidate : result_.candidates) {
+      if (Usable(candidate)) {
+        result_.worst = candidate;
+        have_best_ = true;
+        break;
+      }
+    }
     if (!have_best_) {
       result_.status = PsiStatus::kNoVerifiedValue;
       result_.message = "no verified phi3 among " + std::to_string(result_.evaluations) +
@@ -532,6 +556,10 @@ class PsiSearch::Engine {
         << " candidate worst cases re-solved with " << search_.options_.confirm_starts
         << " starts, " << result_.corrected << " raised), " << result_.restarts
         << (search_.options_.method == PsiMethod::kDescent ? " descents" : " general steps");
+    if (sampling_stopped_) {
+      out << "; stopped early: a vector of I(r) could not be drawn in "
+          << search_.options_.sampler_attempts << " attempts (I(r) is nearly empty)";
+    }
     result_.message = out.str();
   }
 
@@ -543,7 +571,9 @@ class PsiSearch::Engine {
   InitialStateSampler sampler_;
   Clock::time_point start_;
   uint64_t next_sample_ = 0;
+  bool sampling_stopped_ = false;
   bool have_best_ = false;
+  std::map<std::string, size_t> candidate_index_;  // zeta's key -> result_.candidates
   PsiResult result_;
 };
 
@@ -560,7 +590,7 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
                       double tolerance, PsiResult* result) {
   PsiVerification& v = result->verification;
   v = PsiVerification{};
-  if (result->status != PsiStatus::kOk || result->confirmed.empty() || verifiers.empty()) {
+  if (result->status != PsiStatus::kOk || result->candidates.empty() || verifiers.empty()) {
     v.message = "nothing to verify";
     return;
   }
@@ -570,10 +600,11 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, spec, options));
   }
   const size_t nv = solvers.size();
-  std::vector<Phi3Record>& list = result->confirmed;
+  std::vector<Phi3Record>& list = result->candidates;
   // next[c]: the first verifier candidate c has yet to face. A verifier that raises a value
-  // supplies its own; those before it found no more than the old (smaller) value.
-  std::vector<size_t> next(list.size(), 0);
+  // supplies its own; those before it found no more than the old (smaller) value. solved[c]
+  // counts the verifiers that returned a phi3 there (a failed verifier vouches for nothing).
+  std::vector<size_t> next(list.size(), 0), solved(list.size(), 0);
   std::vector<double> verifier_value(list.size(), 0.0), excess_at(list.size(), 0.0);
   auto lowest = [&] {
     return static_cast<size_t>(std::min_element(list.begin(), list.end(),
@@ -589,6 +620,7 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     while (next[at] < nv) {
       const Phi3Result check = solvers[next[at]++]->Solve(record.zeta, result->r);
       if (check.status != Phi3Status::kOptimal) continue;
+      ++solved[at];
       const double excess = (check.phi3 - record.value) / std::max(record.value, 1e-12);
       verifier_value[at] = std::max(verifier_value[at], check.phi3);
       excess_at[at] = std::max(excess_at[at], excess);
@@ -601,12 +633,16 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
         record.min_distance_continuous = check.min_distance_continuous;
         record.zeta_gradient = check.zeta_gradient;
         excess_at[at] = 0.0;
+        solved[at] = 1;  // the raising verifier's own value; those after it still to come
         break;
       }
     }
     at = lowest();
   }
-  v.verified = next[at] >= nv;
+  // A candidate that was only first-pass (kFailed, a lower bound) and survives every
+  // verifier becomes a verified value.
+  v.verified = next[at] >= nv && solved[at] == nv;
+  if (v.verified) list[at].status = Phi3Status::kOptimal;
   v.verifier_phi3 = verifier_value[at];
   v.relative_excess = excess_at[at];
   const Phi3Record worst = list[at];
@@ -666,7 +702,9 @@ CertifyResult CertifySeparation(PsiSearch& search, double r_min, double r_max, d
     lo = low;
     have_lo = true;
     while (hi.r - lo.r > resolution) {
-      const PsiResult mid = evaluate(0.5 * (lo.r + hi.r));
+      const double middle = 0.5 * (lo.r + hi.r);
+      if (!(middle > lo.r && middle < hi.r)) break;  // adjacent doubles: nothing between
+      const PsiResult mid = evaluate(middle);
       if (!usable(mid)) {
         out.message = "psi(" + std::to_string(mid.r) + ") could not be computed: " + mid.message;
         return out;
@@ -685,7 +723,7 @@ CertifyResult CertifySeparation(PsiSearch& search, double r_min, double r_max, d
     out.r_below = lo.r;
     out.below_r_star = lo;
   }
-  // Pairs r1 < r2 with psi(r1) certified and psi(r2) not contradict monotonicity.
+  // Pairs r1 < r2 with psi(r1) > psi(r2) contradict monotonicity.
   for (const PsiResult& a : out.evaluated) {
     for (const PsiResult& b : out.evaluated) {
       if (a.r < b.r && usable(a) && usable(b) && a.psi > b.psi) {

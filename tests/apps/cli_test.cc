@@ -306,9 +306,30 @@ TEST_F(CliTest, PsiWritesTheContractTableAndFigures) {
     const char* stem = res["r"].get<double>() == 23.0 ? "psi_r23" : "psi_r25";
     EXPECT_GT(fs::file_size(dir_ / "figs" / (std::string(stem) + ".png")), 1000u);
     EXPECT_GT(fs::file_size(dir_ / "figs" / (std::string(stem) + ".svg")), 1000u);
+    EXPECT_GT(fs::file_size(dir_ / "figs" / (std::string(stem) + "_closeup.png")), 1000u);
   }
   EXPECT_NE(r.out.find("certified"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("evaluations"), std::string::npos) << r.out;
+}
+
+// Verification on (the default): the worst case is re-solved by Polak-He from every
+// candidate manoeuvre and by IPOPT; the result says what they found.
+TEST_F(CliTest, PsiReverifiesItsWorstCase) {
+  const std::string config = Write("small.yaml", SmallPsiConfig());
+  const std::string out = (dir_ / "psi.json").string();
+  const CliRun r = Cli("psi " + config + " --r 23 --samples 16 --quiet --no-db --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json res = ReadJsonFile(out)["results"][0];
+  const nlohmann::json& v = res["verification"];
+  ASSERT_TRUE(v["performed"].get<bool>()) << v.dump();
+  EXPECT_GE(v["checked"].get<int>(), 1);
+  EXPECT_EQ(v["verifiers"].size(), 2u);
+  if (v["verified"].get<bool>()) {
+    EXPECT_LE(v["verifier_phi3"].get<double>(), res["psi"].get<double>() * (1.0 + 1e-3) + 1e-9);
+    EXPECT_GE(v["verifier_phi3"].get<double>(), res["psi"].get<double>() * (1.0 - 1e-6) - 1e-9)
+        << "the verifiers' best cannot be below a verified feasible value";
+  }
+  EXPECT_NE(r.out.find("verified"), std::string::npos) << r.out;
 }
 
 TEST_F(CliTest, PsiIsIdenticalWithOneAndTwoThreadsAndAfterAKill) {
@@ -404,6 +425,15 @@ TEST_F(CliTest, CertifyWritesACertificate) {
   const CliRun bad = Cli("certify " + config + " --r-min 30 --r-max 20 --no-db");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--r-max: found 20"), std::string::npos) << bad.err;
+  const CliRun fine = Cli("certify " + config + " --resolution 1e-16 --no-db");
+  EXPECT_EQ(fine.code, 2);
+  EXPECT_NE(fine.err.find("--resolution: found"), std::string::npos) << fine.err;
+  // No certified r in range: exit 3, and the certificate says so.
+  const std::string none = (dir_ / "none.json").string();
+  const CliRun low = Cli("certify " + config + " --r-min 4 --r-max 4.5 --samples 16 --no-verify "
+                         "--quiet --no-db --json " + none);
+  EXPECT_EQ(low.code, 3) << low.err << low.out;
+  EXPECT_FALSE(ReadJsonFile(none)["found"].get<bool>());
 }
 
 }  // namespace

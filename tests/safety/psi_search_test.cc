@@ -137,7 +137,14 @@ TEST_P(PsiSearchTest, PsiIsTheLeastConfirmedPhi3OverPointsOfIr) {
       least_confirmed = std::min(least_confirmed, rec.value);
     }
   }
-  EXPECT_EQ(result.psi, least_confirmed);
+  EXPECT_LE(result.psi, least_confirmed);
+  // psi is the least best-estimate over configurations, and every candidate is in I(r).
+  double least_candidate = INFINITY;
+  for (const Phi3Record& c : result.candidates) {
+    EXPECT_TRUE(domain.Contains(c.zeta));
+    if (c.status != Phi3Status::kFailed) least_candidate = std::min(least_candidate, c.value);
+  }
+  EXPECT_EQ(result.psi, least_candidate);
   EXPECT_DOUBLE_EQ(result.psi_distance, std::sqrt(result.psi));
   EXPECT_EQ(result.certified, result.psi >= 16.0);
   // The worst case re-solved from scratch by an independent solver with many starts.
@@ -180,11 +187,12 @@ TEST_P(PsiSearchTest, DeterministicAcrossThreadCountsAndResumable) {
   EXPECT_EQ(c.reused, 40) << "the second run must not redo finished evaluations";
 }
 
-// A larger budget never finds less (the first evaluations of the search are the same).
-TEST_P(PsiSearchTest, MoreBudgetNeverWorse) {
+// Hooke-Jeeves with a larger budget never finds less: its first evaluations are the same
+// (the descent's are not: its screening is a share of the budget).
+TEST(PsiSearchTest, HookeJeevesWithMoreBudgetNeverFindsLess) {
   DroneProblem p(3, 20);
-  PsiSearch small(p.fleet, p.grid, p.spec, SmallSearch(GetParam(), 20, 2));
-  PsiSearch large(p.fleet, p.grid, p.spec, SmallSearch(GetParam(), 60, 2));
+  PsiSearch small(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kHookeJeeves, 20, 2));
+  PsiSearch large(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kHookeJeeves, 60, 2));
   const PsiResult a = small.Run(20.0, nullptr);
   const PsiResult b = large.Run(20.0, nullptr);
   ASSERT_EQ(a.status, PsiStatus::kOk);
@@ -275,14 +283,14 @@ TEST(VerifyWorstCasesTest, RaisesUnderestimatesAndMovesOnToTheNextCandidate) {
     record.value = phi3.phi3;
     record.controls = phi3.controls;
     truth.push_back(phi3.phi3);
-    result.confirmed.push_back(record);
+    result.candidates.push_back(record);
   }
   // The lowest true value, reported at a tenth of itself; another at half of the least.
   const int least = static_cast<int>(std::min_element(truth.begin(), truth.end()) - truth.begin());
   const int other = (least + 1) % 3;
-  result.confirmed[least].value = 0.1 * truth[least];
-  result.confirmed[other].value = 0.5 * truth[least];
-  result.worst = result.confirmed[least];
+  result.candidates[least].value = 0.1 * truth[least];
+  result.candidates[other].value = 0.5 * truth[least];
+  result.worst = result.candidates[least];
   result.psi = result.worst.value;
   Phi3Options verifier;
   verifier.local_solves = 16;
@@ -292,11 +300,11 @@ TEST(VerifyWorstCasesTest, RaisesUnderestimatesAndMovesOnToTheNextCandidate) {
   // Both raised; the raised least is then the verifier's own value: no third solve.
   EXPECT_EQ(result.verification.checked, 2);
   EXPECT_NEAR(result.psi, truth[least], 1e-3 * truth[least]);
-  EXPECT_EQ(result.worst.zeta, result.confirmed.front().zeta);
+  EXPECT_EQ(result.worst.zeta, result.candidates.front().zeta);
   EXPECT_DOUBLE_EQ(result.psi_distance, std::sqrt(result.psi));
   // With a budget of one check it cannot vouch for the result.
-  result.confirmed[least].value = 0.1 * truth[least];
-  result.confirmed[other].value = 0.5 * truth[least];
+  result.candidates[least].value = 0.1 * truth[least];
+  result.candidates[other].value = 0.5 * truth[least];
   VerifyWorstCases(p.fleet, p.grid, p.spec, {verifier}, 1, 1e-3, &result);
   EXPECT_FALSE(result.verification.verified);
 }

@@ -46,6 +46,7 @@ class Phi3Problem : public MinimaxProblem {
   // value of a problem parametrised by zeta): with the solution's multipliers (objective
   // ones summing to 1), sum_j mu_j grad d^2_j - sum_k lambda_k grad g_k. Exact where phi3
   // is differentiable; where it is not (ties, degenerate multipliers) a descent heuristic.
+  // Empty when the objective multipliers carry no weight.
   Eigen::VectorXd InitialStateGradient(const Eigen::VectorXd& x,
                                        const Eigen::VectorXd& objective_multipliers,
                                        const Eigen::VectorXd& constraint_multipliers);

@@ -81,10 +81,12 @@ std::string ToString(PsiStatus status);
 // multi-start): see VerifyWorstCases.
 struct PsiVerification {
   bool performed = false;
-  bool verified = false;     // the verifier found no more than (1 + tolerance) psi at the worst
+  // Every verifier solved phi3 at the final worst case and none found more than
+  // (1 + tolerance) psi there.
+  bool verified = false;
   int checked = 0;           // candidate configurations re-solved
   int corrected = 0;         // of which the verifier raised (our phi3 there was too low)
-  double verifier_phi3 = 0;  // m^2, at the final worst case
+  double verifier_phi3 = 0;  // m^2, the verifiers' best phi3 at the final worst case
   double relative_excess = 0;  // (verifier_phi3 - psi) / psi there
   std::string message;
 };
@@ -104,8 +106,9 @@ struct PsiResult {
   int optimal = 0, infeasible = 0, failed = 0;  // their statuses
   int restarts = 0;           // general steps (Hooke-Jeeves) / descents started
   std::vector<std::pair<int, double>> history;  // (evaluations, best psi) at each improvement
-  // Every confirmed value, lowest first (distinct configurations): the worst-case candidates.
-  std::vector<Phi3Record> confirmed;
+  // The worst-case candidates: every configuration evaluated with a feasible manoeuvre (or
+  // proven infeasible), once each with its best estimate of phi3, lowest first.
+  std::vector<Phi3Record> candidates;
   PsiVerification verification;
   double time_s = 0.0;
 };
