@@ -13,6 +13,7 @@
 #include "fleetrhc/io/json_io.h"
 #include "fleetrhc/io/sqlite_store.h"
 #include "fleetrhc/problem/separation.h"
+#include "fleetrhc/safety/initial_state_domain.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
 #include "fleetrhc/safety/psi_search.h"
 #include "fleetrhc/viz/trajectory_figure.h"
@@ -25,6 +26,7 @@ namespace {
 // Options shared by psi and certify.
 struct SearchArgs {
   std::string config, separation, method = "descent", db, json, out;
+  std::vector<std::string> seeds;
   int samples = 5000;
   int64_t seed = 1;
   int threads = 0;
@@ -52,8 +54,13 @@ void AddSearchOptions(CLI::App& app, SearchArgs* args) {
                  "DIR = --out or the current directory)");
   app.add_flag("--no-db", args->no_db, "Keep evaluations in memory only (not resumable)");
   app.add_flag("--no-verify", args->no_verify,
-               "Skip the IPOPT multi-start re-verification of each worst case");
+               "Skip the re-verification of each worst case (Polak-He from every candidate "
+               "manoeuvre, then IPOPT's multi-start)");
   app.add_flag("--quiet", args->quiet, "No progress on stderr");
+  app.add_option("--seeds", args->seeds,
+                 "Configurations to start from, before the random vectors (repeatable): a psi "
+                 "or certify JSON (its worst cases) or a ZETA.json; each is used at every r "
+                 "whose I(r) contains it");
   app.add_option("--json", args->json, "Write the results here (JSON)");
 }
 
@@ -67,6 +74,7 @@ std::string ReadFile(const std::string& path) {
 struct Search {
   Config config;
   PsiOptions options;
+  std::vector<Eigen::VectorXd> seeds;  // from --seeds, in file order
   std::string config_hash, fingerprint, db_path;
   std::unique_ptr<EvaluationStore> store;
 };
@@ -165,6 +173,31 @@ Search PrepareSearch(const SearchArgs& args) {
       throw InputError("--out: cannot create directory '" + args.out + "': " + ec.message());
     }
   }
+  for (const std::string& path : args.seeds) {
+    const nlohmann::json doc = ReadJsonFile(path);
+    std::vector<nlohmann::json> found;
+    if (doc.is_object() && doc.contains("results") && doc["results"].is_array()) {
+      for (const auto& res : doc["results"]) {
+        if (res.is_object() && res.contains("worst_zeta") && res["worst_zeta"].is_object()) {
+          found.push_back(res["worst_zeta"]);
+        }
+      }
+    }
+    for (const char* key : {"at_r_star", "below_r_star"}) {
+      if (doc.is_object() && doc.contains(key) && doc[key].is_object() &&
+          doc[key].contains("worst_zeta") && doc[key]["worst_zeta"].is_object()) {
+        found.push_back(doc[key]["worst_zeta"]);
+      }
+    }
+    if (doc.is_object() && doc.contains("states")) found.push_back(doc);
+    if (found.empty()) {
+      throw InputError("--seeds: " + path + ": found no configurations: expected a psi or "
+                       "certify JSON (results[].worst_zeta) or a ZETA.json (states)");
+    }
+    for (const nlohmann::json& z : found) {
+      s.seeds.push_back(ParseInitialStates(z, fleet, path).zeta);
+    }
+  }
   CheckWritable(args.json);
   if (!args.no_db) {
     const std::string dir = args.out.empty() ? "." : args.out;
@@ -250,6 +283,16 @@ void WriteWorstFigure(const Search& s, const PsiResult& result, const std::strin
   }
 }
 
+// The --seeds configurations that lie in I(r).
+std::vector<Eigen::VectorXd> SeedsFor(const Search& s, double r) {
+  InitialStateDomain domain(*s.config.fleet, s.config.problem, r);
+  std::vector<Eigen::VectorXd> inside;
+  for (const Eigen::VectorXd& zeta : s.seeds) {
+    if (domain.Contains(zeta)) inside.push_back(zeta);
+  }
+  return inside;
+}
+
 nlohmann::json RunHeader(const Search& s, const SearchArgs& args) {
   return {{"config", args.config},
           {"config_hash", s.config_hash},
@@ -259,6 +302,7 @@ nlohmann::json RunHeader(const Search& s, const SearchArgs& args) {
           {"samples", s.options.samples},
           {"seed", s.options.seed},
           {"starts", s.options.phi3.local_solves},
+          {"seeds", args.seeds},
           {"software", std::string("fleetrhc ") + FLEETRHC_VERSION}};
 }
 
@@ -318,8 +362,9 @@ Runner RegisterPsi(CLI::App& app) {
     nlohmann::json doc = RunHeader(s, *args);
     doc["results"] = nlohmann::json::array();
     for (double r : radii) {
-      results.push_back(
-          search.Run(r, s.store.get(), [&](const PsiProgress& p) { progress.Update(p); }));
+      results.push_back(search.Run(r, s.store.get(),
+                                   [&](const PsiProgress& p) { progress.Update(p); },
+                                   SeedsFor(s, r)));
       progress.Finish();
       PsiResult& result = results.back();
       if (result.status == PsiStatus::kEmptyDomain) throw InputError(s.config.source + ": " + result.message);
@@ -369,9 +414,9 @@ Runner RegisterCertify(CLI::App& app) {
     PsiSearch search(*s.config.fleet, s.config.grid, s.config.problem, s.options);
     ProgressReporter progress(!args->quiet);
     CertifyResult c = CertifySeparation(
-        search, r_min, r_max, range->resolution, s.store.get(), [&](const PsiProgress& p) {
-          progress.Update(p);
-        });
+        search, r_min, r_max, range->resolution, s.store.get(),
+        [&](const PsiProgress& p) { progress.Update(p); },
+        [&](double r) { return SeedsFor(s, r); });
     progress.Finish();
     const int steps = s.config.grid.steps();
     nlohmann::json doc = RunHeader(s, *args);
@@ -404,7 +449,16 @@ Runner RegisterCertify(CLI::App& app) {
       // (Verification only raises values, so r* stays certified.)
       if (c.r_below > 0.0) {
         doc["r_below"] = c.r_below;
+        // Verification can only raise psi: if it lifts psi(r_below) to rho_min^2, the smaller
+        // r is certified after all and the message says so.
+        if (!args->no_verify) VerifyWithIpopt(s, &c.below_r_star);
         doc["below_r_star"] = PsiResultToJson(*s.config.fleet, steps, c.below_r_star);
+        doc["below_r_star"]["verification"] = VerificationToJson(c.below_r_star.verification);
+        if (c.below_r_star.certified) {
+          c.message += "; note: re-verification lifted psi(r_below) to rho_min^2, so r_below "
+                       "is certified too: rerun with a smaller --r-max";
+          doc["message"] = c.message;
+        }
       }
     }
     doc["run"] = RunInfo(s, search, c.evaluated);

@@ -126,7 +126,8 @@ PsiSearch::~PsiSearch() = default;
 // One run of the search at one r: the batch evaluator and the two strategies.
 class PsiSearch::Engine {
  public:
-  Engine(PsiSearch& search, double r, EvaluationStore* store, const PsiProgressCallback& progress)
+  Engine(PsiSearch& search, double r, EvaluationStore* store, const PsiProgressCallback& progress,
+         const std::vector<Eigen::VectorXd>& seeds)
       : search_(search),
         r_(r),
         store_(store),
@@ -134,7 +135,8 @@ class PsiSearch::Engine {
         domain_(*search.fleet_, search.spec_, r),
         sampler_(*search.fleet_, search.spec_, r, search.options_.seed,
                  search.options_.sampler_attempts),
-        start_(Clock::now()) {
+        start_(Clock::now()),
+        seeds_(seeds) {
     result_.r = r;
   }
 
@@ -160,10 +162,15 @@ class PsiSearch::Engine {
   bool empty_domain() const { return result_.status == PsiStatus::kEmptyDomain; }
   bool stopped() const { return empty_domain() || sampling_stopped_; }
 
-  // Random vector `next_sample_` of I(r); false when none could be drawn. When the very
-  // first draw fails, I(r) is (nearly) empty; a later failure only ends the search early
-  // (it keeps what it found and says so).
-  bool NextSample(Eigen::VectorXd* zeta) {
+  // The next given seed, else random vector `next_sample_` of I(r); false when none could be
+  // drawn. When the very first draw fails, I(r) is (nearly) empty; a later failure only ends
+  // the search early (it keeps what it found and says so).
+  bool NextSample(Eigen::VectorXd* zeta, bool* seeded = nullptr) {
+    if (seeded != nullptr) *seeded = next_seed_ < seeds_.size();
+    if (next_seed_ < seeds_.size()) {
+      *zeta = seeds_[next_seed_++];
+      return true;
+    }
     if (sampler_.Sample(next_sample_++, zeta)) return true;
     if (next_sample_ == 1) {
       result_.status = PsiStatus::kEmptyDomain;
@@ -413,10 +420,11 @@ class PsiSearch::Engine {
       std::vector<Request> batch;
       for (int s = 0; s < count; ++s) {
         Eigen::VectorXd zeta;
-        if (!NextSample(&zeta)) return false;
+        bool seeded = false;
+        if (!NextSample(&zeta, &seeded)) return false;
         // Every other vector: its closest pair moved to exactly r apart (a pair at the
         // boundary of I(r) is where the worst cases of the paper sit).
-        if ((next_sample_ & 1) == 0) {
+        if (!seeded && (next_sample_ & 1) == 0) {
           Eigen::VectorXd moved = zeta;
           if (MoveClosestPairToR(&moved)) zeta = moved;
         }
@@ -570,6 +578,8 @@ class PsiSearch::Engine {
   InitialStateDomain domain_;
   InitialStateSampler sampler_;
   Clock::time_point start_;
+  const std::vector<Eigen::VectorXd>& seeds_;
+  size_t next_seed_ = 0;
   uint64_t next_sample_ = 0;
   bool sampling_stopped_ = false;
   bool have_best_ = false;
@@ -577,11 +587,19 @@ class PsiSearch::Engine {
   PsiResult result_;
 };
 
-PsiResult PsiSearch::Run(double r, EvaluationStore* store, const PsiProgressCallback& progress) {
+PsiResult PsiSearch::Run(double r, EvaluationStore* store, const PsiProgressCallback& progress,
+                         const std::vector<Eigen::VectorXd>& seeds) {
   if (!(r > 0.0) || !std::isfinite(r)) {
     throw std::invalid_argument("psi: r = " + std::to_string(r) + ": expected a finite r > 0 m");
   }
-  Engine engine(*this, r, store, progress);
+  InitialStateDomain domain(*fleet_, spec_, r);
+  for (size_t k = 0; k < seeds.size(); ++k) {
+    if (!domain.Contains(seeds[k])) {
+      throw std::invalid_argument("psi: seed " + std::to_string(k) + " is not in I(r) for r = " +
+                                  std::to_string(r) + " m");
+    }
+  }
+  Engine engine(*this, r, store, progress, seeds);
   return engine.Run();
 }
 
@@ -667,13 +685,15 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
 }
 
 CertifyResult CertifySeparation(PsiSearch& search, double r_min, double r_max, double resolution,
-                                EvaluationStore* store, const PsiProgressCallback& progress) {
+                                EvaluationStore* store, const PsiProgressCallback& progress,
+                                const SeedsForR& seeds_for) {
   if (!(r_min > 0.0) || !(r_max >= r_min) || !(resolution > 0.0) || !std::isfinite(r_max)) {
     throw std::invalid_argument("certify: expected 0 < r_min <= r_max and resolution > 0");
   }
   CertifyResult out;
   auto evaluate = [&](double r) -> const PsiResult& {
-    out.evaluated.push_back(search.Run(r, store, progress));
+    out.evaluated.push_back(
+        search.Run(r, store, progress, seeds_for ? seeds_for(r) : std::vector<Eigen::VectorXd>{}));
     return out.evaluated.back();
   };
   auto usable = [](const PsiResult& p) { return p.status == PsiStatus::kOk; };

@@ -388,6 +388,8 @@ TEST_F(CliTest, PsiBadInputExitsTwoAndKeepsTheStore) {
   expect("--r 23 --method random --no-db", "--method: found 'random'");
   expect("--r 600 --no-db", "I(r) is empty for r = 600 m");
   expect("--r 400 --no-db", "I(r) is nearly empty for r = 400 m");
+  const std::string empty = Write("empty.json", "{\"results\": []}");
+  expect("--r 23 --no-db --seeds " + empty, "--seeds: " + empty + ": found no configurations");
   // A file that is not a database is refused and left as it was.
   const std::string junk = Write("junk.sqlite", "this is not a database\n");
   expect("--r 23 --db " + junk, junk);

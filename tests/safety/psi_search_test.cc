@@ -221,6 +221,31 @@ TEST(PsiSearchTest, SearchesImproveOnRandomSamplingOfTheSameBudget) {
   EXPECT_LT(best.psi, base.psi);
 }
 
+// Seeds are the first points evaluated, and a seed outside I(r) is refused.
+TEST(PsiSearchTest, SeedsAreEvaluatedFirst) {
+  DroneProblem p(3, 20);
+  const double r = 20.0;
+  // A head-on pair exactly r apart, the third vehicle far away.
+  const Eigen::VectorXd seed = States({{0, 0, 15, 0}, {20, 0, 15, 3.14159}, {0, 100, 14, 1}});
+  for (PsiMethod method : {PsiMethod::kDescent, PsiMethod::kHookeJeeves}) {
+    PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(method, 12, 2));
+    RecordingStore store;
+    const PsiResult result = search.Run(r, &store, {}, {seed});
+    ASSERT_EQ(result.status, PsiStatus::kOk) << result.message;
+    // Among the first batch (threads save in the order they finish).
+    bool evaluated = false;
+    for (size_t q = 0; q < store.saved_.size() && q < 16; ++q) {
+      evaluated = evaluated || store.saved_[q].zeta == seed;
+    }
+    EXPECT_TRUE(evaluated) << ToString(method);
+    Phi3Solver solver(p.fleet, p.grid, p.spec);
+    EXPECT_LE(result.psi, solver.Solve(seed, r).phi3 + 1e-9);
+  }
+  PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kDescent, 4, 1));
+  const Eigen::VectorXd close = States({{0, 0, 15, 0}, {10, 0, 15, 3.14159}, {0, 100, 14, 1}});
+  EXPECT_THROW(search.Run(r, nullptr, {}, {close}), std::invalid_argument);
+}
+
 TEST(PsiSearchTest, EmptyDomainIsReportedNotGuessed) {
   DroneProblem p(4, 10);
   PsiOptions o = SmallSearch(PsiMethod::kDescent, 10, 1);

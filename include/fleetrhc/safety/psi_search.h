@@ -132,7 +132,11 @@ class PsiSearch {
 
   // psi(r). `store` (may be null: nothing is kept) is consulted before every evaluation and
   // receives every finished one. `progress` is called from this thread after each batch.
-  PsiResult Run(double r, EvaluationStore* store, const PsiProgressCallback& progress = {});
+  // `seeds` (configurations of I(r), e.g. worst cases found by another run) are the search's
+  // first starting points, before the random vectors; they count against the budget.
+  // Throws std::invalid_argument when r <= 0 or a seed is not in I(r).
+  PsiResult Run(double r, EvaluationStore* store, const PsiProgressCallback& progress = {},
+                const std::vector<Eigen::VectorXd>& seeds = {});
 
   const PsiOptions& options() const { return options_; }
   const ProblemSpec& spec() const { return spec_; }
@@ -166,8 +170,11 @@ struct CertifyResult {
   std::vector<PsiResult> evaluated;  // in the order computed
   std::vector<std::string> monotonicity_violations;
 };
+// Seeds for the search at each r (see PsiSearch::Run); they must lie in I(r).
+using SeedsForR = std::function<std::vector<Eigen::VectorXd>(double r)>;
 CertifyResult CertifySeparation(PsiSearch& search, double r_min, double r_max, double resolution,
-                                EvaluationStore* store, const PsiProgressCallback& progress = {});
+                                EvaluationStore* store, const PsiProgressCallback& progress = {},
+                                const SeedsForR& seeds_for = {});
 
 }  // namespace fleetrhc
 
