@@ -212,25 +212,29 @@ Search PrepareSearch(const SearchArgs& args) {
   return s;
 }
 
-// The worst case re-solved, lowest candidates first until one holds, by two verifiers:
-// Polak-He from every candidate manoeuvre (all 2 x 6561 ranked for the paper's fleet, up to
-// 1000 distinct local solves), then the IPOPT backend's own multi-start. Ours must be no
-// lower than either's value by more than 1e-3 relative.
+// The worst case re-solved, lowest candidates first until one holds, by verifiers of
+// increasing cost: Polak-He from 128 distinct candidate manoeuvres (~0.2 s), from every
+// candidate manoeuvre (all 2 x 6561 ranked for the paper's fleet, up to 1000 distinct local
+// solves, ~2 s), then the IPOPT backend's own multi-start (~15 s). Ours must be no lower than
+// any one's value by more than 1e-3 relative. Most underestimates fall to the cheap ones.
 void VerifyWithIpopt(const Search& s, PsiResult* result) {
+  Phi3Options quick = s.options.phi3;
+  quick.local_solves = 128;
   Phi3Options wide = s.options.phi3;
   wide.max_candidates = 20000;
   wide.local_solves = 1000;
   Phi3Options ipopt = s.options.phi3;
   ipopt.backend = Phi3Backend::kIpopt;
   ipopt.local_solves = 8;
-  VerifyWorstCases(*s.config.fleet, s.config.grid, s.config.problem, {wide, ipopt}, 8, 1e-3,
-                   result);
+  VerifyWorstCases(*s.config.fleet, s.config.grid, s.config.problem, {quick, wide, ipopt}, 64,
+                   1e-3, result);
 }
 
 nlohmann::json VerificationToJson(const PsiVerification& v) {
   nlohmann::json doc = {{"performed", v.performed}};
   if (!v.performed) return doc;
-  doc["verifiers"] = {"polak-he, every candidate manoeuvre (up to 1000 local solves)",
+  doc["verifiers"] = {"polak-he, 128 local solves",
+                      "polak-he, every candidate manoeuvre (up to 1000 local solves)",
                       "ipopt, 8 local solves"};
   doc["verified"] = v.verified;
   doc["checked"] = v.checked;

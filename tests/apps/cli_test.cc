@@ -323,7 +323,7 @@ TEST_F(CliTest, PsiReverifiesItsWorstCase) {
   const nlohmann::json& v = res["verification"];
   ASSERT_TRUE(v["performed"].get<bool>()) << v.dump();
   EXPECT_GE(v["checked"].get<int>(), 1);
-  EXPECT_EQ(v["verifiers"].size(), 2u);
+  EXPECT_EQ(v["verifiers"].size(), 3u);
   if (v["verified"].get<bool>()) {
     EXPECT_LE(v["verifier_phi3"].get<double>(), res["psi"].get<double>() * (1.0 + 1e-3) + 1e-9);
     EXPECT_GE(v["verifier_phi3"].get<double>(), res["psi"].get<double>() * (1.0 - 1e-6) - 1e-9)
