@@ -372,7 +372,17 @@ Runner RegisterPsi(CLI::App& app) {
       progress.Finish();
       PsiResult& result = results.back();
       if (result.status == PsiStatus::kEmptyDomain) throw InputError(s.config.source + ": " + result.message);
-      if (!args->no_verify) VerifyWithIpopt(s, &result);
+      if (!args->no_verify) {
+        if (!args->quiet) {
+          std::fprintf(stderr, "psi r = %g m: re-verifying the worst case (lowest candidates "
+                       "first, up to 64)...\n", result.r);
+        }
+        VerifyWithIpopt(s, &result);
+        if (!args->quiet) {
+          std::fprintf(stderr, "psi r = %g m: %s\n", result.r,
+                       result.verification.message.c_str());
+        }
+      }
       nlohmann::json entry = PsiResultToJson(*s.config.fleet, s.config.grid.steps(), result);
       entry["verification"] = VerificationToJson(result.verification);
       doc["results"].push_back(entry);
