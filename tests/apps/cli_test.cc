@@ -352,7 +352,7 @@ TEST_F(CliTest, PsiIsIdenticalWithOneAndTwoThreadsAndAfterAKill) {
     ::_exit(127);
   }
   // Until the store holds some finished evaluations (its WAL grows), then kill.
-  for (int wait = 0; wait < 400; ++wait) {
+  for (int wait = 0; wait < 2400; ++wait) {  // up to 60 s on a loaded machine
     ::usleep(25000);
     std::error_code ec;
     if (fs::exists(db + "-wal") && fs::file_size(db + "-wal", ec) > 40000) break;
