@@ -48,4 +48,16 @@ void Fleet::ControlBounds(int steps, Eigen::VectorXd* lower, Eigen::VectorXd* up
   }
 }
 
+Eigen::VectorXd Fleet::PositionOf(const Eigen::VectorXd& stacked, int i) const {
+  Eigen::VectorXd p(position_dim_);
+  for (int a = 0; a < position_dim_; ++a) p(a) = stacked(state_offset_[i] + position_indices_[i][a]);
+  return p;
+}
+
+void Fleet::SetPositionOf(int i, const Eigen::VectorXd& position, Eigen::VectorXd* stacked) const {
+  for (int a = 0; a < position_dim_; ++a) {
+    (*stacked)(state_offset_[i] + position_indices_[i][a]) = position(a);
+  }
+}
+
 }  // namespace fleetrhc

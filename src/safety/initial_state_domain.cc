@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "fleetrhc/safety/initial_state_sampler.h"
 #include "fleetrhc/safety/phi3.h"
@@ -16,9 +17,9 @@ constexpr uint64_t kScaleSeed = 0x5ca1e5ULL;
 InitialStateDomain::InitialStateDomain(const Fleet& fleet, const ProblemSpec& spec, double r)
     : fleet_(&fleet), spec_(spec), r_(r) {
   const int n = fleet.total_state_dim();
-  is_position_.assign(n, false);
+  std::vector<bool> is_position(n, false);
   for (int i = 0; i < fleet.size(); ++i) {
-    for (int index : fleet.position_indices(i)) is_position_[fleet.state_offset(i) + index] = true;
+    for (int index : fleet.position_indices(i)) is_position[fleet.state_offset(i) + index] = true;
   }
   // Spread of each coordinate over I(r); a sampler that fails (I(r) empty) leaves unit scales
   // for the non-position coordinates: the search reports the empty domain before stepping.
@@ -34,7 +35,7 @@ InitialStateDomain::InitialStateDomain(const Fleet& fleet, const ProblemSpec& sp
   scales_.resize(n);
   for (int c = 0; c < n; ++c) {
     const double spread = high(c) - low(c);
-    scales_(c) = is_position_[c] ? r / 4.0
+    scales_(c) = is_position[c] ? r / 4.0
                                  : (std::isfinite(spread) && spread > 0.0 ? spread / 4.0 : 1.0);
   }
 }
@@ -50,14 +51,8 @@ bool InitialStateDomain::Repair(Eigen::VectorXd* zeta) const {
   const TerminalSet& set = spec_.safety.terminal_set;
   // Aim a hair inside every bound so that rounding cannot leave the point just outside.
   const double margin = 1e-9 * (1.0 + r_);
-  auto position = [&](int i) {
-    Eigen::VectorXd p(d);
-    for (int a = 0; a < d; ++a) p(a) = (*zeta)(fleet_->state_offset(i) + fleet_->position_indices(i)[a]);
-    return p;
-  };
-  auto set_position = [&](int i, const Eigen::VectorXd& p) {
-    for (int a = 0; a < d; ++a) (*zeta)(fleet_->state_offset(i) + fleet_->position_indices(i)[a]) = p(a);
-  };
+  auto position = [&](int i) { return fleet_->PositionOf(*zeta, i); };
+  auto set_position = [&](int i, const Eigen::VectorXd& p) { fleet_->SetPositionOf(i, p, zeta); };
   for (int i = 0; i < nv; ++i) {
     const VehicleModel& model = fleet_->model(i);
     const std::vector<StateBound> bounds = model.StateBounds();

@@ -5,18 +5,13 @@
 #include <sstream>
 
 #include "fleetrhc/safety/phi3.h"
+#include "safety/split_mix.h"
 
 namespace fleetrhc {
 
 namespace {
 
-// SplitMix64 finaliser: decorrelates (seed, index) pairs into generator seeds.
-uint64_t Mix(uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
+using internal::SplitMix64;
 
 // U[0, 1) from mt19937_64, whose output the C++ standard fixes: the same on every platform
 // (unlike std::uniform_real_distribution).
@@ -59,7 +54,7 @@ InitialStateSampler::InitialStateSampler(const Fleet& fleet, const ProblemSpec& 
 
 bool InitialStateSampler::Sample(uint64_t index, Eigen::VectorXd* zeta) const {
   zeta->resize(fleet_->total_state_dim());
-  Uniform uniform(Mix(Mix(seed_) ^ index));
+  Uniform uniform(SplitMix64(SplitMix64(seed_) ^ index));
   std::string error, note;
   for (int attempt = 0; attempt < max_attempts_; ++attempt) {
     DrawConfiguration(*fleet_, spec_.safety.terminal_set, uniform, zeta);
@@ -69,7 +64,7 @@ bool InitialStateSampler::Sample(uint64_t index, Eigen::VectorXd* zeta) const {
 }
 
 double InitialStateSampler::EstimateAcceptance(int draws) const {
-  Uniform uniform(Mix(seed_ ^ 0x5ca1ab1eULL));
+  Uniform uniform(SplitMix64(seed_ ^ 0x5ca1ab1eULL));
   Eigen::VectorXd zeta(fleet_->total_state_dim());
   std::string error, note;
   int accepted = 0;

@@ -69,13 +69,7 @@ bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen:
   }
   if (!zeta.allFinite()) return fail("expected finite states");
   const TerminalSet& set = spec.safety.terminal_set;
-  auto position = [&](int i) {
-    Eigen::VectorXd p(fleet.position_dim());
-    for (int a = 0; a < fleet.position_dim(); ++a) {
-      p(a) = zeta(fleet.state_offset(i) + fleet.position_indices(i)[a]);
-    }
-    return p;
-  };
+  auto position = [&](int i) { return fleet.PositionOf(zeta, i); };
   for (int i = 0; i < fleet.size(); ++i) {
     const double distance = (position(i) - set.center).norm();
     if (distance > set.radius) {

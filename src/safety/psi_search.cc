@@ -13,6 +13,7 @@
 
 #include "fleetrhc/safety/initial_state_domain.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
+#include "safety/split_mix.h"
 
 namespace fleetrhc {
 
@@ -66,19 +67,12 @@ uint64_t Fnv1a(const unsigned char* data, size_t size, uint64_t h) {
   return h;
 }
 
-uint64_t Mix(uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
 void HashDoubles(const double* values, size_t count, uint64_t* a, uint64_t* b) {
   for (size_t i = 0; i < count; ++i) {
     uint64_t bits;
     std::memcpy(&bits, &values[i], sizeof(bits));
     *a = Fnv1a(reinterpret_cast<const unsigned char*>(&bits), sizeof(bits), *a);
-    *b = Mix(*b ^ bits);
+    *b = internal::SplitMix64(*b ^ bits);
   }
 }
 
@@ -160,7 +154,6 @@ class PsiSearch::Engine {
 
   int remaining() const { return search_.options_.samples - result_.evaluations; }
   bool empty_domain() const { return result_.status == PsiStatus::kEmptyDomain; }
-  bool stopped() const { return empty_domain() || sampling_stopped_; }
 
   // The next given seed, else random vector `next_sample_` of I(r); false when none could be
   // drawn. When the very first draw fails, I(r) is (nearly) empty; a later failure only ends
@@ -506,12 +499,7 @@ class PsiSearch::Engine {
   // from the first (then repairs). False when the result is not in I(r).
   bool MoveClosestPairToR(Eigen::VectorXd* zeta) const {
     const Fleet& fleet = *search_.fleet_;
-    const int d = fleet.position_dim();
-    auto position = [&](int i) {
-      Eigen::VectorXd p(d);
-      for (int a = 0; a < d; ++a) p(a) = (*zeta)(fleet.state_offset(i) + fleet.position_indices(i)[a]);
-      return p;
-    };
+    auto position = [&](int i) { return fleet.PositionOf(*zeta, i); };
     int bi = -1, bj = -1;
     double closest = std::numeric_limits<double>::infinity();
     for (int i = 0; i < fleet.size(); ++i) {
@@ -527,7 +515,7 @@ class PsiSearch::Engine {
     if (bi < 0 || !(closest > 0.0)) return false;
     const Eigen::VectorXd target =
         position(bi) + (position(bj) - position(bi)) * ((r_ * (1.0 + 1e-9)) / closest);
-    for (int a = 0; a < d; ++a) (*zeta)(fleet.state_offset(bj) + fleet.position_indices(bj)[a]) = target(a);
+    fleet.SetPositionOf(bj, target, zeta);
     return domain_.Repair(zeta);
   }
 

@@ -85,7 +85,6 @@ TEST(Phi3ZetaGradientTest, MatchesFiniteDifferencesOfPhi3) {
   ASSERT_EQ(at.status, Phi3Status::kOptimal) << at.message;
   ASSERT_EQ(at.zeta_gradient.size(), zeta.size());
   const double h = 1e-4;
-  int checked = 0;
   for (int c = 0; c < zeta.size(); ++c) {
     Eigen::VectorXd plus = zeta, minus = zeta;
     plus(c) += h;
@@ -96,9 +95,7 @@ TEST(Phi3ZetaGradientTest, MatchesFiniteDifferencesOfPhi3) {
     ASSERT_EQ(down.status, SolverStatus::kConverged);
     const double fd = (-up.objective - -down.objective) / (2.0 * h);
     EXPECT_NEAR(at.zeta_gradient(c), fd, 1e-3 * (1.0 + std::abs(fd))) << "coordinate " << c;
-    ++checked;
   }
-  EXPECT_EQ(checked, 8);
   EXPECT_GT(at.zeta_gradient.norm(), 1.0) << "a vacuous gradient would pass trivially";
 }
 

@@ -30,6 +30,9 @@ class Fleet {
   // Offset of zeta_i in the stacked initial state, and its total size.
   int state_offset(int i) const { return state_offset_[i]; }
   int total_state_dim() const { return state_offset_.back(); }
+  // Vehicle i's position (d entries) within a stacked state, read and written.
+  Eigen::VectorXd PositionOf(const Eigen::VectorXd& stacked, int i) const;
+  void SetPositionOf(int i, const Eigen::VectorXd& position, Eigen::VectorXd* stacked) const;
   // Offset of u_i(k) in the stacked controls for a grid of `steps` steps, and the total size.
   int control_offset(int i, int steps) const { return control_offset_per_step_[i] * steps; }
   int total_control_dim(int steps) const { return control_offset_per_step_.back() * steps; }

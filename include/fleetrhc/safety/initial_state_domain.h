@@ -29,7 +29,6 @@ class InitialStateDomain {
   // A natural step for each coordinate of zeta: r/4 along positions; a quarter of the spread
   // of the coordinate over I(r) (estimated from seeded samples) for the others.
   const Eigen::VectorXd& scales() const { return scales_; }
-  bool IsPosition(int coordinate) const { return is_position_[coordinate]; }
 
   double r() const { return r_; }
   const Fleet& fleet() const { return *fleet_; }
@@ -39,7 +38,6 @@ class InitialStateDomain {
   ProblemSpec spec_;
   double r_;
   Eigen::VectorXd scales_;
-  std::vector<bool> is_position_;
 };
 
 }  // namespace fleetrhc
