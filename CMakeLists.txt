@@ -85,24 +85,43 @@ target_include_directories(fleetrhc_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/s
 target_link_libraries(fleetrhc_safety PUBLIC fleetrhc_core fleetrhc_optimization fleetrhc_ipopt
                       Threads::Threads PRIVATE fleetrhc_warnings)
 
+# The controller of Algorithm 2.1: OCP 2.1, the fallback chain, the plant, scenarios.
+add_library(fleetrhc_rhc
+  src/rhc/ocp_problem.cc
+  src/rhc/controller.cc
+  src/rhc/plant.cc
+  src/rhc/simulation.cc
+)
+target_include_directories(fleetrhc_rhc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fleetrhc_rhc PUBLIC fleetrhc_safety PRIVATE fleetrhc_warnings)
+
 # I/O: YAML configs, JSON documents and the SQLite result store.
 add_library(fleetrhc_io
   src/io/yaml_reader.cc
   src/io/config.cc
   src/io/json_io.cc
   src/io/sqlite_store.cc
+  src/io/scenario.cc
 )
 target_include_directories(fleetrhc_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core fleetrhc_safety nlohmann_json::nlohmann_json
+target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core fleetrhc_safety fleetrhc_rhc
+                      nlohmann_json::nlohmann_json
                       PRIVATE yaml-cpp SQLite::SQLite3 fleetrhc_warnings)
 
-# Figures (SVG and PNG) of rollouts, like the paper's Fig. 2. Cairo stays private.
+# Figures (SVG and PNG) of rollouts, like the paper's Fig. 2, and snapshots and animations
+# (GIF, MP4 through ffmpeg) of closed-loop runs, like Figs. 3-6. Cairo and giflib stay private.
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-add_library(fleetrhc_viz src/viz/trajectory_figure.cc)
+find_package(GIF REQUIRED)  # no pkg-config file for giflib on Debian bookworm
+add_library(fleetrhc_viz
+  src/viz/figure_common.cc
+  src/viz/trajectory_figure.cc
+  src/viz/fleet_snapshot.cc
+)
 target_include_directories(fleetrhc_viz PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(fleetrhc_viz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_viz PUBLIC fleetrhc_core PRIVATE PkgConfig::CAIRO fleetrhc_warnings)
+target_link_libraries(fleetrhc_viz PUBLIC fleetrhc_core PRIVATE PkgConfig::CAIRO GIF::GIF
+                      fleetrhc_warnings)
 
 add_subdirectory(apps/fleetrhc)
 

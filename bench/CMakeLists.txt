@@ -16,3 +16,8 @@ add_executable(qp_benchmark qp_benchmark.cc)
 target_compile_definitions(qp_benchmark PRIVATE FLEETRHC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(qp_benchmark PRIVATE fleetrhc_io fleetrhc_safety benchmark::benchmark
                       fleetrhc_warnings)
+
+# Solve time per RHC step for holding patterns of 4, 8 and 16 drones (median and p95):
+#   ./build/bench/rhc_benchmark [--steps 40] [--vehicles 4,8,16]
+add_executable(rhc_benchmark rhc_benchmark.cc)
+target_link_libraries(rhc_benchmark PRIVATE fleetrhc_io fleetrhc_warnings)

@@ -15,6 +15,7 @@ packages=(
   coinor-libipopt-dev    # IPOPT backend of the min-max problem (44)
   libsqlite3-dev         # resumable result store
   libcairo2-dev          # SVG/PNG figures
+  libgif-dev             # animated GIFs of runs
 )
 
 missing=()

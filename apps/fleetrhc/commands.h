@@ -27,6 +27,8 @@ Runner RegisterPsi(CLI::App& app);
 Runner RegisterCertify(CLI::App& app);
 Runner RegisterValidate(CLI::App& app);
 Runner RegisterModels(CLI::App& app);
+Runner RegisterSimulate(CLI::App& app);
+Runner RegisterScenario(CLI::App& app);
 
 }  // namespace fleetrhc::cli
 

@@ -31,6 +31,11 @@ int main(int argc, char** argv) {
       fleetrhc::cli::RegisterPsi);
   add("certify", "Find the smallest r with psi(r) >= rho_min^2 by bisection and write a "
       "certificate.", fleetrhc::cli::RegisterCertify);
+  add("simulate", "Run Algorithm 2.1 in closed loop on a scenario (plant, joins, operator "
+      "events, fallbacks) and write the log, summary.json, snapshots and an animation.",
+      fleetrhc::cli::RegisterSimulate);
+  add("scenario", "Generate a holding-pattern scenario with random joins (YAML).",
+      fleetrhc::cli::RegisterScenario);
   add("validate", "Read and validate a config; print what it describes.",
       fleetrhc::cli::RegisterValidate);
   add("models", "List the built-in vehicle models with their states, inputs and bounds.",

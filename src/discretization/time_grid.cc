@@ -15,6 +15,21 @@ std::string Num(double v) {
 }
 }  // namespace
 
+std::string ToString(Integrator integrator) {
+  return integrator == Integrator::kRk4 ? "rk4" : "euler";
+}
+
+bool FromString(const std::string& name, Integrator* integrator) {
+  if (name == "euler") {
+    *integrator = Integrator::kEuler;
+  } else if (name == "rk4") {
+    *integrator = Integrator::kRk4;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 bool TimeGrid::Create(double horizon, int steps, double sample_time, TimeGrid* grid,
                       std::string* error) {
   auto fail = [&](const std::string& message) {

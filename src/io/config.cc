@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "fleetrhc/models/builtin_models.h"
+#include "io/config_sections.h"
 #include "io/yaml_reader.h"
 
 namespace fleetrhc {
@@ -150,7 +151,7 @@ void ParseFleet(const YamlReader& root, Config* config) {
 
 void ParseGrid(const YamlReader& root, Config* config) {
   const YamlReader g = root.Map("grid");
-  g.RequireOnlyKeys({"horizon", "steps", "step", "sample_time"});
+  g.RequireOnlyKeys({"horizon", "steps", "step", "sample_time", "integrator"});
   const double horizon = Positive(g, "horizon");
   const double sample_time = Positive(g, "sample_time");
   if (g.Has("steps") == g.Has("step")) {
@@ -182,6 +183,12 @@ void ParseGrid(const YamlReader& root, Config* config) {
     const std::string quantity = error.substr(0, error.find(' '));
     g.FailKey(quantity == "steps" ? (g.Has("steps") ? "steps" : "step") : quantity, error);
   }
+  const std::string integrator = g.String("integrator", "euler");
+  Integrator kind;
+  if (!FromString(integrator, &kind)) {
+    g.FailKey("integrator", "found '" + integrator + "': expected euler (the paper's (37)) or rk4");
+  }
+  config->grid.set_integrator(kind);
 }
 
 void ParseProblem(const YamlReader& root, Config* config) {
@@ -242,16 +249,28 @@ void ParseProblem(const YamlReader& root, Config* config) {
 }
 }  // namespace
 
+namespace internal {
+const std::vector<std::string>& ConfigKeys() {
+  static const std::vector<std::string> keys = {"name",   "fleet",           "grid",
+                                                "safety", "holding_pattern", "cost"};
+  return keys;
+}
+
+void ParseConfigSections(const YamlReader& root, Config* config) {
+  config->name = root.String("name", "");
+  ParseFleet(root, config);
+  ParseGrid(root, config);
+  ParseProblem(root, config);
+}
+}  // namespace internal
+
 Config ParseConfig(const std::string& text, const std::string& source) {
   Config config;
   config.source = source;
   try {
     const YamlReader root = internal::ParseYamlRoot(text, source);
-    root.RequireOnlyKeys({"name", "fleet", "grid", "safety", "holding_pattern", "cost"});
-    config.name = root.String("name", "");
-    ParseFleet(root, &config);
-    ParseGrid(root, &config);
-    ParseProblem(root, &config);
+    root.RequireOnlyKeys(internal::ConfigKeys());
+    internal::ParseConfigSections(root, &config);
   } catch (const YAML::Exception& e) {  // e.g. a key that is not a scalar
     throw InputError(source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }

@@ -125,6 +125,16 @@ int YamlReader::Integer(const std::string& key) const {
   return static_cast<int>(value);
 }
 
+bool YamlReader::Boolean(const std::string& key, bool fallback) const {
+  if (!Has(key)) return fallback;
+  const YAML::Node node = Get(key);
+  bool value = false;
+  if (!node.IsScalar() || !YAML::convert<bool>::decode(node, value)) {
+    FailKey(key, "found " + Describe(node) + ": expected true or false");
+  }
+  return value;
+}
+
 std::string YamlReader::String(const std::string& key) const {
   const YAML::Node node = Get(key);
   if (!node.IsScalar()) FailKey(key, "found " + Describe(node) + ": expected a string");

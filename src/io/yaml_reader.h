@@ -31,6 +31,7 @@ class YamlReader {
   double Number(const std::string& key) const;  // finite
   double Number(const std::string& key, double fallback) const;
   int Integer(const std::string& key) const;
+  bool Boolean(const std::string& key, bool fallback) const;
   std::string String(const std::string& key) const;
   std::string String(const std::string& key, const std::string& fallback) const;
   std::vector<double> NumberList(const std::string& key) const;  // finite entries

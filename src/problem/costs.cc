@@ -4,10 +4,22 @@
 
 namespace fleetrhc {
 
+namespace {
+// Calls visit(i) for each vehicle of `vehicles`, or of the whole fleet when it is empty.
+template <class Visit>
+void ForEachVehicle(const std::vector<int>& vehicles, int fleet_size, Visit visit) {
+  if (vehicles.empty()) {
+    for (int i = 0; i < fleet_size; ++i) visit(i);
+  } else {
+    for (int i : vehicles) visit(i);
+  }
+}
+}  // namespace
+
 double ControlEnergyCost::Evaluate(const FleetTrajectory& t, Partials* partials) const {
   const double sigma = t.grid().step();
   double value = 0.0;
-  for (int i = 0; i < t.fleet().size(); ++i) {
+  ForEachVehicle(vehicles_, t.fleet().size(), [&](int i) {
     for (int k = 0; k < t.steps(); ++k) {
       const auto u = t.Control(i, k);
       value += u.squaredNorm();
@@ -17,7 +29,7 @@ double ControlEnergyCost::Evaluate(const FleetTrajectory& t, Partials* partials)
         }
       }
     }
-  }
+  });
   return weight_ * sigma * value;
 }
 
@@ -27,7 +39,7 @@ double CircleTrackingCost::Evaluate(const FleetTrajectory& t, Partials* partials
   const double sigma = t.grid().step();
   const int d = t.fleet().position_dim();
   double value = 0.0;
-  for (int i = 0; i < t.fleet().size(); ++i) {
+  ForEachVehicle(vehicles_, t.fleet().size(), [&](int i) {
     for (int k = 1; k <= t.steps(); ++k) {
       double r2 = 0.0;
       for (int a = 0; a < d; ++a) {
@@ -44,7 +56,7 @@ double CircleTrackingCost::Evaluate(const FleetTrajectory& t, Partials* partials
         }
       }
     }
-  }
+  });
   return weight_ * sigma * value;
 }
 
@@ -65,28 +77,33 @@ double SumCost::Evaluate(const FleetTrajectory& t, Partials* partials) const {
   return value;
 }
 
-std::unique_ptr<FleetFunction> MakeFuelCost() { return std::make_unique<ControlEnergyCost>(1.0); }
+std::unique_ptr<FleetFunction> MakeFuelCost(const std::vector<int>& vehicles) {
+  return std::make_unique<ControlEnergyCost>(1.0, vehicles);
+}
 
-std::unique_ptr<FleetFunction> MakeArrivalCost(double weight, double target_time) {
+std::unique_ptr<FleetFunction> MakeArrivalCost(double weight, double target_time,
+                                               const std::vector<int>& vehicles) {
   FunctionList terms;
-  terms.push_back(std::make_unique<ControlEnergyCost>(1.0));
+  terms.push_back(std::make_unique<ControlEnergyCost>(1.0, vehicles));
   terms.push_back(std::make_unique<ArrivalTimeCost>(weight, target_time));
   return std::make_unique<SumCost>(std::move(terms));
 }
 
 std::unique_ptr<FleetFunction> MakeJoinHoldingCost(double weight, const Eigen::VectorXd& center,
-                                                   double radius) {
+                                                   double radius,
+                                                   const std::vector<int>& vehicles) {
   FunctionList terms;
-  terms.push_back(std::make_unique<ControlEnergyCost>(1.0));
-  terms.push_back(std::make_unique<CircleTrackingCost>(weight, center, radius));
+  terms.push_back(std::make_unique<ControlEnergyCost>(1.0, vehicles));
+  terms.push_back(std::make_unique<CircleTrackingCost>(weight, center, radius, vehicles));
   return std::make_unique<SumCost>(std::move(terms));
 }
 
-std::unique_ptr<FleetFunction> MakeFormationCost(int position_dim, double radius) {
+std::unique_ptr<FleetFunction> MakeFormationCost(int position_dim, double radius,
+                                                 const std::vector<int>& vehicles) {
   FunctionList terms;  // (55): 1/2 sum_i int (|u_i|^2 + (|p_i|^2 - r_hat^2)^2)
-  terms.push_back(std::make_unique<ControlEnergyCost>(0.5));
-  terms.push_back(
-      std::make_unique<CircleTrackingCost>(0.5, Eigen::VectorXd::Zero(position_dim), radius));
+  terms.push_back(std::make_unique<ControlEnergyCost>(0.5, vehicles));
+  terms.push_back(std::make_unique<CircleTrackingCost>(0.5, Eigen::VectorXd::Zero(position_dim),
+                                                       radius, vehicles));
   return std::make_unique<SumCost>(std::move(terms));
 }
 

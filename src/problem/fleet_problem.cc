@@ -95,6 +95,18 @@ bool ValidateProblemSpec(const ProblemSpec& spec, int position_dim, std::string*
   return true;
 }
 
+std::unique_ptr<FleetFunction> MakeCost(const CostSpec& c, int position_dim,
+                                        const std::vector<int>& vehicles) {
+  switch (c.type) {
+    case CostType::kNone: return nullptr;
+    case CostType::kFuel: return MakeFuelCost(vehicles);
+    case CostType::kArrival: return MakeArrivalCost(c.weight, c.target_time, vehicles);
+    case CostType::kJoinHolding: return MakeJoinHoldingCost(c.weight, c.center, c.radius, vehicles);
+    case CostType::kFormation: return MakeFormationCost(position_dim, c.radius, vehicles);
+  }
+  return nullptr;
+}
+
 ProblemFunctions BuildProblemFunctions(const Fleet& fleet, const TimeGrid& grid,
                                        const ProblemSpec& spec, int first_state_step) {
   std::string error;
@@ -119,14 +131,7 @@ ProblemFunctions BuildProblemFunctions(const Fleet& fleet, const TimeGrid& grid,
                                          spec.holding_pattern->center,
                                          spec.holding_pattern->radius));
   }
-  const CostSpec& c = spec.cost;
-  switch (c.type) {
-    case CostType::kNone: break;
-    case CostType::kFuel: out.cost = MakeFuelCost(); break;
-    case CostType::kArrival: out.cost = MakeArrivalCost(c.weight, c.target_time); break;
-    case CostType::kJoinHolding: out.cost = MakeJoinHoldingCost(c.weight, c.center, c.radius); break;
-    case CostType::kFormation: out.cost = MakeFormationCost(fleet.position_dim(), c.radius); break;
-  }
+  out.cost = MakeCost(spec.cost, fleet.position_dim());
   return out;
 }
 

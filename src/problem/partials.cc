@@ -78,8 +78,9 @@ GradientSupport SupportOf(const FleetFunction& f, const Fleet& fleet, int steps)
     for (int i = 0; i < fleet.size(); ++i) vehicles.push_back(i);
   }
   std::sort(vehicles.begin(), vehicles.end());
-  // Costs (no vehicle list) may read controls directly at any step.
-  const int last = f.Vehicles().empty() ? steps : std::min(steps, f.LastStateStep());
+  // Costs may read controls directly at any step.
+  const int last = f.Vehicles().empty() || f.ReadsControls() ? steps
+                                                              : std::min(steps, f.LastStateStep());
   GradientSupport support;
   for (int v : vehicles) {
     support.blocks.emplace_back(v, last);

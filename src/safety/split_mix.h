@@ -1,4 +1,4 @@
-// SplitMix64's finaliser, shared by the safety layer's seeding and hashing: decorrelates
+// SplitMix64's finaliser, shared by the safety and rhc layers' seeding and hashing: decorrelates
 // nearby integers (seed, index pairs; the bits of doubles) into well-spread 64-bit values.
 #ifndef FLEETRHC_SRC_SAFETY_SPLIT_MIX_H_
 #define FLEETRHC_SRC_SAFETY_SPLIT_MIX_H_

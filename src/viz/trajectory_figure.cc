@@ -1,50 +1,42 @@
 #include "fleetrhc/viz/trajectory_figure.h"
 
-#include <cairo-svg.h>
 #include <cairo.h>
 
 #include <algorithm>
 #include <array>
-#include <cctype>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <limits>
-#include <map>
 #include <numbers>
 #include <stdexcept>
+
+#include "viz/figure_common.h"
 
 namespace fleetrhc {
 namespace {
 
-// Layout, px.
-constexpr double kMarginLeft = 78.0, kMarginRight = 24.0, kMarginBottom = 58.0;
+using viz_internal::AppendSegmentSamples;
+using viz_internal::Bounds;
+using viz_internal::CenteredText;
+using viz_internal::ChooseLegendOrigin;
+using viz_internal::DrawArrow;
+using viz_internal::DrawAxes;
+using viz_internal::Finite;
+using viz_internal::FitTransform;
+using viz_internal::kDataMarginFraction;
+using viz_internal::kMarginBottom;
+using viz_internal::kMarginLeft;
+using viz_internal::kMarginRight;
+using viz_internal::kRed;
+using viz_internal::MeasureText;
+using viz_internal::Rgb;
+using viz_internal::SetColour;
+using viz_internal::SetFont;
+using viz_internal::TextSize;
+using viz_internal::VehicleColour;
+
 constexpr double kHeaderWithTitle = 74.0, kHeaderWithoutTitle = 24.0;
-constexpr double kDataMarginFraction = 0.07;  // of the larger data span, each side
-constexpr double kMinSpan = 1.0;              // m, for a single point
-constexpr char kFont[] = "DejaVu Sans";
 
-struct Rgb {
-  double r, g, b;
-};
-// Tableau-like palette without red (red marks the binding pair).
-constexpr std::array<Rgb, 9> kPalette = {{{0.122, 0.467, 0.706},
-                                          {1.000, 0.498, 0.055},
-                                          {0.173, 0.627, 0.173},
-                                          {0.580, 0.404, 0.741},
-                                          {0.549, 0.337, 0.294},
-                                          {0.890, 0.467, 0.761},
-                                          {0.498, 0.498, 0.498},
-                                          {0.737, 0.741, 0.133},
-                                          {0.090, 0.745, 0.812}}};
-constexpr Rgb kRed = {0.84, 0.0, 0.0};
-
-Rgb VehicleColour(int i) { return kPalette[static_cast<size_t>(i) % kPalette.size()]; }
-void SetColour(cairo_t* cr, const Rgb& c, double alpha = 1.0) {
-  cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
-}
-
-bool Finite(const Eigen::Vector2d& p) { return std::isfinite(p.x()) && std::isfinite(p.y()); }
 bool HasBinding(const TrajectoryFigure& f) {
   return f.binding_i >= 0 && f.binding_j >= 0 && Finite(f.binding_point_i) &&
          Finite(f.binding_point_j);
@@ -54,134 +46,10 @@ double HeaderHeight(const TrajectoryFigure& f) {
   return f.title.empty() && f.subtitle.empty() ? kHeaderWithoutTitle : kHeaderWithTitle;
 }
 
-// 1, 2 or 5 times a power of ten, close to range / target.
-double NiceStep(double range, int target) {
-  const double raw = range / target;
-  const double power = std::pow(10.0, std::floor(std::log10(raw)));
-  const double f = raw / power;
-  const double nice = f < 1.5 ? 1.0 : f < 3.5 ? 2.0 : f < 7.5 ? 5.0 : 10.0;
-  return nice * power;
-}
-
-std::string FormatTick(double value, double step) {
-  const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + 1e-9)));
-  if (std::abs(value) < 0.5 * step * 1e-6) value = 0.0;  // no "-0"
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.*f", decimals, value);
-  return buf;
-}
-
 std::string FormatMetres(double value) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.2f m", value);
   return buf;
-}
-
-void SetFont(cairo_t* cr, double size, bool bold = false) {
-  cairo_select_font_face(cr, kFont, CAIRO_FONT_SLANT_NORMAL,
-                         bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(cr, size);
-}
-
-struct TextSize {
-  double width, ascent, descent;
-};
-TextSize MeasureText(cairo_t* cr, const std::string& text) {
-  cairo_text_extents_t te;
-  cairo_text_extents(cr, text.c_str(), &te);
-  cairo_font_extents_t fe;
-  cairo_font_extents(cr, &fe);
-  return {te.x_advance, fe.ascent, fe.descent};
-}
-
-// Draws `text` with its centre at (cx, cy); with a white halo if `halo`.
-void CenteredText(cairo_t* cr, const std::string& text, double cx, double cy, bool halo) {
-  const TextSize s = MeasureText(cr, text);
-  const double x = cx - 0.5 * s.width;
-  const double y = cy + 0.5 * (s.ascent - s.descent);
-  cairo_save(cr);
-  if (halo) {
-    cairo_move_to(cr, x, y);
-    cairo_text_path(cr, text.c_str());
-    cairo_set_source_rgb(cr, 1.0, 1.0, 1.0);
-    cairo_set_line_width(cr, 3.5);
-    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
-    cairo_stroke(cr);
-  }
-  cairo_restore(cr);
-  cairo_move_to(cr, x, y);
-  cairo_show_text(cr, text.c_str());
-}
-
-void DrawAxes(cairo_t* cr, const FigureTransform& t) {
-  const double left = t.plot_left, top = t.plot_top;
-  const double right = left + t.plot_width, bottom = top + t.plot_height;
-  const double x_step = NiceStep(t.x_max - t.x_min, 8);
-  const double y_step = NiceStep(t.y_max - t.y_min, 8);
-  SetFont(cr, 13.0);
-  cairo_set_line_width(cr, 1.0);
-  // Vertical grid lines and x ticks.
-  for (double v = std::ceil(t.x_min / x_step) * x_step; v <= t.x_max + 1e-9 * x_step; v += x_step) {
-    const double px = std::round(t.ToPixel({v, 0.0}).x()) + 0.5;
-    cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
-    cairo_move_to(cr, px, top);
-    cairo_line_to(cr, px, bottom);
-    cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0.0, 0.0, 0.0);
-    cairo_move_to(cr, px, bottom);
-    cairo_line_to(cr, px, bottom + 5.0);
-    cairo_stroke(cr);
-    CenteredText(cr, FormatTick(v, x_step), px, bottom + 16.0, false);
-  }
-  // Horizontal grid lines and y ticks.
-  for (double v = std::ceil(t.y_min / y_step) * y_step; v <= t.y_max + 1e-9 * y_step; v += y_step) {
-    const double py = std::round(t.ToPixel({0.0, v}).y()) + 0.5;
-    cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
-    cairo_move_to(cr, left, py);
-    cairo_line_to(cr, right, py);
-    cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0.0, 0.0, 0.0);
-    cairo_move_to(cr, left - 5.0, py);
-    cairo_line_to(cr, left, py);
-    cairo_stroke(cr);
-    const std::string label = FormatTick(v, y_step);
-    const TextSize s = MeasureText(cr, label);
-    CenteredText(cr, label, left - 9.0 - 0.5 * s.width, py, false);
-  }
-  // Frame.
-  cairo_set_source_rgb(cr, 0.0, 0.0, 0.0);
-  cairo_rectangle(cr, std::round(left) + 0.5, std::round(top) + 0.5, std::round(t.plot_width),
-                  std::round(t.plot_height));
-  cairo_stroke(cr);
-  // Axis labels.
-  SetFont(cr, 14.0);
-  CenteredText(cr, "x [m]", left + 0.5 * t.plot_width, bottom + 40.0, false);
-  cairo_save(cr);
-  cairo_translate(cr, left - 58.0, top + 0.5 * t.plot_height);
-  cairo_rotate(cr, -0.5 * std::numbers::pi);
-  CenteredText(cr, "y [m]", 0.0, 0.0, false);
-  cairo_restore(cr);
-}
-
-// A filled triangle pointing along `heading` with its centroid at `p` (pixels, y down).
-void DrawArrow(cairo_t* cr, const Eigen::Vector2d& p, double heading, const Rgb& colour) {
-  const Eigen::Vector2d dir(std::cos(heading), -std::sin(heading));
-  const Eigen::Vector2d normal(-dir.y(), dir.x());
-  constexpr double kLength = 18.0, kHalfWidth = 7.5;
-  // Centroid of (tip, base1, base2) at p: tip at 2/3 length ahead, base at 1/3 behind.
-  const Eigen::Vector2d tip = p + dir * (2.0 * kLength / 3.0);
-  const Eigen::Vector2d base = p - dir * (kLength / 3.0);
-  const Eigen::Vector2d b1 = base + normal * kHalfWidth, b2 = base - normal * kHalfWidth;
-  cairo_move_to(cr, tip.x(), tip.y());
-  cairo_line_to(cr, b1.x(), b1.y());
-  cairo_line_to(cr, b2.x(), b2.y());
-  cairo_close_path(cr);
-  SetColour(cr, colour);
-  cairo_fill_preserve(cr);
-  cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
-  cairo_set_line_width(cr, 1.0);
-  cairo_set_line_join(cr, CAIRO_LINE_JOIN_MITER);
-  cairo_stroke(cr);
 }
 
 void DrawVehicles(cairo_t* cr, const TrajectoryFigure& f, const FigureTransform& t) {
@@ -317,60 +185,26 @@ void DrawLegend(cairo_t* cr, const TrajectoryFigure& f, const FigureTransform& t
   }
   if (entries.empty()) return;
   SetFont(cr, 13.0);
-  constexpr double kRow = 20.0, kPad = 8.0, kSwatch = 26.0, kGap = 8.0, kInset = 10.0;
+  constexpr double kRow = 20.0, kPad = 8.0, kSwatch = 26.0, kGap = 8.0;
   double text_w = 0.0;
   for (const Entry& e : entries) text_w = std::max(text_w, MeasureText(cr, e.text).width);
   const double w = 2.0 * kPad + kSwatch + kGap + text_w;
   const double h = 2.0 * kPad + kRow * static_cast<double>(entries.size());
-  // The place covering the least drawing (paths sampled every few pixels, the binding
-  // segment, with slack for arrows and labels): the corners, then the edges' middles
-  // (first wins ties).
-  const double left = t.plot_left + kInset, right = t.plot_left + t.plot_width - kInset - w;
-  const double top = t.plot_top + kInset, bottom = t.plot_top + t.plot_height - kInset - h;
-  const double mid_x = t.plot_left + 0.5 * (t.plot_width - w);
-  const double mid_y = t.plot_top + 0.5 * (t.plot_height - h);
-  const std::array<Eigen::Vector2d, 8> places = {{{right, top},
-                                                  {left, top},
-                                                  {right, bottom},
-                                                  {left, bottom},
-                                                  {mid_x, top},
-                                                  {mid_x, bottom},
-                                                  {right, mid_y},
-                                                  {left, mid_y}}};
+  // The place covering the least drawing: paths sampled every few pixels and the binding
+  // segment.
   std::vector<Eigen::Vector2d> samples;
-  const auto sample_segment = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    const Eigen::Vector2d pa = t.ToPixel(a), pb = t.ToPixel(b);
-    const int n = std::clamp(static_cast<int>((pb - pa).norm() / 4.0), 1, 1000);
-    for (int s = 0; s < n; ++s) samples.push_back(pa + (pb - pa) * (static_cast<double>(s) / n));
-    samples.push_back(pb);
-  };
   for (const FigureVehicle& v : f.vehicles) {
     for (size_t k = 0; k < v.path.size(); ++k) {
       if (!Finite(v.path[k])) continue;
       if (k + 1 < v.path.size() && Finite(v.path[k + 1])) {
-        sample_segment(v.path[k], v.path[k + 1]);
+        AppendSegmentSamples(t, v.path[k], v.path[k + 1], &samples);
       } else {
         samples.push_back(t.ToPixel(v.path[k]));
       }
     }
   }
-  if (HasBinding(f)) sample_segment(f.binding_point_i, f.binding_point_j);
-  Eigen::Vector2d origin = places[0];
-  size_t best = std::numeric_limits<size_t>::max();
-  for (const Eigen::Vector2d& c : places) {
-    constexpr double kSlack = 16.0;
-    size_t count = 0;
-    for (const Eigen::Vector2d& q : samples) {
-      if (q.x() > c.x() - kSlack && q.x() < c.x() + w + kSlack && q.y() > c.y() - kSlack &&
-          q.y() < c.y() + h + kSlack) {
-        ++count;
-      }
-    }
-    if (count < best) {
-      best = count;
-      origin = c;
-    }
-  }
+  if (HasBinding(f)) AppendSegmentSamples(t, f.binding_point_i, f.binding_point_j, &samples);
+  const Eigen::Vector2d origin = ChooseLegendOrigin(t, w, h, samples);
   cairo_rectangle(cr, std::round(origin.x()) + 0.5, std::round(origin.y()) + 0.5, std::round(w),
                   std::round(h));
   cairo_set_source_rgba(cr, 1.0, 1.0, 1.0, 0.92);
@@ -451,77 +285,6 @@ void DrawFigure(cairo_t* cr, const TrajectoryFigure& f, int width, int height) {
   cairo_restore(cr);
 }
 
-cairo_status_t AppendToString(void* closure, const unsigned char* data, unsigned int length) {
-  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
-  return CAIRO_STATUS_SUCCESS;
-}
-
-// Draws the figure on `surface` (PNG: then encodes it into *png), finishes and destroys it.
-cairo_status_t Render(cairo_surface_t* surface, const TrajectoryFigure& f, std::string* png) {
-  cairo_status_t status = cairo_surface_status(surface);
-  if (status == CAIRO_STATUS_SUCCESS) {
-    cairo_t* cr = cairo_create(surface);
-    DrawFigure(cr, f, kFigureWidth, kFigureHeight);
-    status = cairo_status(cr);
-    cairo_destroy(cr);
-  }
-  if (status == CAIRO_STATUS_SUCCESS && png != nullptr) {
-    status = cairo_surface_write_to_png_stream(surface, AppendToString, png);
-  }
-  if (status == CAIRO_STATUS_SUCCESS) {
-    cairo_surface_finish(surface);
-    status = cairo_surface_status(surface);
-  }
-  cairo_surface_destroy(surface);
-  return status;
-}
-
-// Cairo numbers SVG surfaces ("surface123") with a process-wide counter; renumber them in
-// order of appearance so the same figure gives the same bytes.
-std::string RenumberSurfaces(const std::string& svg) {
-  static constexpr char kKey[] = "surface";
-  constexpr size_t kKeyLength = sizeof(kKey) - 1;
-  std::string out;
-  out.reserve(svg.size());
-  std::map<std::string, int> ids;
-  size_t pos = 0;
-  while (true) {
-    const size_t hit = svg.find(kKey, pos);
-    if (hit == std::string::npos) break;
-    size_t end = hit + kKeyLength;
-    while (end < svg.size() && std::isdigit(static_cast<unsigned char>(svg[end]))) ++end;
-    out.append(svg, pos, hit + kKeyLength - pos);
-    if (end > hit + kKeyLength) {
-      const std::string number = svg.substr(hit + kKeyLength, end - hit - kKeyLength);
-      const auto it = ids.emplace(number, static_cast<int>(ids.size()) + 1).first;
-      out += std::to_string(it->second);
-    }
-    pos = end;
-  }
-  out.append(svg, pos, std::string::npos);
-  return out;
-}
-
-bool WriteBytes(const std::string& path, const std::string& bytes, const std::string& format,
-                std::string* error) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (out) out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (out) out.close();
-  if (!out) {
-    if (error != nullptr) *error = path + ": cannot write the " + format + " figure";
-    return false;
-  }
-  return true;
-}
-
-bool RenderFailed(const std::string& path, const std::string& format, cairo_status_t status,
-                  std::string* error) {
-  if (error != nullptr) {
-    *error = path + ": cannot render the " + format + " figure: " + cairo_status_to_string(status);
-  }
-  return false;
-}
-
 // Heading at step 0: the model's angle state, else its velocity, else the first move.
 double InitialHeading(const FleetTrajectory& t, int i, const std::vector<Eigen::Vector2d>& path) {
   const std::vector<std::string> names = t.fleet().model(i).StateNames();
@@ -598,62 +361,27 @@ FigureTransform ComputeTransform(const TrajectoryFigure& f, int width, int heigh
   t.plot_top = header;
   t.plot_width = std::max(1.0, width - kMarginLeft - kMarginRight);
   t.plot_height = std::max(1.0, height - header - kMarginBottom);
-  double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
-  double y_lo = x_lo, y_hi = x_hi;
-  const auto include = [&](const Eigen::Vector2d& p, double radius) {
-    if (!Finite(p)) return;
-    x_lo = std::min(x_lo, p.x() - radius);
-    x_hi = std::max(x_hi, p.x() + radius);
-    y_lo = std::min(y_lo, p.y() - radius);
-    y_hi = std::max(y_hi, p.y() + radius);
-  };
+  Bounds b;
   const double half_r = f.initial_separation_r > 0.0 && std::isfinite(f.initial_separation_r)
                             ? 0.5 * f.initial_separation_r
                             : 0.0;
   for (const FigureVehicle& v : f.vehicles) {
-    for (size_t k = 0; k < v.path.size(); ++k) include(v.path[k], k == 0 ? half_r : 0.0);
+    for (size_t k = 0; k < v.path.size(); ++k) b.Include(v.path[k], k == 0 ? half_r : 0.0);
   }
   if (HasBinding(f)) {
-    include(f.binding_point_i, 0.0);
-    include(f.binding_point_j, 0.0);
+    b.Include(f.binding_point_i);
+    b.Include(f.binding_point_j);
   }
-  if (!(x_lo <= x_hi)) x_lo = x_hi = y_lo = y_hi = 0.0;  // no finite data
-  const double span = std::max({x_hi - x_lo, y_hi - y_lo, kMinSpan});
-  const double margin = kDataMarginFraction * span;
-  const double dx = std::max(x_hi - x_lo, 1e-3 * span) + 2.0 * margin;
-  const double dy = std::max(y_hi - y_lo, 1e-3 * span) + 2.0 * margin;
-  t.scale = std::min(t.plot_width / dx, t.plot_height / dy);
-  const double cx = 0.5 * (x_lo + x_hi), cy = 0.5 * (y_lo + y_hi);
-  t.x_min = cx - 0.5 * t.plot_width / t.scale;
-  t.x_max = cx + 0.5 * t.plot_width / t.scale;
-  t.y_min = cy - 0.5 * t.plot_height / t.scale;
-  t.y_max = cy + 0.5 * t.plot_height / t.scale;
+  FitTransform(b, kDataMarginFraction, &t);
   return t;
 }
 
 bool WriteFigure(const TrajectoryFigure& figure, const std::string& svg_path,
                  const std::string& png_path, std::string* error) {
-  if (!svg_path.empty()) {
-    std::string svg;
-    cairo_surface_t* surface =
-        cairo_svg_surface_create_for_stream(AppendToString, &svg, kFigureWidth, kFigureHeight);
-    if (cairo_surface_status(surface) == CAIRO_STATUS_SUCCESS) {
-      cairo_svg_surface_restrict_to_version(surface, CAIRO_SVG_VERSION_1_1);
-      cairo_svg_surface_set_document_unit(surface, CAIRO_SVG_UNIT_PT);
-    }
-    const cairo_status_t status = Render(surface, figure, nullptr);
-    if (status != CAIRO_STATUS_SUCCESS) return RenderFailed(svg_path, "SVG", status, error);
-    if (!WriteBytes(svg_path, RenumberSurfaces(svg), "SVG", error)) return false;
-  }
-  if (!png_path.empty()) {
-    std::string png;
-    cairo_surface_t* surface =
-        cairo_image_surface_create(CAIRO_FORMAT_RGB24, kFigureWidth, kFigureHeight);
-    const cairo_status_t status = Render(surface, figure, &png);
-    if (status != CAIRO_STATUS_SUCCESS) return RenderFailed(png_path, "PNG", status, error);
-    if (!WriteBytes(png_path, png, "PNG", error)) return false;
-  }
-  return true;
+  return viz_internal::WriteSvgAndPng(
+      kFigureWidth, kFigureHeight,
+      [&figure](cairo_t* cr) { DrawFigure(cr, figure, kFigureWidth, kFigureHeight); }, svg_path,
+      png_path, error);
 }
 
 }  // namespace fleetrhc

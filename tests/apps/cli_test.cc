@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -436,6 +437,101 @@ TEST_F(CliTest, CertifyWritesACertificate) {
                          "--quiet --no-db --json " + none);
   EXPECT_EQ(low.code, 3) << low.err << low.out;
   EXPECT_FALSE(ReadJsonFile(none)["found"].get<bool>());
+}
+
+// The paper's joining scenario, four steps: the summary carries the contract, the log one
+// row per step and vehicle, the snapshots exist, and the continuous minimum the summary
+// reports is no larger than any member distance the log shows at a sampling time.
+TEST_F(CliTest, SimulateWritesTheContractLogAndSnapshots) {
+  const fs::path out = dir_ / "sim";
+  const CliRun r = Cli("simulate " + Example("paper_join.yaml") +
+                       " --duration 28 --animation none --quiet --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json s = ReadJsonFile((out / "summary.json").string());
+  for (const char* key : {"min_separation", "violations", "steps", "solver_failures", "fallbacks",
+                          "median_solve_s", "min_separation_members", "fallback_log", "events",
+                          "complete"}) {
+    EXPECT_TRUE(s.contains(key)) << key;
+  }
+  EXPECT_EQ(s["steps"], 4);
+  EXPECT_EQ(s["violations"], 0);
+  EXPECT_TRUE(s["complete"].get<bool>());
+  EXPECT_GE(s["min_separation"].get<double>(), 4.0);
+  EXPECT_EQ(s["events"][0]["event"], "admitted 3");
+  std::ifstream csv(out / "steps.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("step,time_s,vehicle,role,px,py,v,theta,a,delta", 0), 0u) << header;
+  std::map<int, std::vector<std::pair<double, double>>> members;  // step -> positions
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    std::vector<std::string> f;
+    std::stringstream in(line);
+    for (std::string cell; std::getline(in, cell, ',');) f.push_back(cell);
+    if (f[3] == "member") members[std::stoi(f[0])].push_back({std::stod(f[4]), std::stod(f[5])});
+  }
+  EXPECT_EQ(rows, 4 * 4);
+  for (const auto& [step, p] : members) {
+    for (size_t a = 0; a < p.size(); ++a) {
+      for (size_t b = a + 1; b < p.size(); ++b) {
+        const double d = std::hypot(p[a].first - p[b].first, p[a].second - p[b].second);
+        EXPECT_LE(s["min_separation"].get<double>(), d + 1e-6) << "step " << step;
+        EXPECT_GE(d, 26.0 - 0.05) << "step " << step;  // members in I(r) at every sample
+      }
+    }
+  }
+  for (const char* t : {"0000.0", "0007.0", "0014.0", "0021.0"}) {
+    for (const char* ext : {".png", ".svg"}) {
+      EXPECT_GT(fs::file_size(out / (std::string("snapshot_t") + t + ext)), 1000u) << t << ext;
+    }
+  }
+}
+
+TEST_F(CliTest, SimulateBadInputExitsTwo) {
+  const std::string base = Slurp(Example("paper_join.yaml"));
+  int files = 0;
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string text = base;
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    return Write("bad" + std::to_string(files++) + ".yaml", text);
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {with("- name: drone_1", "- name: drone_9"), "expected a vehicle of the fleet"},
+      {with("state: [-86.6025404, -50.0, 14.0, -1.04719755]", "state: [0.0, 90.0, 14.0, 0.0]"),
+       "expected at least r = 26"},
+      {with("state: [0.0, 100.0, 14.0, 3.14159265]", "state: [0.0, 100.0, 19.0, 3.14159265]"),
+       "speed 19"},
+      {with("  duration: 70.0", "  duration: -1"), "simulation.duration"},
+      {with("    animation: gif", "    animation: avi"), "expected gif, mp4 or none"},
+      {with("  plant:", "  plants:"), "plants"},
+      {with("        - {at: 0.0, input: [0.0, 0.0]}", "        - {at: 0.0, input: [0.0, 3.0]}"),
+       "path[0].input[1]"},
+  };
+  for (const auto& [file, message] : cases) {
+    const CliRun r = Cli("simulate " + file + " --out " + (dir_ / "o").string());
+    EXPECT_EQ(r.code, 2) << message << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_EQ(Cli("simulate " + Example("paper_join.yaml") + " --duration 0").code, 2);
+  EXPECT_EQ(Cli("simulate " + Example("paper_join.yaml") + " --snapshots 500 --duration 14").code, 2);
+  EXPECT_EQ(Cli("simulate " + dir_.string() + "/missing.yaml").code, 2);
+  EXPECT_EQ(Cli("scenario --vehicles 1 --out " + (dir_ / "x.yaml").string()).code, 2);
+}
+
+// The generator's scenarios read back and run.
+TEST_F(CliTest, GeneratedScenarioRuns) {
+  const std::string file = (dir_ / "gen.yaml").string();
+  ASSERT_EQ(Cli("scenario --vehicles 5 --joins 2 --first-join 0 --join-interval 7 --duration 21 "
+                "--seed 4 --out " + file).code, 0);
+  const CliRun r = Cli("simulate " + file + " --no-figures --quiet --out " + (dir_ / "s").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json s = ReadJsonFile((dir_ / "s" / "summary.json").string());
+  EXPECT_EQ(s["steps"], 3);
+  EXPECT_EQ(s["violations"], 0);
 }
 
 }  // namespace

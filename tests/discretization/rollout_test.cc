@@ -128,6 +128,26 @@ TEST(RolloutTest, ConstantTurnRate) {
   }
 }
 
+// RK4 follows the exact circle of a constant turn at constant speed (the Euler polygon of
+// ConstantTurnRate lags it by metres over Delta): p(t) = p0 + (v / w)(sin(th0 + w t) -
+// sin th0, cos th0 - cos(th0 + w t)). The local error is O(sigma^5): ~1e-5 m over 35 steps.
+TEST(RolloutTest, Rk4FollowsTheExactCircle) {
+  const Fleet fleet = test::MakePaperFleet(1);
+  TimeGrid grid = test::PaperGrid();
+  grid.set_integrator(Integrator::kRk4);
+  const double rate = 30.0 * std::numbers::pi / 180.0;
+  const Eigen::VectorXd zeta = test::UnicycleState(5.0, 7.0, 16.0, 0.7);
+  FleetTrajectory t(fleet, grid);
+  t.Compute(zeta, ConstantControls(fleet, grid.steps(), {Eigen::Vector2d(0.0, rate)}));
+  const double v = 16.0, th0 = 0.7;
+  for (int k = 0; k <= grid.steps(); ++k) {
+    const double th = th0 + rate * k * grid.step();
+    EXPECT_NEAR(t.Position(0, k, 0), 5.0 + v / rate * (std::sin(th) - std::sin(th0)), 1e-4);
+    EXPECT_NEAR(t.Position(0, k, 1), 7.0 + v / rate * (std::cos(th0) - std::cos(th)), 1e-4);
+    EXPECT_NEAR(t.State(0, k)(3), th, 1e-12);
+  }
+}
+
 TEST(RolloutTest, DoubleIntegratorConstantInput) {
   const Fleet fleet2({test::MakeBuiltinModel("double_integrator_2d")});
   const Fleet fleet3({test::MakeBuiltinModel("double_integrator_3d")});
@@ -231,76 +251,85 @@ class RolloutSensitivityTest : public ::testing::TestWithParam<FleetCase> {};
 
 // For every vehicle i and step k: ControlSensitivity(i, k), padded with the zero columns of
 // u_i(j), j >= k, against central differences of z_i(k) in u_i.
+// Both integrators: Euler (37) and RK4.
 TEST_P(RolloutSensitivityTest, ControlSensitivitiesMatchFiniteDifferences) {
-  const Fleet fleet = GetParam().make();
-  const TimeGrid grid = test::PaperGrid();
-  const int N = grid.steps();
-  std::mt19937 rng(11);
-  // Sensitivities do not depend on where the fleet is, and positions near the origin keep the
-  // central differences' round-off (~eps |p| / h) well below the tolerance.
-  const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng, kNearOrigin);
-  const Eigen::VectorXd u = test::RandomControls(fleet, N, &rng);
-  FleetTrajectory t(fleet, grid);
-  t.Compute(zeta, u);
-  RolloutOptions plain_options;
-  plain_options.control_sensitivities = false;
-  FleetTrajectory plain(fleet, grid, plain_options);
-  for (int i = 0; i < fleet.size(); ++i) {
-    const int n = fleet.state_dim(i), m = fleet.input_dim(i);
-    const int offset = fleet.control_offset(i, N);
-    const Eigen::VectorXd ui = u.segment(offset, N * m);
-    for (int k = 0; k <= N; ++k) {
-      const auto sensitivity = t.ControlSensitivity(i, k);
-      ASSERT_EQ(sensitivity.rows(), n);
-      ASSERT_EQ(sensitivity.cols(), k * m);
-      Eigen::MatrixXd analytic = Eigen::MatrixXd::Zero(n, N * m);
-      analytic.leftCols(k * m) = sensitivity;
-      const auto state_k = [&](const Eigen::VectorXd& x, Eigen::VectorXd* y) {
-        Eigen::VectorXd perturbed = u;
-        perturbed.segment(offset, N * m) = x;
-        plain.Compute(zeta, perturbed);
-        *y = plain.State(i, k);
-      };
-      const GradientCheckResult result =
-          CheckJacobian(state_k, ui, analytic, test::ControlCheckOptions());
-      EXPECT_TRUE(result.ok) << "vehicle " << i << " (" << fleet.model(i).Name() << ") step " << k
-                             << ": " << result.Report();
-    }
-  }
-}
-
-TEST_P(RolloutSensitivityTest, InitialStateSensitivitiesMatchFiniteDifferences) {
-  const Fleet fleet = GetParam().make();
-  const TimeGrid grid = test::PaperGrid();
-  const int N = grid.steps();
-  std::mt19937 rng(12);
-  const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng, kNearOrigin);
-  const Eigen::VectorXd u = test::RandomControls(fleet, N, &rng);
-  for (const bool with_controls : {true, false}) {
-    SCOPED_TRACE(with_controls ? "with control sensitivities" : "initial state only");
-    RolloutOptions options;
-    options.initial_state_sensitivities = true;
-    options.control_sensitivities = with_controls;
-    FleetTrajectory t(fleet, grid, options);
+  for (const Integrator integrator : {Integrator::kEuler, Integrator::kRk4}) {
+    SCOPED_TRACE(ToString(integrator));
+    const Fleet fleet = GetParam().make();
+    TimeGrid grid = test::PaperGrid();
+    grid.set_integrator(integrator);
+    const int N = grid.steps();
+    std::mt19937 rng(11);
+    // Sensitivities do not depend on where the fleet is, and positions near the origin keep the
+    // central differences' round-off (~eps |p| / h) well below the tolerance.
+    const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng, kNearOrigin);
+    const Eigen::VectorXd u = test::RandomControls(fleet, N, &rng);
+    FleetTrajectory t(fleet, grid);
     t.Compute(zeta, u);
     RolloutOptions plain_options;
     plain_options.control_sensitivities = false;
     FleetTrajectory plain(fleet, grid, plain_options);
     for (int i = 0; i < fleet.size(); ++i) {
-      const int n = fleet.state_dim(i);
-      const int offset = fleet.state_offset(i);
-      EXPECT_EQ(Eigen::MatrixXd(t.InitialStateSensitivity(i, 0)), Eigen::MatrixXd::Identity(n, n));
-      for (int k = 1; k <= N; ++k) {
+      const int n = fleet.state_dim(i), m = fleet.input_dim(i);
+      const int offset = fleet.control_offset(i, N);
+      const Eigen::VectorXd ui = u.segment(offset, N * m);
+      for (int k = 0; k <= N; ++k) {
+        const auto sensitivity = t.ControlSensitivity(i, k);
+        ASSERT_EQ(sensitivity.rows(), n);
+        ASSERT_EQ(sensitivity.cols(), k * m);
+        Eigen::MatrixXd analytic = Eigen::MatrixXd::Zero(n, N * m);
+        analytic.leftCols(k * m) = sensitivity;
         const auto state_k = [&](const Eigen::VectorXd& x, Eigen::VectorXd* y) {
-          Eigen::VectorXd perturbed = zeta;
-          perturbed.segment(offset, n) = x;
-          plain.Compute(perturbed, u);
+          Eigen::VectorXd perturbed = u;
+          perturbed.segment(offset, N * m) = x;
+          plain.Compute(zeta, perturbed);
           *y = plain.State(i, k);
         };
         const GradientCheckResult result =
-            CheckJacobian(state_k, zeta.segment(offset, n), t.InitialStateSensitivity(i, k),
-                          test::InitialStateCheckOptions());
-        EXPECT_TRUE(result.ok) << "vehicle " << i << " step " << k << ": " << result.Report();
+            CheckJacobian(state_k, ui, analytic, test::ControlCheckOptions());
+        EXPECT_TRUE(result.ok) << "vehicle " << i << " (" << fleet.model(i).Name() << ") step " << k
+                               << ": " << result.Report();
+      }
+    }
+  }
+}
+
+TEST_P(RolloutSensitivityTest, InitialStateSensitivitiesMatchFiniteDifferences) {
+  for (const Integrator integrator : {Integrator::kEuler, Integrator::kRk4}) {
+    SCOPED_TRACE(ToString(integrator));
+    const Fleet fleet = GetParam().make();
+    TimeGrid grid = test::PaperGrid();
+    grid.set_integrator(integrator);
+    const int N = grid.steps();
+    std::mt19937 rng(12);
+    const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng, kNearOrigin);
+    const Eigen::VectorXd u = test::RandomControls(fleet, N, &rng);
+    for (const bool with_controls : {true, false}) {
+      SCOPED_TRACE(with_controls ? "with control sensitivities" : "initial state only");
+      RolloutOptions options;
+      options.initial_state_sensitivities = true;
+      options.control_sensitivities = with_controls;
+      FleetTrajectory t(fleet, grid, options);
+      t.Compute(zeta, u);
+      RolloutOptions plain_options;
+      plain_options.control_sensitivities = false;
+      FleetTrajectory plain(fleet, grid, plain_options);
+      for (int i = 0; i < fleet.size(); ++i) {
+        const int n = fleet.state_dim(i);
+        const int offset = fleet.state_offset(i);
+        EXPECT_EQ(Eigen::MatrixXd(t.InitialStateSensitivity(i, 0)), Eigen::MatrixXd::Identity(n, n));
+        for (int k = 1; k <= N; ++k) {
+          const auto state_k = [&](const Eigen::VectorXd& x, Eigen::VectorXd* y) {
+            Eigen::VectorXd perturbed = zeta;
+            perturbed.segment(offset, n) = x;
+            plain.Compute(perturbed, u);
+            *y = plain.State(i, k);
+          };
+          const GradientCheckResult result =
+              CheckJacobian(state_k, zeta.segment(offset, n), t.InitialStateSensitivity(i, k),
+                            test::InitialStateCheckOptions());
+          EXPECT_TRUE(result.ok) << "vehicle " << i << " step " << k << ": " << result.Report();
+        }
       }
     }
   }

@@ -1,6 +1,9 @@
-// Forward-Euler rollouts (37) of a fleet and their exact first derivatives.
+// Rollouts of a fleet on the grid and their exact first derivatives: forward Euler (37)
 //
-//   z_i(k+1) = z_i(k) + sigma h_i(z_i(k), u_i(k)),  z_i(0) = zeta_i.
+//   z_i(k+1) = z_i(k) + sigma h_i(z_i(k), u_i(k)),  z_i(0) = zeta_i,
+//
+// or, when the grid says so, a classic RK4 step z_i(k+1) = F(z_i(k), u_i(k)) with
+// A_k = dF/dz and B_k = dF/du by the chain rule through the four stages.
 //
 // Vehicle i's trajectory depends only on zeta_i and u_i, and z_i(k) only on u_i(j) for j < k,
 // so the sensitivity is block lower-triangular in time. With A_k = I + sigma dh/dx and
@@ -84,10 +87,17 @@ class FleetTrajectory {
     int zeta_columns = 0;                      // n if initial-state sensitivities, else 0
     std::vector<size_t> block_offset;          // start of step k's block in `sensitivity`
     std::vector<double> sensitivity;           // blocks n x (zeta_columns + k m), k = 0..K
-    Eigen::MatrixXd dfdx, dfdu;                // Jacobian scratch
+    Eigen::MatrixXd dfdx, dfdu;                // Jacobian scratch (A_k, B_k for RK4)
     Eigen::VectorXd xdot;                      // dynamics scratch
+    // RK4 scratch: stages, their points, and their derivatives.
+    Eigen::MatrixXd stage_k, stage_x;          // n x 4
+    Eigen::MatrixXd jx, ju, dkdx, dkdu, sum_x, sum_u, a_in;
   };
   void ComputeVehicle(int i, const double* zeta, const double* controls);
+  // One RK4 step of vehicle i from z with u: writes z(k+1) to next and, when `jacobians`,
+  // A_k to v.dfdx and B_k to v.dfdu.
+  void Rk4Step(Vehicle& v, const VehicleModel& model, const double* z, const double* u,
+               double* next, bool jacobians);
 
   const Fleet* fleet_;
   TimeGrid grid_;

@@ -7,6 +7,15 @@
 
 namespace fleetrhc {
 
+// How a step z(k) -> z(k+1) of the rollout integrates the dynamics over sigma:
+//   kEuler: z + sigma h(z, u), the paper's (37);
+//   kRk4:   the classic 4-stage Runge-Kutta step, which matches the continuous plant to
+//           O(sigma^5) per step, so a controller's predictions (and a separation certified
+//           on them) hold for the vehicle itself rather than for its Euler model.
+enum class Integrator { kEuler, kRk4 };
+std::string ToString(Integrator integrator);                     // "euler" | "rk4"
+bool FromString(const std::string& name, Integrator* integrator);
+
 class TimeGrid {
  public:
   // Validates and builds the grid; on failure returns false and sets *error to a message
@@ -21,6 +30,8 @@ class TimeGrid {
   double step() const { return step_; }                // sigma = T / N, s
   double sample_time() const { return sample_time_; }  // Delta, s
   int sample_steps() const { return sample_steps_; }   // N_Delta = Delta / sigma
+  Integrator integrator() const { return integrator_; }
+  void set_integrator(Integrator integrator) { integrator_ = integrator; }
 
  private:
   TimeGrid() = default;
@@ -29,6 +40,7 @@ class TimeGrid {
   double step_ = 0.0;
   double sample_time_ = 0.0;
   int sample_steps_ = 0;
+  Integrator integrator_ = Integrator::kEuler;
 };
 
 }  // namespace fleetrhc

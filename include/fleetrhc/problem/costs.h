@@ -11,27 +11,35 @@
 
 namespace fleetrhc {
 
+// Cost terms sum over `vehicles` (ascending fleet indices; empty: the whole fleet), so that a
+// controller can charge only the vehicles it commands.
+
 // weight * sum_i int_0^T |u_i(t)|^2 dt = weight * sigma * sum_i sum_k |u_i(k)|^2  (21).
 class ControlEnergyCost : public FleetFunction {
  public:
-  explicit ControlEnergyCost(double weight) : weight_(weight) {}
+  explicit ControlEnergyCost(double weight, std::vector<int> vehicles = {})
+      : weight_(weight), vehicles_(std::move(vehicles)) {}
   std::string Kind() const override { return "control_energy"; }
-  std::vector<int> Vehicles() const override { return {}; }
+  std::vector<int> Vehicles() const override { return vehicles_; }
   int LastStateStep() const override { return 0; }
+  bool ReadsControls() const override { return true; }
   double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
 
  private:
   double weight_;
+  std::vector<int> vehicles_;
 };
 
 // weight * sum_i int_0^T (|p_i(t) - c|^2 - radius^2)^2 dt, by sigma * sum_{k=1..N}: the
 // penalty for straying from the holding circle in (23) and (55).
 class CircleTrackingCost : public FleetFunction {
  public:
-  CircleTrackingCost(double weight, Eigen::VectorXd center, double radius)
-      : weight_(weight), center_(std::move(center)), radius_(radius) {}
+  CircleTrackingCost(double weight, Eigen::VectorXd center, double radius,
+                     std::vector<int> vehicles = {})
+      : weight_(weight), center_(std::move(center)), radius_(radius),
+        vehicles_(std::move(vehicles)) {}
   std::string Kind() const override { return "circle_tracking"; }
-  std::vector<int> Vehicles() const override { return {}; }
+  std::vector<int> Vehicles() const override { return vehicles_; }
   int LastStateStep() const override;  // kAllSteps
   double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
 
@@ -39,6 +47,7 @@ class CircleTrackingCost : public FleetFunction {
   double weight_;
   Eigen::VectorXd center_;
   double radius_;
+  std::vector<int> vehicles_;
 };
 
 // weight * (T - T*)^2 of (20), with T the grid's horizon. It does not depend on the controls
@@ -70,12 +79,16 @@ class SumCost : public FleetFunction {
   FunctionList terms_;
 };
 
-// The paper's named costs. `center` has the fleet's position dimension.
-std::unique_ptr<FleetFunction> MakeFuelCost();  // (21)
-std::unique_ptr<FleetFunction> MakeArrivalCost(double weight, double target_time);  // (20)
+// The paper's named costs over `vehicles` (empty: all). `center` has the fleet's position
+// dimension.
+std::unique_ptr<FleetFunction> MakeFuelCost(const std::vector<int>& vehicles = {});  // (21)
+std::unique_ptr<FleetFunction> MakeArrivalCost(double weight, double target_time,
+                                               const std::vector<int>& vehicles = {});  // (20)
 std::unique_ptr<FleetFunction> MakeJoinHoldingCost(double weight, const Eigen::VectorXd& center,
-                                                   double radius);  // (23)
-std::unique_ptr<FleetFunction> MakeFormationCost(int position_dim, double radius);  // (55)
+                                                   double radius,
+                                                   const std::vector<int>& vehicles = {});  // (23)
+std::unique_ptr<FleetFunction> MakeFormationCost(int position_dim, double radius,
+                                                 const std::vector<int>& vehicles = {});  // (55)
 
 }  // namespace fleetrhc
 

@@ -72,6 +72,9 @@ class FleetFunction {
   // Highest step k whose state z(k) the function reads (its gradient needs sensitivities up
   // to there).
   virtual int LastStateStep() const = 0;
+  // True when the function has partials in the controls themselves (a cost like (21)), at
+  // any step k = 0..N-1.
+  virtual bool ReadsControls() const { return false; }
   // f at the trajectory; when partials is non-null, the partials are added to it (it is not
   // cleared here).
   virtual double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const = 0;
@@ -93,7 +96,8 @@ void ChainRuleInitialState(const FleetTrajectory& trajectory, const Partials& pa
 // The structural support of a function's gradient with respect to the stacked controls:
 // for each (vehicle, steps) block in order, the controls u_vehicle(0..steps-1). From
 // Vehicles() (all vehicles when it is empty) and LastStateStep() (z(k) depends on u(0..k-1)).
-// Functions with direct control partials (costs) cover all N steps.
+// Functions with direct control partials (ReadsControls(), or no vehicle list: costs) cover
+// all N steps.
 struct GradientSupport {
   std::vector<std::pair<int, int>> blocks;  // (vehicle, steps), vehicles ascending
   int size = 0;                             // sum of steps * m_vehicle

@@ -71,6 +71,10 @@ struct ProblemFunctions {
   std::unique_ptr<FleetFunction> cost;
 };
 
+// f^0 of `cost` over `vehicles` (empty: all); null for CostType::kNone.
+std::unique_ptr<FleetFunction> MakeCost(const CostSpec& cost, int position_dim,
+                                        const std::vector<int>& vehicles = {});
+
 // Assembles the functions. State bounds and the holding pattern start at `first_state_step`:
 // 1 for solvers (z(0) = zeta does not depend on the controls), 0 for the checker.
 ProblemFunctions BuildProblemFunctions(const Fleet& fleet, const TimeGrid& grid,

@@ -1,0 +1,58 @@
+// Scenario files for `fleetrhc simulate`: a config (fleet, grid, safety, cost) plus a
+// `simulation` section with the vehicles' initial states and roles, operator events,
+// injected faults, disturbances, plant, controller and output settings (docs/config.md).
+// And the generator of holding-pattern scenarios with random joins.
+#ifndef FLEETRHC_IO_SCENARIO_H_
+#define FLEETRHC_IO_SCENARIO_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "fleetrhc/io/config.h"
+#include "fleetrhc/rhc/simulation.h"
+
+namespace fleetrhc {
+
+struct SimulationOutputSpec {
+  std::vector<double> snapshot_times;     // s, figures like Figs. 3-6
+  std::string animation = "gif";          // gif | mp4 | none
+  std::optional<Eigen::Vector4d> view;    // x_min, x_max, y_min, y_max (m) of every figure
+};
+
+struct ScenarioFile {
+  Config config;
+  Scenario scenario;
+  SimulationOutputSpec output;
+};
+
+// Reads and validates a scenario (also against its fleet: ValidateScenario). Throws
+// InputError naming the file, line and key.
+ScenarioFile LoadScenario(const std::string& path);
+ScenarioFile ParseScenario(const std::string& text, const std::string& source);
+
+// A holding pattern of `vehicles` drones (the paper's model and bounds) of which `joins`
+// start outside S, loiter and then fly in to join at staggered times; one operator override
+// of a member (`override_at` s, for 5 Delta) and one hold (`hold_at` s, for 3 Delta) when
+// those are >= 0. Returns the scenario's YAML text (LoadScenario reads it back).
+struct HoldingScenarioOptions {
+  int vehicles = 4;
+  int joins = 1;
+  double duration = 3600.0;     // s
+  double first_join = 30.0;     // s: joiner j heads in at first_join + j * join_interval
+  double join_interval = 300.0;  // s
+  double override_at = -1.0;    // s
+  double hold_at = -1.0;        // s
+  double r = 26.0;              // m, separation at Delta (the certified value)
+  double formation_radius = 0.0;  // m, r_hat of (55); 0: chosen for the fleet size
+  uint64_t seed = 1;
+  bool Validate(std::string* error) const;
+};
+std::string GenerateHoldingScenario(const HoldingScenarioOptions& options);
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_IO_SCENARIO_H_

@@ -1,0 +1,131 @@
+// The receding-horizon controller of Algorithm 2.1: at each sampling time, from the measured
+// states, solve OCP 2.1 for the commanded vehicles (warm-started from the previous plan
+// shifted by Delta) and return the plan whose first Delta seconds are applied (19).
+//
+// When the solve fails, is infeasible or runs out of time, a fallback chain takes over, and
+// every plan returned is checked against (15)-(18) on the controller's model:
+//   (a) the phi3 maximiser (42) from the measured state: feasible whenever the commanded
+//       vehicles are in I(r) and r is certified (Prop. 3.2); polished on the cost when it
+//       is feasible;
+//   (b) the previous plan's tail, if it keeps rho_min over [0, Delta];
+//   (c) an emergency manoeuvre: the candidate inputs (each vehicle holding its last input
+//       or an input at its bounds) that maximise the minimum separation over [0, Delta].
+// The next step warm-starts from whatever plan was applied, so one failure never carries
+// over. Solves are deterministic for given inputs unless a wall-clock limit binds (reported
+// as a time-out).
+#ifndef FLEETRHC_RHC_CONTROLLER_H_
+#define FLEETRHC_RHC_CONTROLLER_H_
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fleetrhc/optimization/polak_he.h"
+#include "fleetrhc/rhc/ocp_problem.h"
+#include "fleetrhc/safety/phi3.h"
+
+namespace fleetrhc {
+
+struct ControllerOptions {
+  PolakHeOptions solver = DefaultSolverOptions();
+  // Wall-clock budget of the primary solve per step, s; a solve that hits it is a time-out.
+  double time_budget_s = 2.0;
+  Phi3Options phi3;                 // fallback (a) and the hold command
+  double feasibility_tolerance = 1e-6;  // m^2 (and each constraint's units)
+  // m: the primary solve keeps rho_min + margin over [0, Delta] and r + margin at Delta, room
+  // for what the model does not see (the chord of a turn between samples, measurement
+  // noise); plans are accepted on the nominal constraints.
+  double separation_margin = 0.0;
+  bool polish_fallback = true;          // improve the cost from a feasible phi3 plan
+  static PolakHeOptions DefaultSolverOptions();
+  bool Validate(std::string* error) const;
+};
+
+// Where the applied plan came from.
+enum class PlanSource {
+  kSolve,         // OCP 2.1 solved (converged, or stopped at an iteration limit while feasible)
+  kPhi3,          // fallback (a), or the hold command
+  kPreviousPlan,  // fallback (b)
+  kEmergency,     // fallback (c)
+};
+std::string ToString(PlanSource source);  // "solve" | "phi3" | "previous_plan" | "emergency"
+
+// Faults injected into the primary solve (tests and drills).
+enum class InjectedFault { kNone, kFail, kTimeout };
+std::string ToString(InjectedFault fault);
+bool FromString(const std::string& name, InjectedFault* fault);  // "none" | "fail" | "timeout"
+
+struct StepRequest {
+  bool hold = false;  // operator's hold: fly the phi3-maximising (safest) plan
+  InjectedFault fault = InjectedFault::kNone;
+};
+
+struct StepReport {
+  PlanSource source = PlanSource::kSolve;
+  bool fallback = false;           // source != kSolve because the primary solve was not usable
+  std::string cause;               // why (empty when the primary solve was used)
+  SolverStatus solver_status = SolverStatus::kConverged;  // of the primary solve
+  bool solver_failed = false;      // the primary solve failed, was infeasible or timed out
+  int iterations = 0;              // of the primary solve
+  double solve_time_s = 0.0;       // the primary solve
+  double total_time_s = 0.0;       // everything this step
+  double cost = 0.0;               // f^0 of the applied plan (unscaled)
+  bool feasible = false;           // the applied plan satisfies (15)-(18) on the model
+  std::vector<std::string> violations;  // names of the constraints it violates (first few)
+  double predicted_min_distance = 0.0;     // m, over [0, Delta], on the model
+  double predicted_terminal_distance = 0.0;  // m, at Delta
+};
+
+class RhcController {
+ public:
+  // `fleet` (every vehicle that may be commanded or be an obstacle) must outlive it.
+  RhcController(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
+                const ControllerOptions& options = {});
+
+  // One pass of Steps 3-4: `zeta` are the measured states of every vehicle (stacked),
+  // `commanded` the fleet indices under the controller (ascending, non-empty), and
+  // `obstacle_controls` the full stacked controls over the horizon whose entries for the
+  // other vehicles are their predicted inputs. Writes the plan (full stacked controls; the
+  // obstacles' entries copied from obstacle_controls) to *plan.
+  StepReport Step(const Eigen::VectorXd& zeta, const std::vector<int>& commanded,
+                  const Eigen::VectorXd& obstacle_controls, const StepRequest& request,
+                  Eigen::VectorXd* plan);
+
+  // Forgets the previous plan (the next step warm-starts from the obstacle controls).
+  void Reset() { previous_plan_.resize(0); }
+  const ControllerOptions& options() const { return options_; }
+
+ private:
+  struct Problems {
+    // The primary solve (with the margin); its Check() is the nominal (15)-(18).
+    std::unique_ptr<OcpProblem> cost;
+    std::unique_ptr<OcpProblem> max_separation;  // fallback (a) with obstacles
+  };
+  Problems& ProblemsFor(const std::vector<int>& commanded);
+  Eigen::VectorXd WarmStart(const std::vector<int>& commanded,
+                            const Eigen::VectorXd& obstacle_controls) const;
+  // Fallback (a): the best feasible max-separation plan (full controls), or empty.
+  Eigen::VectorXd SafestPlan(Problems& problems, const Eigen::VectorXd& zeta,
+                             const std::vector<int>& commanded, const Eigen::VectorXd& warm,
+                             std::string* note);
+  Eigen::VectorXd EmergencyPlan(OcpProblem& problem, const std::vector<int>& commanded,
+                                const Eigen::VectorXd& warm);
+  bool Usable(OcpProblem& problem, const Eigen::VectorXd& controls,
+              std::vector<Violation>* violations);
+
+  const Fleet* fleet_;
+  TimeGrid grid_;
+  ProblemSpec spec_;
+  ControllerOptions options_;
+  std::map<std::vector<int>, Problems> problems_;
+  // Sub-fleets of the commanded vehicles and their phi3 solvers (when no obstacle is near).
+  std::map<std::vector<int>, std::pair<std::unique_ptr<Fleet>, std::unique_ptr<Phi3Solver>>>
+      phi3_;
+  Eigen::VectorXd previous_plan_;
+  std::vector<int> previous_commanded_;
+};
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_RHC_CONTROLLER_H_

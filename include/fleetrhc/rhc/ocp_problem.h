@@ -1,0 +1,122 @@
+// Optimal Control Problem 2.1 (14)-(18) for the vehicles the controller commands, as a
+// constrained min-max problem for the solvers of `optimization`:
+//
+//   kCost:           min_u  s f^0(zeta, u)
+//                    s.t.   rho_min^2 - d^2_ij(k) <= 0 over [0, Delta]     (16)
+//                           r^2 - d^2_ij(N_Delta) <= 0                     (17)
+//                           x_i(N_Delta) in S                              (18)
+//                           state bounds (53)-(54) at k = 1..N, [(22)/(38)] (15)
+//   kMaxSeparation:  min_u  max_{ij,k} -d^2_ij(k)  s.t. (17), (18), (15)   (the phi3 problem (45))
+//
+// The decision variables are the controls of the commanded vehicles only. Every other vehicle
+// of the fleet is an obstacle: its controls are fixed (its predicted motion), and only the
+// functions that involve at least one commanded vehicle are kept, so the commanded vehicles
+// keep rho_min from it over [0, Delta] and r at Delta, while its own terminal set and bounds
+// do not constrain the problem. The cost charges the commanded vehicles only, times the
+// scale s (the controller sets s so that the solver starts near |f| = 1: (55) is ~1e8 m^4
+// per vehicle and second 100 m off the circle).
+#ifndef FLEETRHC_RHC_OCP_PROBLEM_H_
+#define FLEETRHC_RHC_OCP_PROBLEM_H_
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fleetrhc/discretization/rollout.h"
+#include "fleetrhc/optimization/minimax_problem.h"
+#include "fleetrhc/problem/fleet_problem.h"
+
+namespace fleetrhc {
+
+enum class OcpObjective { kCost, kMaxSeparation };
+
+class OcpProblem : public MinimaxProblem {
+ public:
+  // `fleet` must outlive the problem. `commanded`: fleet indices, ascending, at least one.
+  // `margin` (m, >= 0) tightens (16) and (17) in the solver's constraints to rho_min + margin
+  // and r + margin (Check() keeps the nominal values): room for what the model does not see.
+  OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
+             std::vector<int> commanded, OcpObjective objective, double margin = 0.0);
+
+  // The measured states of every vehicle (stacked, fleet.h).
+  void SetInitialState(const Eigen::VectorXd& zeta);
+  // Full stacked controls over the horizon; the obstacles' entries are their predicted
+  // inputs (the commanded vehicles' entries are ignored).
+  void SetObstacleControls(const Eigen::VectorXd& controls);
+  void SetCostScale(double scale) { cost_scale_ = scale; }
+
+  // x (commanded controls) <-> full stacked controls (obstacles' entries from
+  // SetObstacleControls).
+  Eigen::VectorXd Expand(const Eigen::VectorXd& x) const;
+  Eigen::VectorXd Restrict(const Eigen::VectorXd& controls) const;
+
+  // f^0 of the commanded vehicles at full controls (unscaled; 0 without a cost).
+  double Cost(const Eigen::VectorXd& controls);
+  // Every constraint of kCost ((15)-(18), (16) included) at full controls: the violated ones
+  // (g > tolerance), independently of any solver's bookkeeping. Empty when feasible.
+  std::vector<Violation> Check(const Eigen::VectorXd& controls, double tolerance);
+  // min over the kept pairs of the separation over [0, Delta] (by the separation in force),
+  // m, and over the kept pairs of the distance at Delta, m (+inf without pairs).
+  struct Separations {
+    double min_distance = 0.0, terminal_distance = 0.0;
+  };
+  Separations SeparationsOf(const Eigen::VectorXd& controls);
+
+  const std::vector<int>& commanded() const { return commanded_; }
+  OcpObjective objective() const { return objective_; }
+  int NumPairs() const { return num_pairs_; }  // pairs with at least one commanded vehicle
+
+  int NumVariables() const override { return num_variables_; }
+  int NumObjectives() const override { return static_cast<int>(objectives_.size()); }
+  int NumConstraints() const override { return static_cast<int>(constraints_.size()); }
+  void Bounds(Eigen::VectorXd* lower, Eigen::VectorXd* upper) const override;
+  bool Evaluate(const Eigen::VectorXd& x, bool with_gradients, Eigen::VectorXd* f,
+                Eigen::VectorXd* g) override;
+  void ObjectiveGradient(int j, Eigen::Ref<Eigen::VectorXd> grad) override;
+  void ConstraintGradient(int k, Eigen::Ref<Eigen::VectorXd> grad) override;
+  void ObjectiveSupport(int j, std::vector<int>* indices) const override;
+  void ConstraintSupport(int k, std::vector<int>* indices) const override;
+  bool HasSparseGradients() const override { return true; }
+  void ObjectiveGradientOnSupport(int j, double* values) override;
+  void ConstraintGradientOnSupport(int k, double* values) override;
+  std::string ObjectiveName(int j) const override;
+  std::string ConstraintName(int k) const override;
+
+ private:
+  // value = scale * f + offset, or the constant `offset` when f is null; `cost` terms are
+  // multiplied by the cost scale as well.
+  struct Term {
+    const FleetFunction* f = nullptr;
+    double scale = 1.0, offset = 0.0;
+    bool cost = false;
+    GradientSupport support;       // of f over the full stacked controls
+    std::vector<int> kept;         // positions in the support's values that are variables
+    std::vector<int> indices;      // their variable indices, ascending
+  };
+  Term MakeTerm(const FleetFunction* f, double scale, double offset, bool cost) const;
+  double Value(const Term& term, const FleetTrajectory& t) const;
+  void Gradient(const Term& term, double* values);  // on term.indices
+  bool Involves(const FleetFunction& f) const;
+
+  const Fleet* fleet_;
+  TimeGrid grid_;
+  ProblemSpec spec_;
+  std::vector<int> commanded_;
+  std::vector<bool> is_commanded_;
+  OcpObjective objective_;
+  ProblemFunctions functions_;
+  FunctionList tightened_terminal_;  // (17) at r + margin, when margin > 0
+  std::unique_ptr<FleetFunction> cost_;
+  std::vector<Term> objectives_, constraints_;
+  std::vector<int> variable_of_;  // full stacked index -> variable index, or -1
+  int num_variables_ = 0, num_pairs_ = 0;
+  double cost_scale_ = 1.0;
+  Eigen::VectorXd zeta_, full_controls_;
+  FleetTrajectory values_, sensitivities_;
+  Partials partials_;
+  std::vector<double> scratch_;
+};
+
+}  // namespace fleetrhc
+
+#endif  // FLEETRHC_RHC_OCP_PROBLEM_H_

@@ -1,0 +1,349 @@
+#include "fleetrhc/rhc/controller.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace fleetrhc {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+std::string Num(double v) {
+  std::ostringstream out;
+  out.precision(4);
+  out << v;
+  return out.str();
+}
+
+constexpr std::pair<PlanSource, const char*> kSourceNames[] = {
+    {PlanSource::kSolve, "solve"},
+    {PlanSource::kPhi3, "phi3"},
+    {PlanSource::kPreviousPlan, "previous_plan"},
+    {PlanSource::kEmergency, "emergency"},
+};
+constexpr std::pair<InjectedFault, const char*> kFaultNames[] = {
+    {InjectedFault::kNone, "none"},
+    {InjectedFault::kFail, "fail"},
+    {InjectedFault::kTimeout, "timeout"},
+};
+
+// A stopped solve whose iterate is feasible is a usable plan: feasibility, not optimality,
+// is what keeps the fleet safe. A time-out is not (the budget is the contract).
+bool UsableStatus(SolverStatus s) {
+  return s == SolverStatus::kConverged || s == SolverStatus::kIterationLimit ||
+         s == SolverStatus::kEvaluationLimit || s == SolverStatus::kStepFailure;
+}
+
+std::string Describe(const std::vector<Violation>& violations) {
+  std::string out;
+  for (size_t i = 0; i < violations.size() && i < 3; ++i) {
+    out += (i ? ", " : "") + violations[i].constraint + " = " + Num(violations[i].value);
+  }
+  if (violations.size() > 3) out += " and " + std::to_string(violations.size() - 3) + " more";
+  return out;
+}
+}  // namespace
+
+std::string ToString(PlanSource source) {
+  for (const auto& [s, name] : kSourceNames) {
+    if (s == source) return name;
+  }
+  return "unknown";
+}
+
+std::string ToString(InjectedFault fault) {
+  for (const auto& [f, name] : kFaultNames) {
+    if (f == fault) return name;
+  }
+  return "unknown";
+}
+
+bool FromString(const std::string& name, InjectedFault* fault) {
+  for (const auto& [f, n] : kFaultNames) {
+    if (name == n) {
+      *fault = f;
+      return true;
+    }
+  }
+  return false;
+}
+
+PolakHeOptions ControllerOptions::DefaultSolverOptions() {
+  PolakHeOptions o;
+  // The scaled cost starts at 1; a relative stationarity of 1e-6 is far below what changes
+  // the plan, and the iteration cap bounds the step's time deterministically.
+  o.optimality_tolerance = 1e-6;
+  o.max_iterations = 200;
+  o.max_evaluations = 8000;
+  return o;
+}
+
+bool ControllerOptions::Validate(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error != nullptr) *error = m;
+    return false;
+  };
+  if (!solver.Validate(error)) return false;
+  if (!phi3.Validate(error)) return false;
+  if (!std::isfinite(time_budget_s) || time_budget_s <= 0.0) {
+    return fail("time_budget_s = " + Num(time_budget_s) + ": expected a time > 0 s");
+  }
+  if (!std::isfinite(separation_margin) || separation_margin < 0.0) {
+    return fail("separation_margin = " + Num(separation_margin) + ": expected >= 0 m");
+  }
+  if (!std::isfinite(feasibility_tolerance) || feasibility_tolerance < 0.0) {
+    return fail("feasibility_tolerance = " + Num(feasibility_tolerance) + ": expected >= 0");
+  }
+  return true;
+}
+
+RhcController::RhcController(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
+                             const ControllerOptions& options)
+    : fleet_(&fleet), grid_(grid), spec_(spec), options_(options) {
+  std::string error;
+  if (!options_.Validate(&error)) throw std::invalid_argument("controller: " + error);
+}
+
+RhcController::Problems& RhcController::ProblemsFor(const std::vector<int>& commanded) {
+  auto it = problems_.find(commanded);
+  if (it != problems_.end()) return it->second;
+  Problems p;
+  p.cost = std::make_unique<OcpProblem>(*fleet_, grid_, spec_, commanded, OcpObjective::kCost,
+                                        options_.separation_margin);
+  p.max_separation = std::make_unique<OcpProblem>(*fleet_, grid_, spec_, commanded,
+                                                  OcpObjective::kMaxSeparation);
+  return problems_.emplace(commanded, std::move(p)).first->second;
+}
+
+Eigen::VectorXd RhcController::WarmStart(const std::vector<int>& commanded,
+                                         const Eigen::VectorXd& obstacle_controls) const {
+  Eigen::VectorXd warm = obstacle_controls;
+  if (previous_plan_.size() != warm.size()) return warm;
+  const int N = grid_.steps(), shift = grid_.sample_steps();
+  for (int i : commanded) {
+    if (!std::binary_search(previous_commanded_.begin(), previous_commanded_.end(), i)) continue;
+    const int m = fleet_->input_dim(i), offset = fleet_->control_offset(i, N);
+    for (int k = 0; k < N; ++k) {
+      // (19) shifted by Delta; beyond the old horizon, hold its last input.
+      const int from = std::min(k + shift, N - 1);
+      warm.segment(offset + k * m, m) = previous_plan_.segment(offset + from * m, m);
+    }
+  }
+  return warm;
+}
+
+bool RhcController::Usable(OcpProblem& problem, const Eigen::VectorXd& controls,
+                           std::vector<Violation>* violations) {
+  *violations = problem.Check(controls, options_.feasibility_tolerance);
+  return violations->empty();
+}
+
+Eigen::VectorXd RhcController::SafestPlan(Problems& problems, const Eigen::VectorXd& zeta,
+                                          const std::vector<int>& commanded,
+                                          const Eigen::VectorXd& warm, std::string* note) {
+  OcpProblem& check = *problems.cost;
+  std::vector<Violation> violations;
+  std::vector<Eigen::VectorXd> starts;
+  // The certified maximiser: phi3 of the commanded vehicles alone (the problem psi was
+  // computed for), which is feasible for the whole problem unless an obstacle is in the way.
+  if (commanded.size() >= 2) {
+    auto it = phi3_.find(commanded);
+    if (it == phi3_.end()) {
+      std::vector<std::shared_ptr<const VehicleModel>> models;
+      for (int i : commanded) models.push_back(fleet_->model_ptr(i));
+      auto sub = std::make_unique<Fleet>(std::move(models));
+      auto solver = std::make_unique<Phi3Solver>(*sub, grid_, spec_, options_.phi3);
+      it = phi3_.emplace(commanded, std::make_pair(std::move(sub), std::move(solver))).first;
+    }
+    const Fleet& sub = *it->second.first;
+    Eigen::VectorXd sub_zeta(sub.total_state_dim());
+    Eigen::VectorXd sub_warm(sub.total_control_dim(grid_.steps()));
+    const int N = grid_.steps();
+    for (size_t s = 0; s < commanded.size(); ++s) {
+      const int i = commanded[s];
+      sub_zeta.segment(sub.state_offset(s), sub.state_dim(s)) =
+          zeta.segment(fleet_->state_offset(i), fleet_->state_dim(i));
+      sub_warm.segment(sub.control_offset(s, N), sub.input_dim(s) * N) =
+          warm.segment(fleet_->control_offset(i, N), fleet_->input_dim(i) * N);
+    }
+    const Phi3Result phi3 = it->second.second->Solve(sub_zeta, 0.0, &sub_warm);
+    if (phi3.controls.size() == sub_warm.size()) {
+      Eigen::VectorXd full = warm;
+      for (size_t s = 0; s < commanded.size(); ++s) {
+        const int i = commanded[s];
+        full.segment(fleet_->control_offset(i, N), fleet_->input_dim(i) * N) =
+            phi3.controls.segment(sub.control_offset(s, N), sub.input_dim(s) * N);
+      }
+      *note = "phi3 = " + Num(phi3.phi3) + " m^2 (" + ToString(phi3.status) + ")";
+      if (Usable(check, full, &violations)) return full;
+      starts.push_back(full);
+    } else {
+      *note = "phi3 " + ToString(phi3.status) + ": " + phi3.message;
+    }
+  }
+  // Obstacles in the way, or a single vehicle: the max-separation problem with them.
+  starts.push_back(warm);
+  OcpProblem& problem = *problems.max_separation;
+  PolakHeOptions solver = options_.phi3.polak_he;
+  Eigen::VectorXd best;
+  double best_separation = -std::numeric_limits<double>::infinity();
+  for (const Eigen::VectorXd& start : starts) {
+    const MinimaxResult r = SolvePolakHe(problem, problem.Restrict(start), solver);
+    const Eigen::VectorXd full = problem.Expand(r.x);
+    if (!Usable(check, full, &violations)) continue;
+    const double separation = check.SeparationsOf(full).min_distance;
+    if (separation > best_separation) {
+      best_separation = separation;
+      best = full;
+    }
+  }
+  if (best.size() > 0) *note += (note->empty() ? "" : "; ") + std::string("with obstacles");
+  return best;
+}
+
+Eigen::VectorXd RhcController::EmergencyPlan(OcpProblem& problem,
+                                             const std::vector<int>& commanded,
+                                             const Eigen::VectorXd& warm) {
+  const int N = grid_.steps();
+  Eigen::VectorXd plan = warm;
+  double best = problem.SeparationsOf(plan).min_distance;
+  // Greedy coordinate ascent over each vehicle's constant inputs: its last input, or each
+  // input at its lower bound, zero or upper bound.
+  for (int sweep = 0; sweep < 2; ++sweep) {
+    for (int i : commanded) {
+      const VehicleModel& model = fleet_->model(i);
+      const int m = model.InputDim(), offset = fleet_->control_offset(i, N);
+      std::vector<Eigen::VectorXd> candidates = {warm.segment(offset, m)};
+      int combos = 1;
+      for (int c = 0; c < m; ++c) combos *= 3;
+      for (int code = 0; code < combos; ++code) {
+        Eigen::VectorXd u(m);
+        for (int c = 0, rest = code; c < m; ++c, rest /= 3) {
+          const int level = rest % 3;
+          u(c) = level == 0 ? model.InputLower()(c) : level == 1 ? 0.0 : model.InputUpper()(c);
+        }
+        candidates.push_back(u);
+      }
+      for (const Eigen::VectorXd& u : candidates) {
+        Eigen::VectorXd trial = plan;
+        for (int k = 0; k < N; ++k) trial.segment(offset + k * m, m) = u;
+        const double separation = problem.SeparationsOf(trial).min_distance;
+        if (separation > best) {
+          best = separation;
+          plan = trial;
+        }
+      }
+    }
+  }
+  return plan;
+}
+
+StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<int>& commanded,
+                               const Eigen::VectorXd& obstacle_controls,
+                               const StepRequest& request, Eigen::VectorXd* plan) {
+  const auto start = Clock::now();
+  Problems& problems = ProblemsFor(commanded);
+  for (OcpProblem* p : {problems.cost.get(), problems.max_separation.get()}) {
+    p->SetInitialState(zeta);
+    p->SetObstacleControls(obstacle_controls);
+  }
+  OcpProblem& ocp = *problems.cost;
+  const Eigen::VectorXd warm = WarmStart(commanded, obstacle_controls);
+  StepReport report;
+  std::vector<Violation> violations;
+  bool have_plan = false;
+
+  if (request.hold) {
+    report.source = PlanSource::kPhi3;
+    std::string note;
+    *plan = SafestPlan(problems, zeta, commanded, warm, &note);
+    have_plan = plan->size() > 0;
+    report.cause = "operator hold: safest plan" + (note.empty() ? "" : " (" + note + ")");
+    if (!have_plan) {
+      report.fallback = true;
+      report.cause = "operator hold: no feasible safe plan (" + note + ")";
+    }
+  } else {
+    ocp.SetCostScale(1.0 / std::max(ocp.Cost(warm), 1.0));
+    PolakHeOptions solver = options_.solver;
+    solver.max_time_s = request.fault == InjectedFault::kTimeout ? 1e-9 : options_.time_budget_s;
+    MinimaxResult result;
+    const auto solve_start = Clock::now();
+    if (request.fault == InjectedFault::kFail) {
+      result.status = SolverStatus::kNumericalFailure;
+      result.message = "injected failure";
+    } else {
+      result = SolvePolakHe(ocp, ocp.Restrict(warm), solver);
+    }
+    report.solve_time_s = Seconds(solve_start);
+    report.solver_status = result.status;
+    report.iterations = result.iterations;
+    if (UsableStatus(result.status) && result.x.size() == ocp.NumVariables() &&
+        Usable(ocp, ocp.Expand(result.x), &violations)) {
+      *plan = ocp.Expand(result.x);
+      have_plan = true;
+      report.source = PlanSource::kSolve;
+    } else {
+      report.solver_failed = true;
+      report.fallback = true;
+      if (request.fault != InjectedFault::kNone) {
+        report.cause = "injected " + ToString(request.fault);
+      } else if (!UsableStatus(result.status)) {
+        report.cause = "solver " + ToString(result.status) +
+                       (result.message.empty() ? "" : ": " + result.message);
+      } else {
+        report.cause = "solver " + ToString(result.status) + " at an infeasible point: " +
+                       Describe(violations);
+      }
+      std::string note;
+      *plan = SafestPlan(problems, zeta, commanded, warm, &note);
+      have_plan = plan->size() > 0;
+      report.source = PlanSource::kPhi3;
+      if (have_plan && options_.polish_fallback) {
+        PolakHeOptions polish = options_.solver;
+        polish.max_time_s = options_.time_budget_s;
+        const MinimaxResult r = SolvePolakHe(ocp, ocp.Restrict(*plan), polish);
+        if (r.x.size() == ocp.NumVariables() && Usable(ocp, ocp.Expand(r.x), &violations)) {
+          *plan = ocp.Expand(r.x);
+          note += "; polished on the cost";
+        }
+      }
+      report.cause += "; fallback (a): " + (have_plan ? note : "failed (" + note + ")");
+    }
+  }
+  if (!have_plan) {
+    // (b) the previous plan's tail if it keeps rho_min over [0, Delta]; else (c).
+    const OcpProblem::Separations tail = ocp.SeparationsOf(warm);
+    if (tail.min_distance >= spec_.safety.rho_min) {
+      *plan = warm;
+      report.source = PlanSource::kPreviousPlan;
+      report.cause += "; fallback (b): previous plan keeps " + Num(tail.min_distance) + " m";
+    } else {
+      *plan = EmergencyPlan(ocp, commanded, warm);
+      report.source = PlanSource::kEmergency;
+      report.cause += "; fallback (c): previous plan keeps only " + Num(tail.min_distance) +
+                      " m, emergency manoeuvre keeps " +
+                      Num(ocp.SeparationsOf(*plan).min_distance) + " m";
+    }
+  }
+  report.feasible = Usable(ocp, *plan, &violations);
+  for (size_t v = 0; v < violations.size() && v < 5; ++v) {
+    report.violations.push_back(violations[v].constraint);
+  }
+  report.cost = ocp.Cost(*plan);
+  const OcpProblem::Separations s = ocp.SeparationsOf(*plan);
+  report.predicted_min_distance = s.min_distance;
+  report.predicted_terminal_distance = s.terminal_distance;
+  previous_plan_ = *plan;
+  previous_commanded_ = commanded;
+  report.total_time_s = Seconds(start);
+  return report;
+}
+
+}  // namespace fleetrhc

@@ -1,0 +1,298 @@
+#include "fleetrhc/rhc/ocp_problem.h"
+
+#include "fleetrhc/problem/constraints.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace fleetrhc {
+
+namespace {
+RolloutOptions ValuesOnly() {
+  RolloutOptions o;
+  o.control_sensitivities = false;
+  return o;
+}
+}  // namespace
+
+OcpProblem::OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
+                       std::vector<int> commanded, OcpObjective objective, double margin)
+    : fleet_(&fleet),
+      grid_(grid),
+      spec_(spec),
+      commanded_(std::move(commanded)),
+      is_commanded_(fleet.size(), false),
+      objective_(objective),
+      zeta_(Eigen::VectorXd::Zero(fleet.total_state_dim())),
+      full_controls_(Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()))),
+      values_(fleet, grid, ValuesOnly()),
+      sensitivities_(fleet, grid) {
+  if (commanded_.empty() || !std::is_sorted(commanded_.begin(), commanded_.end()) ||
+      std::adjacent_find(commanded_.begin(), commanded_.end()) != commanded_.end() ||
+      commanded_.front() < 0 || commanded_.back() >= fleet.size()) {
+    throw std::invalid_argument("OcpProblem: commanded vehicles must be distinct fleet indices, "
+                                "ascending, at least one");
+  }
+  for (int i : commanded_) is_commanded_[i] = true;
+
+  const int N = grid.steps();
+  variable_of_.assign(full_controls_.size(), -1);
+  for (int i : commanded_) {
+    const int begin = fleet.control_offset(i, N), size = fleet.input_dim(i) * N;
+    for (int c = 0; c < size; ++c) variable_of_[begin + c] = num_variables_++;
+  }
+
+  ProblemSpec without_cost = spec;
+  without_cost.cost.type = CostType::kNone;
+  functions_ = BuildProblemFunctions(fleet, grid, without_cost, 1);
+  cost_ = MakeCost(spec.cost, fleet.position_dim(), commanded_);
+
+  if (!(margin >= 0.0) || !std::isfinite(margin)) {
+    throw std::invalid_argument("OcpProblem: margin must be finite and >= 0");
+  }
+  const double rho = spec.safety.rho_min + margin;
+  const double rho2 = rho * rho;
+  if (margin > 0.0) {
+    tightened_terminal_ = MakeTerminalSeparationConstraints(fleet.size(), grid.sample_steps(),
+                                                            spec.safety.r + margin);
+  }
+  std::vector<Term> separations, constraints;
+  for (const auto& piece : functions_.separations) {
+    if (Involves(*piece)) separations.push_back(MakeTerm(piece.get(), -1.0, 0.0, false));
+  }
+  size_t tightened = 0;
+  for (const auto& g : functions_.constraints) {
+    // (17) comes first in the list, pair by pair, like tightened_terminal_.
+    const bool terminal = g->Kind() == "terminal_separation";
+    const FleetFunction* f =
+        terminal && margin > 0.0 ? tightened_terminal_[tightened++].get() : g.get();
+    if (!Involves(*g)) continue;
+    constraints.push_back(MakeTerm(f, 1.0, 0.0, false));
+    if (terminal) ++num_pairs_;
+  }
+  if (objective == OcpObjective::kCost) {
+    objectives_.push_back(MakeTerm(cost_.get(), 1.0, 0.0, true));
+    for (Term& s : separations) {  // (16): rho_min^2 - d^2 <= 0
+      s.offset = rho2;
+      constraints_.push_back(std::move(s));
+    }
+  } else {
+    objectives_ = std::move(separations);  // (45): max of -d^2
+    if (objectives_.empty()) objectives_.push_back(MakeTerm(nullptr, 0.0, 0.0, false));
+  }
+  for (Term& g : constraints) constraints_.push_back(std::move(g));
+  scratch_.resize(full_controls_.size());
+}
+
+bool OcpProblem::Involves(const FleetFunction& f) const {
+  const std::vector<int> vehicles = f.Vehicles();
+  if (vehicles.empty()) return true;
+  return std::any_of(vehicles.begin(), vehicles.end(), [&](int i) { return is_commanded_[i]; });
+}
+
+OcpProblem::Term OcpProblem::MakeTerm(const FleetFunction* f, double scale, double offset,
+                                      bool cost) const {
+  Term t;
+  t.f = f;
+  t.scale = scale;
+  t.offset = offset;
+  t.cost = cost;
+  if (f == nullptr) return t;
+  const int N = grid_.steps();
+  t.support = SupportOf(*f, *fleet_, N);
+  int position = 0;
+  for (const auto& [vehicle, steps] : t.support.blocks) {
+    const int begin = fleet_->control_offset(vehicle, N);
+    for (int c = 0; c < steps * fleet_->input_dim(vehicle); ++c, ++position) {
+      const int v = variable_of_[begin + c];
+      if (v >= 0) {
+        t.kept.push_back(position);
+        t.indices.push_back(v);
+      }
+    }
+  }
+  return t;
+}
+
+void OcpProblem::SetInitialState(const Eigen::VectorXd& zeta) {
+  if (zeta.size() != fleet_->total_state_dim()) {
+    throw std::invalid_argument("OcpProblem: initial state has " + std::to_string(zeta.size()) +
+                                " entries, expected " + std::to_string(fleet_->total_state_dim()));
+  }
+  zeta_ = zeta;
+}
+
+void OcpProblem::SetObstacleControls(const Eigen::VectorXd& controls) {
+  if (controls.size() != full_controls_.size()) {
+    throw std::invalid_argument("OcpProblem: controls have " + std::to_string(controls.size()) +
+                                " entries, expected " + std::to_string(full_controls_.size()));
+  }
+  full_controls_ = controls;
+}
+
+Eigen::VectorXd OcpProblem::Expand(const Eigen::VectorXd& x) const {
+  Eigen::VectorXd u = full_controls_;
+  for (int c = 0; c < u.size(); ++c) {
+    if (variable_of_[c] >= 0) u(c) = x(variable_of_[c]);
+  }
+  return u;
+}
+
+Eigen::VectorXd OcpProblem::Restrict(const Eigen::VectorXd& controls) const {
+  Eigen::VectorXd x(num_variables_);
+  for (int c = 0; c < controls.size(); ++c) {
+    if (variable_of_[c] >= 0) x(variable_of_[c]) = controls(c);
+  }
+  return x;
+}
+
+void OcpProblem::Bounds(Eigen::VectorXd* lower, Eigen::VectorXd* upper) const {
+  Eigen::VectorXd full_lower, full_upper;
+  fleet_->ControlBounds(grid_.steps(), &full_lower, &full_upper);
+  *lower = Restrict(full_lower);
+  *upper = Restrict(full_upper);
+}
+
+double OcpProblem::Value(const Term& term, const FleetTrajectory& t) const {
+  if (term.f == nullptr) return term.offset;
+  const double s = term.cost ? term.scale * cost_scale_ : term.scale;
+  return s * term.f->Evaluate(t, nullptr) + term.offset;
+}
+
+bool OcpProblem::Evaluate(const Eigen::VectorXd& x, bool with_gradients, Eigen::VectorXd* f,
+                          Eigen::VectorXd* g) {
+  for (int c = 0; c < full_controls_.size(); ++c) {
+    if (variable_of_[c] >= 0) full_controls_(c) = x(variable_of_[c]);
+  }
+  FleetTrajectory& t = with_gradients ? sensitivities_ : values_;
+  t.Compute(zeta_, full_controls_);
+  for (int j = 0; j < NumObjectives(); ++j) (*f)(j) = Value(objectives_[j], t);
+  for (int k = 0; k < NumConstraints(); ++k) (*g)(k) = Value(constraints_[k], t);
+  return f->allFinite() && g->allFinite();
+}
+
+void OcpProblem::Gradient(const Term& term, double* values) {
+  if (term.f == nullptr) return;
+  partials_.Clear();
+  term.f->Evaluate(sensitivities_, &partials_);
+  ChainRuleOnSupport(sensitivities_, partials_, term.support, scratch_.data());
+  const double s = term.cost ? term.scale * cost_scale_ : term.scale;
+  for (size_t t = 0; t < term.kept.size(); ++t) values[t] = s * scratch_[term.kept[t]];
+}
+
+void OcpProblem::ObjectiveGradientOnSupport(int j, double* values) {
+  Gradient(objectives_[j], values);
+}
+
+void OcpProblem::ConstraintGradientOnSupport(int k, double* values) {
+  Gradient(constraints_[k], values);
+}
+
+void OcpProblem::ObjectiveGradient(int j, Eigen::Ref<Eigen::VectorXd> grad) {
+  grad.setZero();
+  const Term& term = objectives_[j];
+  std::vector<double> values(term.indices.size());
+  Gradient(term, values.data());
+  for (size_t t = 0; t < values.size(); ++t) grad(term.indices[t]) = values[t];
+}
+
+void OcpProblem::ConstraintGradient(int k, Eigen::Ref<Eigen::VectorXd> grad) {
+  grad.setZero();
+  const Term& term = constraints_[k];
+  std::vector<double> values(term.indices.size());
+  Gradient(term, values.data());
+  for (size_t t = 0; t < values.size(); ++t) grad(term.indices[t]) = values[t];
+}
+
+void OcpProblem::ObjectiveSupport(int j, std::vector<int>* indices) const {
+  *indices = objectives_[j].indices;
+}
+
+void OcpProblem::ConstraintSupport(int k, std::vector<int>* indices) const {
+  *indices = constraints_[k].indices;
+}
+
+std::string OcpProblem::ObjectiveName(int j) const {
+  const Term& t = objectives_[j];
+  return t.f == nullptr ? "zero" : t.f->Name();
+}
+
+std::string OcpProblem::ConstraintName(int k) const {
+  const Term& t = constraints_[k];
+  if (t.offset != 0.0 && t.f->Kind() != "terminal_separation") {
+    std::string name = t.f->Name();  // (16) from a separation piece
+    return "min_separation" + name.substr(t.f->Kind().size());
+  }
+  return t.f->Name();
+}
+
+double OcpProblem::Cost(const Eigen::VectorXd& controls) {
+  if (cost_ == nullptr) return 0.0;
+  values_.Compute(zeta_, controls);
+  return cost_->Evaluate(values_, nullptr);
+}
+
+std::vector<Violation> OcpProblem::Check(const Eigen::VectorXd& controls, double tolerance) {
+  values_.Compute(zeta_, controls);
+  std::vector<Violation> violations;
+  auto check = [&](const FleetFunction& f, double value, const std::string& name,
+                   const std::string& kind) {
+    if (!(value <= tolerance)) violations.push_back({name, kind, f.Vehicles(), f.Step(), value});
+  };
+  const double rho2 = spec_.safety.rho_min * spec_.safety.rho_min;
+  for (const auto& piece : functions_.separations) {
+    if (!Involves(*piece)) continue;
+    const std::string name = piece->Name();
+    check(*piece, rho2 - piece->Evaluate(values_, nullptr),
+          "min_separation" + name.substr(piece->Kind().size()), "min_separation");
+  }
+  for (const auto& g : functions_.constraints) {
+    if (Involves(*g)) check(*g, g->Evaluate(values_, nullptr), g->Name(), g->Kind());
+  }
+  // The input box (the solvers keep it; a fallback plan might not).
+  for (int i : commanded_) {
+    const VehicleModel& model = fleet_->model(i);
+    for (int k = 0; k < grid_.steps(); ++k) {
+      const auto u = values_.Control(i, k);
+      for (int c = 0; c < u.size(); ++c) {
+        const double excess =
+            std::max(u(c) - model.InputUpper()(c), model.InputLower()(c) - u(c));
+        if (!(excess <= tolerance)) {
+          violations.push_back({"input_bound[" + std::to_string(i) + "]@" + std::to_string(k),
+                                "input_bound", {i}, k, excess});
+        }
+      }
+    }
+  }
+  return violations;
+}
+
+OcpProblem::Separations OcpProblem::SeparationsOf(const Eigen::VectorXd& controls) {
+  values_.Compute(zeta_, controls);
+  Separations s;
+  double min_sep = std::numeric_limits<double>::infinity();
+  for (const auto& piece : functions_.separations) {
+    if (Involves(*piece)) min_sep = std::min(min_sep, piece->Evaluate(values_, nullptr));
+  }
+  double min_terminal = std::numeric_limits<double>::infinity();
+  const int nd = grid_.sample_steps();
+  const int d = fleet_->position_dim();
+  for (int i = 0; i < fleet_->size(); ++i) {
+    for (int j = i + 1; j < fleet_->size(); ++j) {
+      if (!is_commanded_[i] && !is_commanded_[j]) continue;
+      double d2 = 0.0;
+      for (int a = 0; a < d; ++a) {
+        const double diff = values_.Position(i, nd, a) - values_.Position(j, nd, a);
+        d2 += diff * diff;
+      }
+      min_terminal = std::min(min_terminal, d2);
+    }
+  }
+  s.min_distance = std::sqrt(std::max(0.0, min_sep));
+  s.terminal_distance = std::sqrt(min_terminal);
+  return s;
+}
+
+}  // namespace fleetrhc

@@ -1,0 +1,101 @@
+// Drawing helpers shared by the figures of src/viz: palette, fonts, axes with NiceStep ticks,
+// the vehicle arrow, fitting data into a plot, legend placement, and SVG/PNG output with
+// deterministic bytes. Internal to fleetrhc_viz.
+#ifndef FLEETRHC_SRC_VIZ_FIGURE_COMMON_H_
+#define FLEETRHC_SRC_VIZ_FIGURE_COMMON_H_
+
+#include <cairo.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "fleetrhc/viz/trajectory_figure.h"
+
+namespace fleetrhc::viz_internal {
+
+// Layout, px.
+inline constexpr double kMarginLeft = 78.0, kMarginRight = 24.0, kMarginBottom = 58.0;
+inline constexpr double kDataMarginFraction = 0.07;  // of the larger data span, each side
+inline constexpr double kMinSpan = 1.0;              // m, for a single point
+inline constexpr char kFont[] = "DejaVu Sans";
+
+struct Rgb {
+  double r, g, b;
+};
+// Tableau-like palette without red (red marks the binding pair).
+inline constexpr std::array<Rgb, 9> kPalette = {{{0.122, 0.467, 0.706},
+                                                 {1.000, 0.498, 0.055},
+                                                 {0.173, 0.627, 0.173},
+                                                 {0.580, 0.404, 0.741},
+                                                 {0.549, 0.337, 0.294},
+                                                 {0.890, 0.467, 0.761},
+                                                 {0.498, 0.498, 0.498},
+                                                 {0.737, 0.741, 0.133},
+                                                 {0.090, 0.745, 0.812}}};
+inline constexpr Rgb kRed = {0.84, 0.0, 0.0};
+
+inline Rgb VehicleColour(int i) { return kPalette[static_cast<size_t>(i) % kPalette.size()]; }
+inline void SetColour(cairo_t* cr, const Rgb& c, double alpha = 1.0) {
+  cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha);
+}
+inline bool Finite(const Eigen::Vector2d& p) {
+  return std::isfinite(p.x()) && std::isfinite(p.y());
+}
+
+// 1, 2 or 5 times a power of ten, close to range / target.
+double NiceStep(double range, int target);
+// `value` with as many decimals as `step` needs; never "-0".
+std::string FormatTick(double value, double step);
+
+void SetFont(cairo_t* cr, double size, bool bold = false);
+struct TextSize {
+  double width, ascent, descent;
+};
+TextSize MeasureText(cairo_t* cr, const std::string& text);
+// Draws `text` with its centre at (cx, cy); with a white halo if `halo`.
+void CenteredText(cairo_t* cr, const std::string& text, double cx, double cy, bool halo);
+
+// Grid, ticks every NiceStep, frame and "x [m]", "y [m]" labels around t's plot area.
+void DrawAxes(cairo_t* cr, const FigureTransform& t);
+
+// A filled triangle pointing along `heading` (rad, data frame) with its centroid at `p`
+// (pixels, y down): 18 px long, 15 px wide at the base, outlined in near-black.
+void DrawArrow(cairo_t* cr, const Eigen::Vector2d& p, double heading, const Rgb& colour);
+
+// The data extent (m) a figure must show.
+struct Bounds {
+  double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
+  double y_lo = x_lo, y_hi = x_hi;
+  // Grows to hold the disc of `radius` around p; non-finite points are ignored.
+  void Include(const Eigen::Vector2d& p, double radius = 0.0);
+};
+
+// Sets t's scale and data window (t's plot area already set): equal aspect, `b` (empty: the
+// origin) centred with margin_fraction of its larger span on each side, at least kMinSpan.
+void FitTransform(const Bounds& b, double margin_fraction, FigureTransform* t);
+
+// Samples every ~4 px of the segment a-b (data) in pixels, for ChooseLegendOrigin.
+void AppendSegmentSamples(const FigureTransform& t, const Eigen::Vector2d& a,
+                          const Eigen::Vector2d& b, std::vector<Eigen::Vector2d>* samples);
+
+// Top-left corner of a w x h legend box inside t's plot area covering the fewest `samples`
+// (pixels, with slack for arrows and labels): the corners, then the edges' middles (first
+// wins ties).
+Eigen::Vector2d ChooseLegendOrigin(const FigureTransform& t, double w, double h,
+                                   const std::vector<Eigen::Vector2d>& samples);
+
+// Runs `draw` on a width x height SVG surface (pt) and/or RGB24 image surface (PNG, px) and
+// writes the files; an empty path skips that format. SVG surface ids are renumbered so the
+// same drawing gives the same bytes. False with *error (if non-null) naming the path.
+bool WriteSvgAndPng(int width, int height, const std::function<void(cairo_t*)>& draw,
+                    const std::string& svg_path, const std::string& png_path, std::string* error);
+
+}  // namespace fleetrhc::viz_internal
+
+#endif  // FLEETRHC_SRC_VIZ_FIGURE_COMMON_H_

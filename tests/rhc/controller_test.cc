@@ -1,0 +1,158 @@
+// The controller of Algorithm 2.1: plans re-verified by the independent checker, faults
+// that engage the fallback chain, recovery, and the last-resort manoeuvre.
+#include "fleetrhc/rhc/controller.h"
+
+#include <gtest/gtest.h>
+
+#include "fleetrhc/problem/separation.h"
+#include "test_util.h"
+
+namespace fleetrhc {
+namespace {
+
+ProblemSpec FormationSpec() {
+  ProblemSpec spec;
+  spec.safety.rho_min = 4.0;
+  spec.safety.r = 26.0;
+  spec.safety.separation = SeparationKind::kContinuous;
+  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
+  spec.safety.terminal_set.radius = 150.0;
+  spec.cost.type = CostType::kFormation;
+  spec.cost.radius = 100.0;
+  return spec;
+}
+
+TimeGrid Rk4Grid() {
+  TimeGrid grid(14.0, 70, 7.0);
+  grid.set_integrator(Integrator::kRk4);
+  return grid;
+}
+
+Eigen::VectorXd FourDronesInside() {
+  Eigen::VectorXd zeta(16);
+  zeta << test::UnicycleState(0.0, 100.0, 14.0, 3.14), test::UnicycleState(-86.6, -50.0, 14.0, -1.05),
+      test::UnicycleState(86.6, -50.0, 14.0, 1.05), test::UnicycleState(-120.0, 10.0, 15.0, 0.0);
+  return zeta;
+}
+
+// The checker of the problem layer, independent of the controller's OCP assembly: every
+// constraint of (15)-(18) on a fresh rollout of the plan.
+std::vector<Violation> IndependentCheck(const Fleet& fleet, const TimeGrid& grid,
+                                        const ProblemSpec& spec, const Eigen::VectorXd& zeta,
+                                        const Eigen::VectorXd& plan) {
+  RolloutOptions options;
+  options.control_sensitivities = false;
+  FleetTrajectory t(fleet, grid, options);
+  t.Compute(zeta, plan);
+  return CheckTrajectory(t, spec, 1e-6);
+}
+
+TEST(ControllerTest, SolvesAFeasiblePlanThatLowersTheCost) {
+  const Fleet fleet = test::MakePaperFleet(4);
+  const TimeGrid grid = Rk4Grid();
+  const ProblemSpec spec = FormationSpec();
+  RhcController controller(fleet, grid, spec);
+  const Eigen::VectorXd zeta = FourDronesInside();
+  const Eigen::VectorXd straight = Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()));
+  Eigen::VectorXd plan;
+  const StepReport r = controller.Step(zeta, {0, 1, 2, 3}, straight, {}, &plan);
+  EXPECT_EQ(r.source, PlanSource::kSolve) << r.cause;
+  EXPECT_FALSE(r.fallback);
+  EXPECT_TRUE(r.feasible);
+  EXPECT_TRUE(IndependentCheck(fleet, grid, spec, zeta, plan).empty());
+  OcpProblem ocp(fleet, grid, spec, {0, 1, 2, 3}, OcpObjective::kCost);
+  ocp.SetInitialState(zeta);
+  ocp.SetObstacleControls(straight);
+  EXPECT_LT(ocp.Cost(plan), 0.5 * ocp.Cost(straight));
+  EXPECT_NEAR(r.cost, ocp.Cost(plan), 1e-9 * ocp.Cost(plan));
+  EXPECT_GE(r.predicted_min_distance, spec.safety.rho_min);
+  EXPECT_GE(r.predicted_terminal_distance, spec.safety.r - 1e-6);
+}
+
+// A failed or timed-out solve engages fallback (a), whose plan is feasible (the fleet is in
+// I(r) and r = 26 m is certified), and the next step solves normally again.
+TEST(ControllerTest, InjectedFaultsFallBackToPhi3AndRecover) {
+  const Fleet fleet = test::MakePaperFleet(4);
+  const TimeGrid grid = Rk4Grid();
+  const ProblemSpec spec = FormationSpec();
+  const Eigen::VectorXd zeta = FourDronesInside();
+  const Eigen::VectorXd straight = Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()));
+  for (const InjectedFault fault : {InjectedFault::kFail, InjectedFault::kTimeout}) {
+    SCOPED_TRACE(ToString(fault));
+    RhcController controller(fleet, grid, spec);
+    Eigen::VectorXd plan;
+    StepRequest request;
+    request.fault = fault;
+    const StepReport failed = controller.Step(zeta, {0, 1, 2, 3}, straight, request, &plan);
+    EXPECT_TRUE(failed.solver_failed);
+    EXPECT_TRUE(failed.fallback);
+    EXPECT_EQ(failed.source, PlanSource::kPhi3) << failed.cause;
+    EXPECT_NE(failed.cause.find("injected " + ToString(fault)), std::string::npos) << failed.cause;
+    EXPECT_NE(failed.cause.find("fallback (a)"), std::string::npos) << failed.cause;
+    EXPECT_TRUE(failed.feasible);
+    EXPECT_TRUE(IndependentCheck(fleet, grid, spec, zeta, plan).empty());
+    if (fault == InjectedFault::kTimeout) {
+      EXPECT_EQ(failed.solver_status, SolverStatus::kTimeLimit);
+    }
+    // Recovery: the next step from the state the plan reaches at Delta solves normally.
+    RolloutOptions options;
+    options.control_sensitivities = false;
+    FleetTrajectory t(fleet, grid, options);
+    t.Compute(zeta, plan);
+    Eigen::VectorXd next(16);
+    for (int i = 0; i < 4; ++i) next.segment(4 * i, 4) = t.State(i, grid.sample_steps());
+    Eigen::VectorXd plan2;
+    const StepReport ok = controller.Step(next, {0, 1, 2, 3}, straight, {}, &plan2);
+    EXPECT_EQ(ok.source, PlanSource::kSolve) << ok.cause;
+    EXPECT_FALSE(ok.fallback);
+    EXPECT_TRUE(IndependentCheck(fleet, grid, spec, next, plan2).empty());
+  }
+}
+
+// Where nothing satisfies (17)-(18) (an S too small for r), the chain ends at (b) or (c) with
+// its cause, and the emergency manoeuvre separates a head-on pair that straight flight
+// would collide.
+TEST(ControllerTest, LastResortsWhenNoPlanIsFeasible) {
+  const Fleet fleet = test::MakePaperFleet(2);
+  const TimeGrid grid(7.0, 35, 7.0);
+  ProblemSpec spec = FormationSpec();
+  spec.cost.type = CostType::kFuel;
+  spec.safety.terminal_set.radius = 20.0;  // diameter 40 m < r = 45 m: (17)-(18) infeasible
+  spec.safety.r = 45.0;
+  ControllerOptions options;
+  options.phi3.max_candidates = 81;
+  const Eigen::VectorXd straight = Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()));
+  {  // Parallel, 10 m apart: the previous plan (straight on) keeps 10 m: fallback (b).
+    RhcController controller(fleet, grid, spec, options);
+    Eigen::VectorXd zeta(8);
+    zeta << test::UnicycleState(0.0, 0.0, 14.0, 0.0), test::UnicycleState(0.0, 10.0, 14.0, 0.0);
+    Eigen::VectorXd plan;
+    const StepReport r = controller.Step(zeta, {0, 1}, straight, {}, &plan);
+    EXPECT_EQ(r.source, PlanSource::kPreviousPlan) << r.cause;
+    EXPECT_TRUE(r.fallback);
+    EXPECT_FALSE(r.feasible);
+    EXPECT_FALSE(r.violations.empty());
+    EXPECT_NE(r.cause.find("fallback (b)"), std::string::npos) << r.cause;
+    EXPECT_NEAR(r.predicted_min_distance, 10.0, 1e-9);
+  }
+  {  // Head-on, 60 m apart at 14 m/s: straight on they meet at 2.1 s: fallback (c).
+    RhcController controller(fleet, grid, spec, options);
+    Eigen::VectorXd zeta(8);
+    zeta << test::UnicycleState(-30.0, 0.0, 14.0, 0.0), test::UnicycleState(30.0, 0.0, 14.0, M_PI);
+    Eigen::VectorXd plan;
+    const StepReport r = controller.Step(zeta, {0, 1}, straight, {}, &plan);
+    EXPECT_EQ(r.source, PlanSource::kEmergency) << r.cause;
+    EXPECT_NE(r.cause.find("fallback (c)"), std::string::npos) << r.cause;
+    // Both turning away at full rate keeps them far beyond rho_min.
+    EXPECT_GT(r.predicted_min_distance, 10.0);
+    RolloutOptions ro;
+    ro.control_sensitivities = false;
+    FleetTrajectory t(fleet, grid, ro);
+    t.Compute(zeta, plan);
+    const SeparationSummary s = SummarizeSeparation(t, grid.sample_steps(), SeparationKind::kContinuous);
+    EXPECT_NEAR(std::sqrt(s.distance_squared), r.predicted_min_distance, 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace fleetrhc

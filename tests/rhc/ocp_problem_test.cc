@@ -1,0 +1,149 @@
+// OCP 2.1 for the commanded vehicles: gradients against central differences, obstacles as
+// fixed controls, the functions kept, the margin, and the independent check.
+#include "fleetrhc/rhc/ocp_problem.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "fleetrhc/models/builtin_models.h"
+#include "fleetrhc/testing/gradient_check.h"
+#include "test_util.h"
+
+namespace fleetrhc {
+namespace {
+
+ProblemSpec FormationSpec() {
+  ProblemSpec spec;
+  spec.safety.rho_min = 4.0;
+  spec.safety.r = 26.0;
+  spec.safety.separation = SeparationKind::kContinuous;
+  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
+  spec.safety.terminal_set.radius = 150.0;
+  spec.cost.type = CostType::kFormation;
+  spec.cost.radius = 100.0;
+  return spec;
+}
+
+// Three drones on the 100 m circle and a fourth outside S (an obstacle).
+Eigen::VectorXd FourDrones() {
+  Eigen::VectorXd zeta(16);
+  zeta << test::UnicycleState(0.0, 100.0, 14.0, 3.14), test::UnicycleState(-86.6, -50.0, 14.0, -1.05),
+      test::UnicycleState(86.6, -50.0, 14.0, 1.05), test::UnicycleState(-190.0, 10.0, 15.0, 0.0);
+  return zeta;
+}
+
+class OcpProblemTest : public ::testing::TestWithParam<Integrator> {};
+
+// Every objective and constraint gradient (restricted to the commanded controls) against
+// central differences of the values, for both objectives, with an obstacle.
+TEST_P(OcpProblemTest, GradientsMatchFiniteDifferences) {
+  const Fleet fleet = test::MakePaperFleet(4);
+  TimeGrid grid(14.0, 70, 7.0);
+  grid.set_integrator(GetParam());
+  std::mt19937 rng(3);
+  const Eigen::VectorXd u = test::RandomControls(fleet, grid.steps(), &rng);
+  for (const OcpObjective objective : {OcpObjective::kCost, OcpObjective::kMaxSeparation}) {
+    OcpProblem p(fleet, grid, FormationSpec(), {0, 1, 2}, objective, 0.5);
+    p.SetInitialState(FourDrones());
+    p.SetObstacleControls(u);
+    p.SetCostScale(1e-9);
+    const Eigen::VectorXd x = p.Restrict(u);
+    Eigen::VectorXd f(p.NumObjectives()), g(p.NumConstraints());
+    ASSERT_TRUE(p.Evaluate(x, true, &f, &g));
+    const int n = p.NumVariables();
+    Eigen::MatrixXd jf(p.NumObjectives(), n), jg(p.NumConstraints(), n);
+    for (int j = 0; j < p.NumObjectives(); ++j) {
+      Eigen::VectorXd row(n);
+      p.ObjectiveGradient(j, row);
+      jf.row(j) = row.transpose();
+      // The sparse path agrees with the dense one on the support.
+      std::vector<int> support;
+      p.ObjectiveSupport(j, &support);
+      std::vector<double> values(support.size());
+      p.ObjectiveGradientOnSupport(j, values.data());
+      for (size_t s = 0; s < support.size(); ++s) EXPECT_EQ(values[s], row(support[s]));
+    }
+    for (int k = 0; k < p.NumConstraints(); ++k) {
+      Eigen::VectorXd row(n);
+      p.ConstraintGradient(k, row);
+      jg.row(k) = row.transpose();
+    }
+    OcpProblem q(fleet, grid, FormationSpec(), {0, 1, 2}, objective, 0.5);
+    q.SetInitialState(FourDrones());
+    q.SetObstacleControls(u);
+    q.SetCostScale(1e-9);
+    auto values = [&](bool objectives) {
+      return [&, objectives](const Eigen::VectorXd& y, Eigen::VectorXd* out) {
+        Eigen::VectorXd fo(q.NumObjectives()), go(q.NumConstraints());
+        q.Evaluate(y, false, &fo, &go);
+        *out = objectives ? fo : go;
+      };
+    };
+    const GradientCheckResult rf = CheckJacobian(values(true), x, jf, test::ControlCheckOptions());
+    EXPECT_TRUE(rf.ok) << "objectives: " << rf.Report();
+    const GradientCheckResult rg = CheckJacobian(values(false), x, jg, test::ControlCheckOptions());
+    EXPECT_TRUE(rg.ok) << "constraints: " << rg.Report();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Integrators, OcpProblemTest,
+                         ::testing::Values(Integrator::kEuler, Integrator::kRk4));
+
+TEST(OcpProblemStructureTest, ObstaclesAreFixedAndOnlyTheirPairsWithMembersAreKept) {
+  const Fleet fleet = test::MakePaperFleet(4);
+  const TimeGrid grid(7.0, 35, 7.0);
+  std::mt19937 rng(4);
+  const Eigen::VectorXd u = test::RandomControls(fleet, grid.steps(), &rng);
+  OcpProblem p(fleet, grid, FormationSpec(), {0, 1, 2}, OcpObjective::kCost);
+  p.SetInitialState(FourDrones());
+  p.SetObstacleControls(u);
+  EXPECT_EQ(p.NumVariables(), 3 * 35 * 2);
+  EXPECT_EQ(p.NumPairs(), 6);  // all 6 pairs involve a commanded drone
+  // Expand keeps the obstacle's predicted controls and round-trips the commanded ones.
+  const Eigen::VectorXd x = Eigen::VectorXd::Constant(p.NumVariables(), 0.1);
+  const Eigen::VectorXd full = p.Expand(x);
+  EXPECT_EQ(full.segment(fleet.control_offset(3, 35), 70), u.segment(fleet.control_offset(3, 35), 70));
+  EXPECT_EQ(p.Restrict(full), x);
+  // The obstacle is outside S: no constraint of its own (terminal set, speed) is in the
+  // problem, so the check of a straight, slow plan reports none of its.
+  for (const Violation& v : p.Check(full, 1e-9)) {
+    EXPECT_FALSE(v.vehicles.size() == 1 && v.vehicles[0] == 3) << v.constraint;
+  }
+  // Without obstacles, the problem is the whole fleet's: 4 x 3 / 2 pairs.
+  OcpProblem all(fleet, grid, FormationSpec(), {0, 1, 2, 3}, OcpObjective::kCost);
+  EXPECT_EQ(all.NumPairs(), 6);
+  OcpProblem two(fleet, grid, FormationSpec(), {0, 1}, OcpObjective::kCost);
+  EXPECT_EQ(two.NumPairs(), 5);  // (2, 3) involves no commanded drone
+}
+
+// The margin tightens the solver's (16)-(17) by exactly margin, and Check stays nominal.
+TEST(OcpProblemStructureTest, MarginTightensTheSolverButNotTheCheck) {
+  const Fleet fleet = test::MakePaperFleet(2);
+  const TimeGrid grid(7.0, 35, 7.0);
+  ProblemSpec spec = FormationSpec();
+  Eigen::VectorXd zeta(8);
+  // Side by side 30 m apart, flying straight north: every distance is 30 m.
+  zeta << test::UnicycleState(0.0, 0.0, 14.0, M_PI / 2), test::UnicycleState(30.0, 0.0, 14.0, M_PI / 2);
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(fleet.total_control_dim(35));
+  for (double margin : {0.0, 2.0}) {
+    OcpProblem p(fleet, grid, spec, {0, 1}, OcpObjective::kCost, margin);
+    p.SetInitialState(zeta);
+    p.SetObstacleControls(u);
+    Eigen::VectorXd f(p.NumObjectives()), g(p.NumConstraints());
+    ASSERT_TRUE(p.Evaluate(u, false, &f, &g));
+    double terminal = -INFINITY, separation = -INFINITY;
+    for (int k = 0; k < p.NumConstraints(); ++k) {
+      const std::string name = p.ConstraintName(k);
+      if (name.rfind("terminal_separation", 0) == 0) terminal = std::max(terminal, g(k));
+      if (name.rfind("min_separation", 0) == 0) separation = std::max(separation, g(k));
+    }
+    EXPECT_NEAR(terminal, std::pow(26.0 + margin, 2) - 900.0, 1e-9);
+    EXPECT_NEAR(separation, std::pow(4.0 + margin, 2) - 900.0, 1e-9);
+    EXPECT_TRUE(p.Check(u, 1e-9).empty());
+    EXPECT_NEAR(p.SeparationsOf(u).min_distance, 30.0, 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace fleetrhc

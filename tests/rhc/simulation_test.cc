@@ -1,0 +1,98 @@
+// Closed-loop runs: a short holding pattern with a join, an operator override, a hold and
+// injected faults (the short version of the one-hour run), and determinism.
+#include "fleetrhc/rhc/simulation.h"
+
+#include <gtest/gtest.h>
+
+#include "fleetrhc/io/scenario.h"
+#include "test_util.h"
+
+namespace fleetrhc {
+namespace {
+
+ScenarioFile ShortHoldingPattern() {
+  HoldingScenarioOptions o;
+  o.vehicles = 4;
+  o.joins = 1;
+  o.duration = 140.0;  // 20 steps
+  o.first_join = 0.0;  // the joiner heads straight in
+  o.override_at = 42.0;
+  o.hold_at = 98.0;
+  o.seed = 3;
+  ScenarioFile file = ParseScenario(GenerateHoldingScenario(o), "<generated>");
+  file.scenario.faults = {{5, InjectedFault::kFail}, {6, InjectedFault::kTimeout}};
+  // A budget that never binds on a loaded machine: the run is then deterministic.
+  file.scenario.controller.time_budget_s = 60.0;
+  return file;
+}
+
+TEST(SimulationTest, HoldingPatternWithJoinOverrideHoldAndFaultsStaysSeparated) {
+  const ScenarioFile file = ShortHoldingPattern();
+  const Config& c = file.config;
+  int calls = 0;
+  const SimulationResult r = RunSimulation(*c.fleet, c.grid, c.problem, file.scenario,
+                                           [&](const StepRecord&) { return ++calls > 0; });
+  ASSERT_EQ(r.steps.size(), 20u);
+  EXPECT_EQ(calls, 20);
+  EXPECT_TRUE(r.violations.empty());
+  EXPECT_GE(r.min_distance, c.problem.safety.rho_min);
+  // The joiner (vehicle 3) is admitted; the operator takes drone_0 and hands it back, and
+  // it is re-admitted.
+  bool admitted = false, taken = false, handed_back = false, readmitted = false;
+  for (const StepRecord& s : r.steps) {
+    for (const std::string& n : s.notes) {
+      admitted = admitted || n == "admitted 3";
+      taken = taken || n.rfind("operator takes 0", 0) == 0;
+      if (n.rfind("operator hands 0 back", 0) == 0) handed_back = true;
+      if (handed_back && n == "admitted 0") readmitted = true;
+    }
+  }
+  EXPECT_TRUE(admitted);
+  EXPECT_TRUE(taken);
+  EXPECT_TRUE(handed_back);
+  EXPECT_TRUE(readmitted);
+  // The two injected faults are the failures; each fallback is explained and its plan is
+  // feasible (the fleet stays in I(r)); the hold flies phi3's plan.
+  EXPECT_EQ(r.solver_failures, 2);
+  EXPECT_EQ(r.fallbacks, 2);
+  for (const StepRecord& s : r.steps) {
+    const StepReport& rep = s.report;
+    EXPECT_TRUE(rep.feasible) << "step " << s.step << ": " << rep.cause;
+    if (rep.fallback) {
+      EXPECT_TRUE(s.fault != InjectedFault::kNone) << "step " << s.step << ": " << rep.cause;
+      EXPECT_FALSE(rep.cause.empty());
+      EXPECT_EQ(rep.source, PlanSource::kPhi3) << rep.cause;
+    }
+    if (s.hold) {
+      EXPECT_EQ(rep.source, PlanSource::kPhi3);
+    }
+    // Members are at least r apart at every sampling time (up to the model's mismatch).
+    EXPECT_GE(s.min_member_distance_at_sample, c.problem.safety.r - 0.05) << "step " << s.step;
+  }
+  EXPECT_EQ(r.steps[7].report.source, PlanSource::kSolve);  // recovered after the faults
+}
+
+TEST(SimulationTest, SameScenarioSameRun) {
+  ScenarioFile file = ShortHoldingPattern();
+  file.scenario.duration = 49.0;
+  file.scenario.disturbances.gust_std = 0.5;
+  file.scenario.disturbances.position_noise_std = 0.02;
+  const Config& c = file.config;
+  const SimulationResult a = RunSimulation(*c.fleet, c.grid, c.problem, file.scenario);
+  const SimulationResult b = RunSimulation(*c.fleet, c.grid, c.problem, file.scenario);
+  ASSERT_EQ(a.trace.size(), b.trace.size());
+  for (size_t s = 0; s < a.trace.size(); ++s) ASSERT_EQ(a.trace[s].state, b.trace[s].state);
+  EXPECT_EQ(a.min_distance, b.min_distance);
+}
+
+TEST(SimulationTest, StoppingEarlyKeepsTheFinishedSteps) {
+  const ScenarioFile file = ShortHoldingPattern();
+  const Config& c = file.config;
+  const SimulationResult r = RunSimulation(*c.fleet, c.grid, c.problem, file.scenario,
+                                           [](const StepRecord& s) { return s.step < 2; });
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.steps.size(), 3u);
+}
+
+}  // namespace
+}  // namespace fleetrhc
