@@ -1,8 +1,8 @@
 // Solve time per RHC step (Algorithm 2.1) for holding patterns of 4, 8 and 16 drones: each
 // fleet flies a generated holding-pattern scenario in closed loop (plant, RK4 prediction,
 // cost (55)), and the primary solve of every step is timed. Reports the median and the
-// 95th percentile per fleet size, and the horizon/integrator variants side by side.
-//   ./build/bench/rhc_benchmark [--steps 40] [--vehicles 4,8,16]
+// 95th percentile per fleet size; with --long-horizon also T = 14 s (N = 70) beside T = 7 s.
+//   ./build/bench/rhc_benchmark [--steps 40] [--vehicles 4,8,16] [--long-horizon]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -29,17 +29,23 @@ double Quantile(std::vector<double> v, double q) {
 int main(int argc, char** argv) {
   int steps = 40;
   std::vector<int> sizes = {4, 8, 16};
-  for (int a = 1; a + 1 < argc; a += 2) {
+  bool long_horizons = false;
+  for (int a = 1; a < argc; ++a) {
+    if (std::strcmp(argv[a], "--long-horizon") == 0) {
+      long_horizons = true;
+      continue;
+    }
+    if (a + 1 >= argc) break;
     if (std::strcmp(argv[a], "--steps") == 0) {
-      steps = std::atoi(argv[a + 1]);
+      steps = std::atoi(argv[++a]);
     } else if (std::strcmp(argv[a], "--vehicles") == 0) {
       sizes.clear();
-      std::stringstream in(argv[a + 1]);
+      std::stringstream in(argv[++a]);
       for (std::string part; std::getline(in, part, ',');) sizes.push_back(std::atoi(part.c_str()));
     }
   }
   if (steps < 1 || sizes.empty()) {
-    std::fprintf(stderr, "usage: rhc_benchmark [--steps N] [--vehicles 4,8,16]\n");
+    std::fprintf(stderr, "usage: rhc_benchmark [--steps N] [--vehicles 4,8,16] [--long-horizon]\n");
     return 2;
   }
   std::printf("%-9s %-26s %6s %10s %10s %10s %9s %8s\n", "vehicles", "grid", "steps",
@@ -52,6 +58,7 @@ int main(int argc, char** argv) {
     o.seed = 1;
     const std::string text = fleetrhc::GenerateHoldingScenario(o);
     for (const bool long_horizon : {false, true}) {
+      if (long_horizon && !long_horizons) continue;
       std::string variant = text;
       if (long_horizon) {
         const std::string from = "horizon: 7.0\n  steps: 35";

@@ -69,11 +69,13 @@ SimplexQp::SimplexQp(int max_variables, int max_pieces, const SimplexQpOptions& 
   support_.reserve(max_pieces);
   identity_.resize(max_pieces);
   std::iota(identity_.begin(), identity_.end(), 0);
-  // Sized for the largest possible support. (At a vertex at most n + 1 pieces carry weight,
-  // but degenerate active-set paths can pass through larger supports; for fleets of tens of
-  // vehicles this buffer, (J + K + 1)^2 doubles, is the memory to trim next.)
-  kkt_.setZero(max_pieces + 1, max_pieces + 1);
-  rhs_.setZero(max_pieces + 1);
+  // Sized for the supports that occur: at a vertex at most n + 1 pieces carry weight (n free
+  // variables). A degenerate active-set path through a larger support grows the buffer
+  // once (SolveOnSupport). Sizing for all J + K pieces instead cost 240 MB of zeroing per
+  // solve for 16 drones (K ~ 5500), a quarter of the run time.
+  const int capacity = std::min(max_pieces, max_variables + 1) + 1;
+  kkt_.setZero(capacity, capacity);
+  rhs_.setZero(capacity);
 }
 
 void SimplexQp::Combine(const Columns& G, const Eigen::VectorXd& w, Eigen::VectorXd* out) {
@@ -103,6 +105,11 @@ bool SimplexQp::SolveOnSupport(const Columns& G, double delta) {
   // min-max has up to n + 1), but the bordered matrix is not; the tiny ridge only matters
   // for duplicated pieces. Solved by Gaussian elimination with partial pivoting.
   const int m = s + 1;
+  if (kkt_.rows() < m) {
+    const int grown = std::min(max_pieces_ + 1, std::max(m, 2 * static_cast<int>(kkt_.rows())));
+    kkt_.setZero(grown, grown);
+    rhs_.setZero(grown);
+  }
   double max_diag = 0.0;
   for (int a = 0; a < s; ++a) {
     for (int b = 0; b <= a; ++b) {
