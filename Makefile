@@ -25,7 +25,8 @@ build: configure
 # manoeuvre (two drones 23 m apart, head-on) with the independent checker by the paper's
 # grid-point separation and by the exact continuous one, then compute phi3 from that start
 # with both backends and re-check the solution; finally Table 1 (psi for r = 23, 25, 27 m)
-# with the paper's protocol, beside the paper's values.
+# with the paper's protocol, beside the paper's values; then the joining scenario in closed
+# loop (snapshots at t = 0, 7, 14, 21 s and an animation).
 demo: build
 	@mkdir -p $(DEMO_DIR)
 	@echo "== fleetrhc validate examples/paper_drones.yaml"
@@ -59,6 +60,9 @@ demo: build
 	@echo "== Table 1: psi(r) for r = 23, 25, 27 m, 5000 vectors of I(r) per r (fleetrhc psi)"
 	@bash scripts/table1.sh $(CLI) $(DEMO_DIR)/table1
 	@echo
+	@echo "== The controller (Algorithm 2.1): three drones circling, a fourth joining (Figs. 3-6)"
+	@$(CLI) simulate examples/paper_join.yaml --quiet --out $(DEMO_DIR)/paper_join
+	@echo
 	@echo "Reports in $(DEMO_DIR)/"
 
 test: build
@@ -71,6 +75,7 @@ bench: build
 	@$(BUILD_DIR)/bench/qp_benchmark --benchmark_repetitions=3 \
 	  --benchmark_report_aggregates_only=true
 	@$(BUILD_DIR)/bench/phi3_benchmark --count 100 --ipopt-count 20
+	@$(BUILD_DIR)/bench/rhc_benchmark --steps 40
 
 clean:
 	@rm -rf $(BUILD_DIR)

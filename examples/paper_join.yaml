@@ -12,8 +12,8 @@ fleet:
     accel_max: 0.5          # m/s^2
     yaw_rate_max_deg_s: 30
 grid:
-  horizon: 14.0             # T >= Delta: the plan's second half warm-starts the next step
-  steps: 70                 # sigma = 0.2 s
+  horizon: 7.0              # T = Delta, as for psi
+  steps: 35                 # sigma = 0.2 s
   sample_time: 7.0          # Delta, N_Delta = 35
   integrator: rk4           # predictions that match the plant (Euler (37) is metres off)
 safety:
@@ -26,7 +26,7 @@ cost:
   type: formation           # (55)
   radius: 100.0             # r_hat
 simulation:
-  duration: 70.0            # s, 10 steps
+  duration: 140.0           # s, 20 steps
   vehicles:                 # state: px, py (m), v (m/s), theta (rad)
     - name: drone_0
       state: [0.0, 100.0, 14.0, 3.14159265]
