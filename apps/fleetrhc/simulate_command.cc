@@ -107,9 +107,10 @@ nlohmann::json Summary(const ScenarioFile& file, const SimulationResult& r, bool
   j["r"] = c.problem.safety.r;
   j["rho_min"] = c.problem.safety.rho_min;
   j["separation"] = ToString(c.problem.safety.separation);
-  j["min_separation"] = Distance(r.min_distance);
-  j["min_separation_members"] = Distance(r.min_distance_members);
-  if (r.min_pair_i >= 0) {
+  // A partial summary (a run still going, or killed) has no monitor totals yet: null.
+  j["min_separation"] = complete ? Distance(r.min_distance) : nlohmann::json();
+  j["min_separation_members"] = complete ? Distance(r.min_distance_members) : nlohmann::json();
+  if (complete && r.min_pair_i >= 0) {
     j["min_separation_pair"] = {names[r.min_pair_i], names[r.min_pair_j]};
     j["min_separation_time_s"] = r.min_time;
   }
@@ -140,7 +141,7 @@ nlohmann::json Summary(const ScenarioFile& file, const SimulationResult& r, bool
     }
   }
   j["min_sample_separation_members"] = Distance(min_sample);
-  j["violations"] = static_cast<int>(r.violations.size());
+  j["violations"] = complete ? nlohmann::json(r.violations.size()) : nlohmann::json();
   nlohmann::json vl = nlohmann::json::array();
   for (const auto& v : r.violations) {
     vl.push_back({{"pair", {names[v.vehicle_i], names[v.vehicle_j]}},

@@ -504,7 +504,7 @@ TEST_F(CliTest, SimulateBadInputExitsTwo) {
        "expected at least r = 26"},
       {with("state: [0.0, 100.0, 14.0, 3.14159265]", "state: [0.0, 100.0, 19.0, 3.14159265]"),
        "speed 19"},
-      {with("  duration: 70.0", "  duration: -1"), "simulation.duration"},
+      {with("  duration: 140.0", "  duration: -1"), "simulation.duration"},
       {with("    animation: gif", "    animation: avi"), "expected gif, mp4 or none"},
       {with("  plant:", "  plants:"), "plants"},
       {with("        - {at: 0.0, input: [0.0, 0.0]}", "        - {at: 0.0, input: [0.0, 3.0]}"),
