@@ -45,6 +45,9 @@ simulation:
     # Between samples a turning drone flies an arc, not the chord the continuous separation
     # measures: at most v sigma^2 delta_max / 8 = 0.042 m each, 0.084 m for a pair.
     separation_margin: 0.1  # m
+    # Condition the solve so the plans track (55) closely: the formation settles on the
+    # circle (unscaled, the joiner weaves 70-97 m from the centre; docs/results.md).
+    scale_variables: true
   output:
     snapshots: [0, 7, 14, 21]
     animation: gif

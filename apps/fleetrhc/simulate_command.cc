@@ -150,8 +150,14 @@ nlohmann::json Summary(const ScenarioFile& file, const SimulationResult& r, bool
                   {"min_distance", v.min_distance}});
   }
   j["violation_list"] = vl;
-  j["solver_failures"] = r.solver_failures;
-  j["fallbacks"] = r.fallbacks;
+  // Counted from the steps, so a partial summary is as true as the final one.
+  int solver_failures = 0, fallback_count = 0;
+  for (const StepRecord& step : r.steps) {
+    solver_failures += step.report.solver_failed ? 1 : 0;
+    fallback_count += step.report.fallback ? 1 : 0;
+  }
+  j["solver_failures"] = solver_failures;
+  j["fallbacks"] = fallback_count;
   j["plan_sources"] = sources;
   j["infeasible_plans"] = infeasible;
   j["hold_steps"] = holds;
@@ -268,22 +274,33 @@ Runner RegisterSimulate(CLI::App& app) {
   app.add_flag("--quiet", args->quiet, "No per-step lines on stderr");
   app.add_flag("--fail-on-violation", args->fail_on_violation,
                "Exit with code 3 when the fleet came closer than rho_min");
-  return [args]() {
+  CLI::Option* duration = app.get_option("--duration");
+  return [args, duration]() {
     ScenarioFile file = LoadScenario(args->scenario);
     Scenario& scenario = file.scenario;
-    if (!std::isnan(args->duration)) {
+    if (duration->count() > 0) {
       if (!(args->duration > 0.0) || !(args->duration <= 1e7)) {
         throw InputError("--duration: found " + std::to_string(args->duration) +
                          ": expected a time in (0, 1e7] s");
       }
       scenario.duration = args->duration;
     }
+    const std::string snapshot_source =
+        args->snapshots.empty() ? file.config.source + ": simulation.output.snapshots"
+                                : "--snapshots";
     if (!args->snapshots.empty()) file.output.snapshot_times = args->snapshots;
     for (double t : file.output.snapshot_times) {
-      if (!(t >= 0.0 && t <= scenario.duration)) {
-        throw InputError("--snapshots: found " + std::to_string(t) +
+      if (!args->no_figures && !(t >= 0.0 && t <= scenario.duration)) {
+        throw InputError(snapshot_source + ": found " + std::to_string(t) +
                          ": expected times in [0, duration = " + std::to_string(scenario.duration) +
                          "] s");
+      }
+    }
+    {
+      std::string error;  // --duration may have moved faults and events out of the run
+      if (!ValidateScenario(scenario, *file.config.fleet, file.config.grid, file.config.problem,
+                            &error)) {
+        throw InputError("--duration: " + error);
       }
     }
     if (!args->animation.empty()) {
@@ -308,6 +325,7 @@ Runner RegisterSimulate(CLI::App& app) {
     auto on_step = [&](const StepRecord& s) {
       log.Write(s);
       partial.steps.push_back(s);
+      partial.steps.back().predicted_positions.clear();  // the summary does not need them
       if (!args->quiet) {
         const StepReport& r = s.report;
         std::fprintf(stderr, "step %4d/%d  t = %7.1f s  %-13s %-16s solve %6.1f ms  min %.2f m%s%s\n",
@@ -317,8 +335,11 @@ Runner RegisterSimulate(CLI::App& app) {
                      r.fallback ? r.cause.c_str() : "");
         for (const std::string& n : s.notes) std::fprintf(stderr, "           %s\n", n.c_str());
       }
-      // Keep summary.json current so a killed run leaves a truthful partial one.
-      if (s.step % 10 == 9) WriteJsonFile(summary_path, Summary(file, partial, false));
+      // Keep summary.json current so a killed run leaves a truthful partial one (every 10
+      // steps, every 100 in long runs: each rewrite summarises every finished step).
+      if (s.step % (s.step < 1000 ? 10 : 100) == 9) {
+        WriteJsonFile(summary_path, Summary(file, partial, false));
+      }
       return true;
     };
     const SimulationResult result =
@@ -375,7 +396,7 @@ Runner RegisterScenario(CLI::App& app) {
   app.add_option("--override-at", o->override_at,
                  "An operator takes drone_0 for 5 Delta from this time, s (default none)");
   app.add_option("--hold-at", o->hold_at, "A hold of 3 Delta from this time, s (default none)");
-  app.add_option("--r", o->r, "Separation at Delta, m (default 26, the certified value)");
+  app.add_option("--r", o->r, "Separation at Delta, m (default 26: certified for the paper's 4 drones in S of radius 150 m; certify other fleets)");
   app.add_option("--formation-radius", o->formation_radius,
                  "r_hat of (55), m (default: 100, larger for big fleets)");
   app.add_option("--seed", *seed, "Seed of the random placement (default 1)");

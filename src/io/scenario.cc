@@ -124,9 +124,12 @@ void ParseEvents(const YamlReader& sim, const Config& config, Scenario* s) {
 }
 
 void ParseController(const YamlReader& c, ControllerOptions* o) {
-  c.RequireOnlyKeys({"time_budget_s", "max_iterations", "optimality_tolerance",
-                     "feasibility_tolerance", "separation_margin", "polish_fallback",
-                     "phi3_local_solves", "phi3_max_candidates"});
+  c.RequireOnlyKeys({"time_budget_s", "fallback_budget_s", "max_iterations",
+                     "optimality_tolerance", "feasibility_tolerance", "separation_margin",
+                     "polish_fallback", "scale_variables", "phi3_local_solves",
+                     "phi3_max_candidates"});
+  o->fallback_budget_s = PositiveNumber(c, "fallback_budget_s", o->fallback_budget_s);
+  o->scale_variables = c.Boolean("scale_variables", o->scale_variables);
   o->separation_margin = NonNegative(c, "separation_margin", o->separation_margin);
   o->time_budget_s = PositiveNumber(c, "time_budget_s", o->time_budget_s);
   if (c.Has("max_iterations")) {
@@ -243,7 +246,10 @@ void ParseSimulation(const YamlReader& sim, const Config& config, ScenarioFile* 
   }
   std::string error;
   if (!ValidateScenario(s, *config.fleet, config.grid, config.problem, &error)) {
-    sim.Fail(error);
+    // The message starts with the key path below `simulation`.
+    const std::string key = error.substr(0, error.find_first_of(".[: "));
+    throw InputError(config.source + ":" + std::to_string(sim.LineOf(key) + 1) +
+                     ": simulation." + error);
   }
 }
 }  // namespace

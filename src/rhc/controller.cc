@@ -33,6 +33,10 @@ constexpr std::pair<InjectedFault, const char*> kFaultNames[] = {
     {InjectedFault::kTimeout, "timeout"},
 };
 
+// In the leverage-scaled variables the scaled cost's curvature is ~10 times the paper's
+// delta = 1: the first trial step then mostly passes the Armijo test (docs/results.md).
+constexpr double kScaledDeltaFactor = 10.0;
+
 // A stopped solve whose iterate is feasible is a usable plan: feasibility, not optimality,
 // is what keeps the fleet safe. A time-out is not (the budget is the contract).
 bool UsableStatus(SolverStatus s) {
@@ -91,14 +95,18 @@ bool ControllerOptions::Validate(std::string* error) const {
   };
   if (!solver.Validate(error)) return false;
   if (!phi3.Validate(error)) return false;
-  if (!std::isfinite(time_budget_s) || time_budget_s <= 0.0) {
-    return fail("time_budget_s = " + Num(time_budget_s) + ": expected a time > 0 s");
+  if (!(time_budget_s >= 1e-3 && time_budget_s <= 3600.0)) {
+    return fail("time_budget_s = " + Num(time_budget_s) + ": expected 0.001 to 3600 s");
   }
-  if (!std::isfinite(separation_margin) || separation_margin < 0.0) {
-    return fail("separation_margin = " + Num(separation_margin) + ": expected >= 0 m");
+  if (!(fallback_budget_s >= 1e-3 && fallback_budget_s <= 3600.0)) {
+    return fail("fallback_budget_s = " + Num(fallback_budget_s) + ": expected 0.001 to 3600 s");
   }
-  if (!std::isfinite(feasibility_tolerance) || feasibility_tolerance < 0.0) {
-    return fail("feasibility_tolerance = " + Num(feasibility_tolerance) + ": expected >= 0");
+  if (!(separation_margin >= 0.0 && separation_margin <= 100.0)) {
+    return fail("separation_margin = " + Num(separation_margin) + ": expected 0 to 100 m");
+  }
+  // One tolerance for m^2, m/s and input units: it must stay far below all of them.
+  if (!(feasibility_tolerance >= 0.0 && feasibility_tolerance <= 1e-3)) {
+    return fail("feasibility_tolerance = " + Num(feasibility_tolerance) + ": expected 0 to 1e-3");
   }
   return true;
 }
@@ -158,7 +166,10 @@ Eigen::VectorXd RhcController::SafestPlan(Problems& problems, const Eigen::Vecto
       std::vector<std::shared_ptr<const VehicleModel>> models;
       for (int i : commanded) models.push_back(fleet_->model_ptr(i));
       auto sub = std::make_unique<Fleet>(std::move(models));
-      auto solver = std::make_unique<Phi3Solver>(*sub, grid_, spec_, options_.phi3);
+      // Its local solves (the warm start's and local_solves more) share the fallback budget.
+      Phi3Options phi3 = options_.phi3;
+      phi3.polak_he.max_time_s = options_.fallback_budget_s / (phi3.local_solves + 2);
+      auto solver = std::make_unique<Phi3Solver>(*sub, grid_, spec_, phi3);
       it = phi3_.emplace(commanded, std::make_pair(std::move(sub), std::move(solver))).first;
     }
     const Fleet& sub = *it->second.first;
@@ -191,6 +202,7 @@ Eigen::VectorXd RhcController::SafestPlan(Problems& problems, const Eigen::Vecto
   starts.push_back(warm);
   OcpProblem& problem = *problems.max_separation;
   PolakHeOptions solver = options_.phi3.polak_he;
+  solver.max_time_s = options_.fallback_budget_s / 4.0;
   Eigen::VectorXd best;
   double best_separation = -std::numeric_limits<double>::infinity();
   for (const Eigen::VectorXd& start : starts) {
@@ -271,7 +283,10 @@ StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<in
     }
   } else {
     ocp.SetCostScale(1.0 / std::max(ocp.Cost(warm), 1.0));
+    ocp.SetVariableScaling(options_.scale_variables ? ocp.LeverageScaling(warm)
+                                                    : Eigen::VectorXd::Ones(ocp.NumVariables()));
     PolakHeOptions solver = options_.solver;
+    if (options_.scale_variables) solver.delta *= kScaledDeltaFactor;
     solver.max_time_s = request.fault == InjectedFault::kTimeout ? 1e-9 : options_.time_budget_s;
     MinimaxResult result;
     const auto solve_start = Clock::now();
@@ -307,7 +322,8 @@ StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<in
       report.source = PlanSource::kPhi3;
       if (have_plan && options_.polish_fallback) {
         PolakHeOptions polish = options_.solver;
-        polish.max_time_s = options_.time_budget_s;
+        if (options_.scale_variables) polish.delta *= kScaledDeltaFactor;
+        polish.max_time_s = options_.fallback_budget_s / 4.0;
         const MinimaxResult r = SolvePolakHe(ocp, ocp.Restrict(*plan), polish);
         if (r.x.size() == ocp.NumVariables() && Usable(ocp, ocp.Expand(r.x), &violations)) {
           *plan = ocp.Expand(r.x);

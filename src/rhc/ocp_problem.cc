@@ -84,6 +84,40 @@ OcpProblem::OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSp
   }
   for (Term& g : constraints) constraints_.push_back(std::move(g));
   scratch_.resize(full_controls_.size());
+  scaling_ = Eigen::VectorXd::Ones(num_variables_);
+}
+
+void OcpProblem::SetVariableScaling(const Eigen::VectorXd& scaling) {
+  if (scaling.size() != num_variables_ || !scaling.allFinite() || !(scaling.minCoeff() > 0.0)) {
+    throw std::invalid_argument("OcpProblem: scaling needs " + std::to_string(num_variables_) +
+                                " finite entries > 0");
+  }
+  scaling_ = scaling;
+}
+
+Eigen::VectorXd OcpProblem::LeverageScaling(const Eigen::VectorXd& controls) {
+  // L_c = sum_k |dp_i(k)/du_c|^2 over the horizon: the Gauss-Newton curvature of any cost
+  // that tracks positions, up to its weight. Early inputs move every later position and
+  // have ~N^2 times the curvature of the last ones, which is what makes a first-order
+  // method crawl; y = x / d with d = sqrt(L_max / (L + 1e-4 L_max)) evens it out.
+  sensitivities_.Compute(zeta_, controls);
+  const int N = grid_.steps();
+  Eigen::VectorXd leverage = Eigen::VectorXd::Zero(num_variables_);
+  for (int i : commanded_) {
+    const int offset = fleet_->control_offset(i, N);
+    const std::vector<int>& p = fleet_->position_indices(i);
+    for (int k = 1; k <= N; ++k) {
+      const auto s = sensitivities_.ControlSensitivity(i, k);
+      for (int col = 0; col < s.cols(); ++col) {
+        double sum = 0.0;
+        for (int a : p) sum += s(a, col) * s(a, col);
+        leverage(variable_of_[offset + col]) += sum;
+      }
+    }
+  }
+  const double max = leverage.maxCoeff();
+  if (!(max > 0.0)) return Eigen::VectorXd::Ones(num_variables_);
+  return (max / (leverage.array() + 1e-3 * max)).sqrt().matrix();
 }
 
 bool OcpProblem::Involves(const FleetFunction& f) const {
@@ -135,7 +169,7 @@ void OcpProblem::SetObstacleControls(const Eigen::VectorXd& controls) {
 Eigen::VectorXd OcpProblem::Expand(const Eigen::VectorXd& x) const {
   Eigen::VectorXd u = full_controls_;
   for (int c = 0; c < u.size(); ++c) {
-    if (variable_of_[c] >= 0) u(c) = x(variable_of_[c]);
+    if (variable_of_[c] >= 0) u(c) = scaling_(variable_of_[c]) * x(variable_of_[c]);
   }
   return u;
 }
@@ -143,7 +177,7 @@ Eigen::VectorXd OcpProblem::Expand(const Eigen::VectorXd& x) const {
 Eigen::VectorXd OcpProblem::Restrict(const Eigen::VectorXd& controls) const {
   Eigen::VectorXd x(num_variables_);
   for (int c = 0; c < controls.size(); ++c) {
-    if (variable_of_[c] >= 0) x(variable_of_[c]) = controls(c);
+    if (variable_of_[c] >= 0) x(variable_of_[c]) = controls(c) / scaling_(variable_of_[c]);
   }
   return x;
 }
@@ -164,7 +198,7 @@ double OcpProblem::Value(const Term& term, const FleetTrajectory& t) const {
 bool OcpProblem::Evaluate(const Eigen::VectorXd& x, bool with_gradients, Eigen::VectorXd* f,
                           Eigen::VectorXd* g) {
   for (int c = 0; c < full_controls_.size(); ++c) {
-    if (variable_of_[c] >= 0) full_controls_(c) = x(variable_of_[c]);
+    if (variable_of_[c] >= 0) full_controls_(c) = scaling_(variable_of_[c]) * x(variable_of_[c]);
   }
   FleetTrajectory& t = with_gradients ? sensitivities_ : values_;
   t.Compute(zeta_, full_controls_);
@@ -179,7 +213,9 @@ void OcpProblem::Gradient(const Term& term, double* values) {
   term.f->Evaluate(sensitivities_, &partials_);
   ChainRuleOnSupport(sensitivities_, partials_, term.support, scratch_.data());
   const double s = term.cost ? term.scale * cost_scale_ : term.scale;
-  for (size_t t = 0; t < term.kept.size(); ++t) values[t] = s * scratch_[term.kept[t]];
+  for (size_t t = 0; t < term.kept.size(); ++t) {
+    values[t] = s * scaling_(term.indices[t]) * scratch_[term.kept[t]];
+  }
 }
 
 void OcpProblem::ObjectiveGradientOnSupport(int j, double* values) {

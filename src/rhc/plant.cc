@@ -44,21 +44,24 @@ bool Disturbances::Validate(int position_dim, std::string* error) const {
     if (error != nullptr) *error = m;
     return false;
   };
-  if (wind.size() != 0 && (wind.size() != position_dim || !wind.allFinite())) {
-    return fail("wind: expected " + std::to_string(position_dim) + " finite components (m/s)");
+  if (wind.size() != 0 && (wind.size() != position_dim || !wind.allFinite() ||
+                           wind.norm() > 100.0)) {
+    return fail("wind: expected " + std::to_string(position_dim) +
+                " finite components, at most 100 m/s in all");
   }
-  if (!std::isfinite(gust_std) || gust_std < 0.0) {
-    return fail("gust_std = " + Num(gust_std) + ": expected >= 0 m/s");
+  if (!(gust_std >= 0.0 && gust_std <= 100.0)) {
+    return fail("gust_std = " + Num(gust_std) + ": expected 0 to 100 m/s");
   }
   if (!std::isfinite(gust_period) || gust_period <= 0.0) {
     return fail("gust_period = " + Num(gust_period) + ": expected > 0 s");
   }
-  if (!std::isfinite(position_noise_std) || position_noise_std < 0.0) {
-    return fail("position_noise_std = " + Num(position_noise_std) + ": expected >= 0 m");
+  if (!(position_noise_std >= 0.0 && position_noise_std <= 1000.0)) {
+    return fail("position_noise_std = " + Num(position_noise_std) + ": expected 0 to 1000 m");
   }
   if (state_noise_std.size() != 0 &&
-      (!state_noise_std.allFinite() || state_noise_std.minCoeff() < 0.0)) {
-    return fail("state_noise_std: expected finite standard deviations >= 0");
+      (!state_noise_std.allFinite() || state_noise_std.minCoeff() < 0.0 ||
+       state_noise_std.maxCoeff() > 1000.0)) {
+    return fail("state_noise_std: expected standard deviations from 0 to 1000");
   }
   return true;
 }
@@ -188,15 +191,32 @@ void SafetyMonitor::Observe(double t, const Eigen::VectorXd& state,
       if (members[i] && members[j] && (first_ || (last_members_[i] && last_members_[j]))) {
         min_distance_members_ = std::min(min_distance_members_, d);
       }
+      // Violation episodes: the times the pair enters and leaves the rho_min disc, from the
+      // roots of |q0 + s dq|^2 = rho_min^2 on this segment.
       int& open = open_violation_[i * nv + j];
       if (d < rho_min_) {
+        double enter = 0.0, leave = 1.0;
+        if (!first_) {
+          const Eigen::VectorXd q0 = last_positions_[i] - last_positions_[j];
+          const Eigen::VectorXd dq = (positions[i] - positions[j]) - q0;
+          const double a = dq.squaredNorm(), b = q0.dot(dq);
+          const double c = q0.squaredNorm() - rho_min_ * rho_min_;
+          const double disc = b * b - a * c;
+          if (a > 0.0 && disc >= 0.0) {
+            enter = std::clamp((-b - std::sqrt(disc)) / a, 0.0, 1.0);
+            leave = std::clamp((-b + std::sqrt(disc)) / a, 0.0, 1.0);
+          }
+        }
+        const double dt = first_ ? 0.0 : t - last_time_;
+        const double t0 = first_ ? t : last_time_;
         if (open < 0) {
           open = static_cast<int>(violations_.size());
-          violations_.push_back({i, j, when, t, d});
+          violations_.push_back({i, j, t0 + enter * dt, t0 + leave * dt, d});
         }
         Violation& v = violations_[open];
-        v.end = t;
+        v.end = t0 + leave * dt;
         v.min_distance = std::min(v.min_distance, d);
+        if (leave < 1.0) open = -1;  // left the disc within this segment
       } else {
         open = -1;
       }

@@ -113,10 +113,16 @@ bool ValidateScenario(const Scenario& s, const Fleet& fleet, const TimeGrid& gri
                 ": expected 1 to 1000 RK4 steps per sigma");
   }
   const double h = grid.step() / s.plant_substeps;
-  if (!std::isfinite(s.trace_step) || s.trace_step < h * (1 - 1e-9)) {
-    return fail("trace_step: found " + Num(s.trace_step) + ": expected >= the plant step " +
-                Num(h) + " s");
+  if (!std::isfinite(s.trace_step) || s.trace_step < h * (1 - 1e-9) ||
+      s.trace_step > s.duration) {
+    return fail("trace_step: found " + Num(s.trace_step) + ": expected from the plant step " +
+                Num(h) + " s to the duration");
   }
+  const double delta = grid.sample_time();
+  const int steps = static_cast<int>(std::ceil(s.duration / delta - kTimeEps));
+  auto on_sample = [&](double t) {
+    return std::abs(t / delta - std::round(t / delta)) <= 1e-9 * std::max(1.0, t / delta);
+  };
   if (static_cast<int>(s.vehicles.size()) != fleet.size()) {
     return fail("vehicles: found " + std::to_string(s.vehicles.size()) +
                 " entries: expected one per fleet vehicle (" + std::to_string(fleet.size()) + ")");
@@ -125,9 +131,10 @@ bool ValidateScenario(const Scenario& s, const Fleet& fleet, const TimeGrid& gri
   for (int i = 0; i < fleet.size(); ++i) {
     const ScenarioVehicle& v = s.vehicles[i];
     const std::string at = "vehicles[" + std::to_string(i) + "]";
-    if (v.initial_state.size() != fleet.state_dim(i) || !v.initial_state.allFinite()) {
+    if (v.initial_state.size() != fleet.state_dim(i) || !v.initial_state.allFinite() ||
+        v.initial_state.cwiseAbs().maxCoeff() > 1e7) {
       return fail(at + ".state: expected " + std::to_string(fleet.state_dim(i)) +
-                  " finite entries (the model's state)");
+                  " finite entries of at most 1e7 in magnitude (the model's state)");
     }
     zeta.segment(fleet.state_offset(i), fleet.state_dim(i)) = v.initial_state;
     if (!InsideBounds(fleet.model(i), v.initial_state, &e)) return fail(at + ".state: " + e);
@@ -155,9 +162,15 @@ bool ValidateScenario(const Scenario& s, const Fleet& fleet, const TimeGrid& gri
     const OperatorEvent& ev = s.events[k];
     const std::string at = "events[" + std::to_string(k) + "]";
     if (!std::isfinite(ev.start) || !std::isfinite(ev.end) || ev.start < 0.0 ||
-        ev.end <= ev.start) {
+        ev.end <= ev.start || ev.start >= s.duration) {
       return fail(at + ": found start " + Num(ev.start) + ", end " + Num(ev.end) +
-                  ": expected 0 <= start < end");
+                  ": expected 0 <= start < end, start before the duration " + Num(s.duration) +
+                  " s");
+    }
+    // The controller acts at sampling times; an event between them would silently move.
+    if (!on_sample(ev.start) || !on_sample(ev.end)) {
+      return fail(at + ": found start " + Num(ev.start) + ", end " + Num(ev.end) +
+                  ": expected multiples of Delta = " + Num(delta) + " s (sampling times)");
     }
     if (ev.type == OperatorEvent::Type::kManual) {
       if (ev.vehicle < 0 || ev.vehicle >= fleet.size()) {
@@ -166,12 +179,18 @@ bool ValidateScenario(const Scenario& s, const Fleet& fleet, const TimeGrid& gri
       if (!ValidCommands(ev.commands, fleet.model(ev.vehicle), at + ".commands", &e)) {
         return fail(e);
       }
+      if (ev.commands.empty() || ev.commands.front().start > ev.start + kTimeEps) {
+        return fail(at + ".commands: expected a first command at or before start = " +
+                    Num(ev.start) + " s");
+      }
     }
   }
   for (size_t k = 0; k < s.faults.size(); ++k) {
-    if (s.faults[k].step < 0) {
+    if (s.faults[k].step < 0 || s.faults[k].step >= steps) {
       return fail("faults[" + std::to_string(k) + "].step: found " +
-                  std::to_string(s.faults[k].step) + ": expected a step >= 0");
+                  std::to_string(s.faults[k].step) + ": expected a step from 0 to " +
+                  std::to_string(steps - 1) + " (the run has " + std::to_string(steps) +
+                  " steps)");
     }
   }
   if (!s.disturbances.Validate(fleet.position_dim(), &e)) return fail("disturbances." + e);
@@ -199,6 +218,7 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
   // Each non-member's inputs: its own path, the operator's commands, or straight flight
   // after a hand-back.
   std::vector<std::vector<InputCommand>> own(nv);
+  std::vector<bool> rejoin(nv, false);  // taken from the fleet (or joining): back after manual
   for (int i = 0; i < nv; ++i) {
     const ScenarioVehicle& v = scenario.vehicles[i];
     zeta0.segment(fleet.state_offset(i), fleet.state_dim(i)) = v.initial_state;
@@ -258,6 +278,7 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
       if (manual_now && roles[i] != Role::kManual) {
         record.notes.push_back("operator takes " + std::to_string(i) + " (was " +
                                ToString(roles[i]) + ")");
+        rejoin[i] = roles[i] == Role::kMember || joins[i];
         roles[i] = Role::kManual;
       } else if (!manual_now && roles[i] == Role::kManual) {
         // It keeps the operator's last command until it is re-admitted.
@@ -268,10 +289,10 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
             last = InputAt(ev.commands, ev.end, fleet.input_dim(i));
           }
         }
-        record.notes.push_back("operator hands " + std::to_string(i) +
-                               " back: holding the last command until re-admitted");
+        record.notes.push_back("operator hands " + std::to_string(i) + " back: holding the last " +
+                               "command" + (rejoin[i] ? " until re-admitted" : ""));
         roles[i] = Role::kOutsider;
-        joins[i] = true;
+        joins[i] = rejoin[i];
         own[i] = {InputCommand{t, last}};
       }
     }

@@ -444,7 +444,9 @@ TEST_F(CliTest, CertifyWritesACertificate) {
 // reports is no larger than any member distance the log shows at a sampling time.
 TEST_F(CliTest, SimulateWritesTheContractLogAndSnapshots) {
   const fs::path out = dir_ / "sim";
-  const CliRun r = Cli("simulate " + Example("paper_join.yaml") +
+  std::string text = Slurp(Example("paper_join.yaml"));
+  text.replace(text.find("  plant:"), 8, "  faults: [{step: 1, kind: fail}]\n  plant:");
+  const CliRun r = Cli("simulate " + Write("join.yaml", text) +
                        " --duration 28 --animation none --quiet --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json s = ReadJsonFile((out / "summary.json").string());
@@ -458,6 +460,14 @@ TEST_F(CliTest, SimulateWritesTheContractLogAndSnapshots) {
   EXPECT_TRUE(s["complete"].get<bool>());
   EXPECT_GE(s["min_separation"].get<double>(), 4.0);
   EXPECT_EQ(s["events"][0]["event"], "admitted 3");
+  // The injected failure: counted, engaged fallback (a), explained.
+  EXPECT_EQ(s["solver_failures"], 1);
+  EXPECT_EQ(s["fallbacks"], 1);
+  ASSERT_EQ(s["fallback_log"].size(), 1u);
+  EXPECT_EQ(s["fallback_log"][0]["step"], 1);
+  EXPECT_EQ(s["fallback_log"][0]["injected"], "fail");
+  EXPECT_EQ(s["fallback_log"][0]["source"], "phi3");
+  EXPECT_TRUE(s["fallback_log"][0]["feasible"].get<bool>());
   std::ifstream csv(out / "steps.csv");
   std::string header, line;
   std::getline(csv, header);
@@ -508,7 +518,17 @@ TEST_F(CliTest, SimulateBadInputExitsTwo) {
       {with("    animation: gif", "    animation: avi"), "expected gif, mp4 or none"},
       {with("  plant:", "  plants:"), "plants"},
       {with("        - {at: 0.0, input: [0.0, 0.0]}", "        - {at: 0.0, input: [0.0, 3.0]}"),
-       "path[0].input[1]"},
+       "simulation.vehicles[3].path[0].input[1]"},
+      {with("    separation_margin: 0.1  # m", "    separation_margin: 1e300"),
+       "expected 0 to 100 m"},
+      {with("    separation_margin: 0.1  # m", "    feasibility_tolerance: 1e4"),
+       "expected 0 to 1e-3"},
+      {with("    separation_margin: 0.1  # m", "    time_budget_s: 1e-300"),
+       "expected 0.001 to 3600 s"},
+      {with("  plant:", "  disturbances: {gust_std: 1e300}\n  plant:"), "expected 0 to 100 m/s"},
+      {with("  plant:", "  faults: [{step: 999, kind: fail}]\n  plant:"), "expected a step from 0 to 19"},
+      {with("  plant:", "  events: [{type: hold, start: 10, end: 21}]\n  plant:"),
+       "expected multiples of Delta = 7 s"},
   };
   for (const auto& [file, message] : cases) {
     const CliRun r = Cli("simulate " + file + " --out " + (dir_ / "o").string());
@@ -517,6 +537,7 @@ TEST_F(CliTest, SimulateBadInputExitsTwo) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   }
   EXPECT_EQ(Cli("simulate " + Example("paper_join.yaml") + " --duration 0").code, 2);
+  EXPECT_EQ(Cli("simulate " + Example("paper_join.yaml") + " --duration nan").code, 2);
   EXPECT_EQ(Cli("simulate " + Example("paper_join.yaml") + " --snapshots 500 --duration 14").code, 2);
   EXPECT_EQ(Cli("simulate " + dir_.string() + "/missing.yaml").code, 2);
   EXPECT_EQ(Cli("scenario --vehicles 1 --out " + (dir_ / "x.yaml").string()).code, 2);

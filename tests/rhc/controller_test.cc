@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "fleetrhc/io/scenario.h"
 #include "fleetrhc/problem/separation.h"
 #include "test_util.h"
 
@@ -152,6 +153,35 @@ TEST(ControllerTest, LastResortsWhenNoPlanIsFeasible) {
     const SeparationSummary s = SummarizeSeparation(t, grid.sample_steps(), SeparationKind::kContinuous);
     EXPECT_NEAR(std::sqrt(s.distance_squared), r.predicted_min_distance, 1e-9);
   }
+}
+
+// The budgets bound a step: with the primary solve timed out, the fallback chain of 16
+// drones stays within its budget (without one it took 7.6 s here).
+TEST(ControllerTest, FallbackBudgetBoundsTheStep) {
+  HoldingScenarioOptions o;
+  o.vehicles = 16;
+  o.joins = 0;
+  o.duration = 7.0;
+  const ScenarioFile file = ParseScenario(GenerateHoldingScenario(o), "<generated>");
+  const Config& c = file.config;
+  ControllerOptions options;
+  options.time_budget_s = 0.05;
+  options.fallback_budget_s = 0.3;
+  RhcController controller(*c.fleet, c.grid, c.problem, options);
+  Eigen::VectorXd zeta(c.fleet->total_state_dim());
+  std::vector<int> all;
+  for (int i = 0; i < c.fleet->size(); ++i) {
+    zeta.segment(c.fleet->state_offset(i), 4) = file.scenario.vehicles[i].initial_state;
+    all.push_back(i);
+  }
+  const Eigen::VectorXd straight = Eigen::VectorXd::Zero(c.fleet->total_control_dim(c.grid.steps()));
+  StepRequest request;
+  request.fault = InjectedFault::kTimeout;
+  Eigen::VectorXd plan;
+  const StepReport r = controller.Step(zeta, all, straight, request, &plan);
+  EXPECT_TRUE(r.fallback);
+  EXPECT_LT(r.total_time_s, 2.0) << r.cause;
+  EXPECT_EQ(plan.size(), straight.size());
 }
 
 }  // namespace

@@ -35,8 +35,9 @@ Eigen::VectorXd FourDrones() {
 
 class OcpProblemTest : public ::testing::TestWithParam<Integrator> {};
 
-// Every objective and constraint gradient (restricted to the commanded controls) against
-// central differences of the values, for both objectives, with an obstacle.
+// Every objective and constraint gradient (restricted to the commanded controls, in the
+// solver's scaled variables) against central differences of the values, for both
+// objectives, with an obstacle.
 TEST_P(OcpProblemTest, GradientsMatchFiniteDifferences) {
   const Fleet fleet = test::MakePaperFleet(4);
   TimeGrid grid(14.0, 70, 7.0);
@@ -48,7 +49,11 @@ TEST_P(OcpProblemTest, GradientsMatchFiniteDifferences) {
     p.SetInitialState(FourDrones());
     p.SetObstacleControls(u);
     p.SetCostScale(1e-9);
+    const Eigen::VectorXd scaling = p.LeverageScaling(u);
+    EXPECT_GT(scaling.maxCoeff(), 10.0 * scaling.minCoeff());  // early inputs weigh more
+    p.SetVariableScaling(scaling);
     const Eigen::VectorXd x = p.Restrict(u);
+    EXPECT_LT((p.Expand(x) - u).norm(), 1e-12 * u.norm());
     Eigen::VectorXd f(p.NumObjectives()), g(p.NumConstraints());
     ASSERT_TRUE(p.Evaluate(x, true, &f, &g));
     const int n = p.NumVariables();
@@ -73,6 +78,7 @@ TEST_P(OcpProblemTest, GradientsMatchFiniteDifferences) {
     q.SetInitialState(FourDrones());
     q.SetObstacleControls(u);
     q.SetCostScale(1e-9);
+    q.SetVariableScaling(scaling);
     auto values = [&](bool objectives) {
       return [&, objectives](const Eigen::VectorXd& y, Eigen::VectorXd* out) {
         Eigen::VectorXd fo(q.NumObjectives()), go(q.NumConstraints());
@@ -143,6 +149,32 @@ TEST(OcpProblemStructureTest, MarginTightensTheSolverButNotTheCheck) {
     EXPECT_TRUE(p.Check(u, 1e-9).empty());
     EXPECT_NEAR(p.SeparationsOf(u).min_distance, 30.0, 1e-9);
   }
+}
+
+// With commanded {1, 3} of 4 drones at distinct distances, each kept terminal pair carries
+// (r + margin)^2 - d^2 of its own pair, and the pair of two obstacles (0, 2) is dropped.
+TEST(OcpProblemStructureTest, TightenedTerminalPairsMatchTheirPairs) {
+  const Fleet fleet = test::MakePaperFleet(4);
+  const TimeGrid grid(7.0, 35, 7.0);
+  Eigen::VectorXd zeta(16);
+  const double x[4] = {0.0, 31.0, 75.0, 140.0};  // all flying north at the same speed
+  for (int i = 0; i < 4; ++i) zeta.segment(4 * i, 4) = test::UnicycleState(x[i], -50.0, 14.0, M_PI / 2);
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(fleet.total_control_dim(35));
+  OcpProblem p(fleet, grid, FormationSpec(), {1, 3}, OcpObjective::kCost, 1.5);
+  p.SetInitialState(zeta);
+  p.SetObstacleControls(u);
+  Eigen::VectorXd f(p.NumObjectives()), g(p.NumConstraints());
+  ASSERT_TRUE(p.Evaluate(p.Restrict(u), false, &f, &g));
+  int terminal = 0;
+  for (int k = 0; k < p.NumConstraints(); ++k) {
+    const std::string name = p.ConstraintName(k);
+    if (name.rfind("terminal_separation[", 0) != 0) continue;
+    ++terminal;
+    const int i = name[20] - '0', j = name[22] - '0';
+    EXPECT_FALSE(i != 1 && i != 3 && j != 1 && j != 3) << name;
+    EXPECT_NEAR(g(k), std::pow(26.0 + 1.5, 2) - std::pow(x[j] - x[i], 2), 1e-9) << name;
+  }
+  EXPECT_EQ(terminal, 5);
 }
 
 }  // namespace

@@ -108,6 +108,9 @@ TEST(SafetyMonitorTest, FindsTheClosestApproachBetweenObservations) {
   EXPECT_NEAR(monitor.min_distance_members(), 3.0, 1e-12);
   ASSERT_EQ(monitor.violations().size(), 1u);
   EXPECT_NEAR(monitor.violations()[0].min_distance, 3.0, 1e-12);
+  // |q(t)|^2 = 9 + 200 (t - 1)^2 = 16 at t = 1 -/+ sqrt(7/200): the episode's entry and exit.
+  EXPECT_NEAR(monitor.violations()[0].start, 1.0 - std::sqrt(7.0 / 200.0), 1e-12);
+  EXPECT_NEAR(monitor.violations()[0].end, 1.0 + std::sqrt(7.0 / 200.0), 1e-12);
   // A pair that is not both members does not count for the members' minimum.
   SafetyMonitor outsiders(fleet, 4.0);
   for (double t : {0.0, 2.0}) outsiders.Observe(t, state(t), {true, false});

@@ -75,6 +75,7 @@ TEST(SimulationTest, HoldingPatternWithJoinOverrideHoldAndFaultsStaysSeparated) 
 TEST(SimulationTest, SameScenarioSameRun) {
   ScenarioFile file = ShortHoldingPattern();
   file.scenario.duration = 49.0;
+  file.scenario.events.clear();  // the hold is after 49 s
   file.scenario.disturbances.gust_std = 0.5;
   file.scenario.disturbances.position_noise_std = 0.02;
   const Config& c = file.config;

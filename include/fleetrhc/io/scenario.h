@@ -46,7 +46,7 @@ struct HoldingScenarioOptions {
   double join_interval = 300.0;  // s
   double override_at = -1.0;    // s
   double hold_at = -1.0;        // s
-  double r = 26.0;              // m, separation at Delta (the certified value)
+  double r = 26.0;  // m, at Delta: certified for the paper's 4 drones in S of 150 m; others: certify
   double formation_radius = 0.0;  // m, r_hat of (55); 0: chosen for the fleet size
   uint64_t seed = 1;
   bool Validate(std::string* error) const;

@@ -31,6 +31,10 @@ struct ControllerOptions {
   PolakHeOptions solver = DefaultSolverOptions();
   // Wall-clock budget of the primary solve per step, s; a solve that hits it is a time-out.
   double time_budget_s = 2.0;
+  // Wall-clock budget of the fallback chain's solves (phi3's local solves, the
+  // max-separation solves, the polish), s. A step takes at most about the two budgets
+  // plus phi3's candidate ranking.
+  double fallback_budget_s = 2.0;
   Phi3Options phi3;                 // fallback (a) and the hold command
   double feasibility_tolerance = 1e-6;  // m^2 (and each constraint's units)
   // m: the primary solve keeps rho_min + margin over [0, Delta] and r + margin at Delta, room
@@ -38,6 +42,10 @@ struct ControllerOptions {
   // noise); plans are accepted on the nominal constraints.
   double separation_margin = 0.0;
   bool polish_fallback = true;          // improve the cost from a feasible phi3 plan
+  // Condition the primary solve by OcpProblem::LeverageScaling, with 10 x solver.delta:
+  // the plans track the cost far better (a formation settles) at several times the time
+  // per step for large fleets (docs/results.md).
+  bool scale_variables = false;
   static PolakHeOptions DefaultSolverOptions();
   bool Validate(std::string* error) const;
 };

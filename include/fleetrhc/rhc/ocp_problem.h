@@ -45,7 +45,14 @@ class OcpProblem : public MinimaxProblem {
   void SetObstacleControls(const Eigen::VectorXd& controls);
   void SetCostScale(double scale) { cost_scale_ = scale; }
 
-  // x (commanded controls) <-> full stacked controls (obstacles' entries from
+  // The solver's variables are x = u_commanded / d (entrywise), d > 0: a diagonal change of
+  // variables that conditions the first-order Polak-He step (default d = 1).
+  void SetVariableScaling(const Eigen::VectorXd& scaling);
+  // A scaling that evens out how far each input moves the positions over the horizon, at
+  // full controls `controls` (from the current initial state).
+  Eigen::VectorXd LeverageScaling(const Eigen::VectorXd& controls);
+
+  // x (scaled commanded controls) <-> full stacked controls (obstacles' entries from
   // SetObstacleControls).
   Eigen::VectorXd Expand(const Eigen::VectorXd& x) const;
   Eigen::VectorXd Restrict(const Eigen::VectorXd& controls) const;
@@ -111,6 +118,7 @@ class OcpProblem : public MinimaxProblem {
   std::vector<int> variable_of_;  // full stacked index -> variable index, or -1
   int num_variables_ = 0, num_pairs_ = 0;
   double cost_scale_ = 1.0;
+  Eigen::VectorXd scaling_;  // d, per variable
   Eigen::VectorXd zeta_, full_controls_;
   FleetTrajectory values_, sensitivities_;
   Partials partials_;

@@ -72,7 +72,7 @@ class SafetyMonitor {
 
   struct Violation {
     int vehicle_i = -1, vehicle_j = -1;
-    double start = 0.0, end = 0.0;  // s, while closer than rho_min
+    double start = 0.0, end = 0.0;  // s: entering and leaving the rho_min disc
     double min_distance = 0.0;      // m
   };
   double min_distance() const { return min_distance_; }  // m, all pairs
