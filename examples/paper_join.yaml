@@ -1,7 +1,8 @@
 # The paper's RHC example (Sect. 5, Figs. 3-6): three drones circling at r_hat = 100 m and a
 # fourth joining them, cost (55), Delta = 7 s, the models and bounds of Sect. 5.
-# r = 26 m is the smallest separation fleetrhc certifies with separation measured between
-# samples (docs/results.md, `fleetrhc certify ... --separation continuous`).
+# r = 26 m is certified for this fleet as the controller predicts it (RK4, separation between
+# samples): psi(26) = 5.56 m >= rho_min (`fleetrhc psi examples/paper_drones_rk4.yaml --r 26`,
+# docs/results.md).
 name: paper_join (Gonzalez & Polak 2010, Sect. 5, Figs. 3-6)
 fleet:
   - model: unicycle
