@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(fleetrhc VERSION 0.1.0 LANGUAGES CXX)
+project(fleetrhc VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -85,6 +85,20 @@ target_include_directories(fleetrhc_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/s
 target_link_libraries(fleetrhc_safety PUBLIC fleetrhc_core fleetrhc_optimization fleetrhc_ipopt
                       Threads::Threads PRIVATE fleetrhc_warnings)
 
+# phi3 evaluations over MPI ranks, when OpenMPI is present (the threaded build stays the
+# default path: without mpirun nothing changes).
+option(FLEETRHC_WITH_MPI "Build the MPI task runner when MPI is found" ON)
+if(FLEETRHC_WITH_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+if(MPI_C_FOUND)
+  add_library(fleetrhc_mpi src/safety/mpi_task_runner.cc)
+  target_include_directories(fleetrhc_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(fleetrhc_mpi PUBLIC fleetrhc_safety PRIVATE MPI::MPI_C fleetrhc_warnings)
+  # The C API only (OpenMPI's mpi.h would pull in the removed C++ bindings).
+  target_compile_definitions(fleetrhc_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
+endif()
+
 # The controller of Algorithm 2.1: OCP 2.1, the fallback chain, the plant, scenarios.
 add_library(fleetrhc_rhc
   src/rhc/ocp_problem.cc
@@ -102,6 +116,7 @@ add_library(fleetrhc_io
   src/io/json_io.cc
   src/io/sqlite_store.cc
   src/io/scenario.cc
+  src/io/sweep.cc
 )
 target_include_directories(fleetrhc_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core fleetrhc_safety fleetrhc_rhc
@@ -116,6 +131,7 @@ add_library(fleetrhc_viz
   src/viz/figure_common.cc
   src/viz/trajectory_figure.cc
   src/viz/fleet_snapshot.cc
+  src/viz/line_plot.cc
 )
 target_include_directories(fleetrhc_viz PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -14,6 +14,7 @@ packages=(
   libbenchmark-dev       # bench/
   coinor-libipopt-dev    # IPOPT backend of the min-max problem (44)
   libsqlite3-dev         # resumable result store
+  libopenmpi-dev openmpi-bin  # psi / certify / sweep over MPI ranks (mpirun)
   libcairo2-dev          # SVG/PNG figures
   libgif-dev             # animated GIFs of runs
 )

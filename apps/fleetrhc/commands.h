@@ -29,6 +29,7 @@ Runner RegisterValidate(CLI::App& app);
 Runner RegisterModels(CLI::App& app);
 Runner RegisterSimulate(CLI::App& app);
 Runner RegisterScenario(CLI::App& app);
+Runner RegisterSweep(CLI::App& app);
 
 }  // namespace fleetrhc::cli
 

@@ -1,15 +1,37 @@
 // fleetrhc: certified-separation receding-horizon control of vehicle fleets.
 // Exit codes: 0 success, 2 bad input (message names the file/key/argument), 1 internal error.
 #include <exception>
+#include <functional>
 #include <iostream>
 #include <map>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "commands.h"
+#include "distributed.h"
 #include "fleetrhc/io/input_error.h"
 
+namespace {
+// Runs the parsed command; under mpirun a failure on any rank ends every rank (with the
+// same exit code), since the others would wait for it for ever.
+int Run(const std::function<int()>& run) {
+  try {
+    return run();
+  } catch (const fleetrhc::InputError& e) {
+    std::cerr << "fleetrhc: error: " << e.what() << "\n";
+    fleetrhc::cli::AbortRanks(2);
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "fleetrhc: internal error: " << e.what() << "\n";
+    fleetrhc::cli::AbortRanks(1);
+    return 1;
+  }
+}
+}  // namespace
+
 int main(int argc, char** argv) {
+  const fleetrhc::cli::Ranks ranks = fleetrhc::cli::StartRanks(&argc, &argv);
   CLI::App app{
       "fleetrhc " FLEETRHC_VERSION
       ": centralized receding-horizon control of vehicle fleets with perpetual collision "
@@ -36,6 +58,9 @@ int main(int argc, char** argv) {
       fleetrhc::cli::RegisterSimulate);
   add("scenario", "Generate a holding-pattern scenario with random joins (YAML).",
       fleetrhc::cli::RegisterScenario);
+  add("sweep", "Certify the separation for every condition of a sweep (wind speed and "
+      "direction, any numeric config key): a table and a plot of r* (also under mpirun).",
+      fleetrhc::cli::RegisterSweep);
   add("validate", "Read and validate a config; print what it describes.",
       fleetrhc::cli::RegisterValidate);
   add("models", "List the built-in vehicle models with their states, inputs and bounds.",
@@ -44,19 +69,19 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);  // prints help/version, or the parse error
+    // Every rank parses the same arguments, so every rank ends here alike.
+    const int code = ranks.worker() ? (e.get_exit_code() == 0 ? 0 : 2) : app.exit(e);
+    fleetrhc::cli::StopRanks();
     return code == 0 ? 0 : 2;
   }
-  try {
-    for (const auto& [sub, run] : runners) {
-      if (sub->parsed()) return run();
-    }
-    return 2;
-  } catch (const fleetrhc::InputError& e) {
-    std::cerr << "fleetrhc: error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "fleetrhc: internal error: " << e.what() << "\n";
-    return 1;
+  int code = 2;
+  for (const auto& [sub, run] : runners) {
+    if (!sub->parsed()) continue;
+    // Only the searches use the other ranks; for any other command they stand by.
+    const std::string name = sub->get_name();
+    const bool distributed = name == "psi" || name == "certify" || name == "sweep";
+    code = ranks.worker() && !distributed ? 0 : Run(run);
   }
+  fleetrhc::cli::StopRanks();
+  return code;
 }

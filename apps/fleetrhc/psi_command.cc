@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
+#include <thread>
 
 #include "commands.h"
 #include "fleetrhc/io/config.h"
@@ -16,7 +18,10 @@
 #include "fleetrhc/safety/initial_state_domain.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
 #include "fleetrhc/safety/psi_search.h"
+#include "fleetrhc/io/sweep.h"
+#include "fleetrhc/viz/line_plot.h"
 #include "fleetrhc/viz/trajectory_figure.h"
+#include "distributed.h"
 #include "progress.h"
 
 namespace fleetrhc::cli {
@@ -109,9 +114,11 @@ void CheckDomain(const Search& s, double r) {
   }
 }
 
-Search PrepareSearch(const SearchArgs& args) {
+// `worker`: an MPI rank that only evaluates (no store, no output files). `config_text` (may
+// be null): the config itself, instead of reading args.config (a sweep's condition).
+Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* config_text = nullptr) {
   Search s;
-  s.config = LoadConfig(args.config);
+  s.config = config_text != nullptr ? ParseConfig(*config_text, args.config) : LoadConfig(args.config);
   const Fleet& fleet = *s.config.fleet;
   if (fleet.size() < 2) {
     throw InputError(args.config + ": fleet: found " + std::to_string(fleet.size()) +
@@ -150,7 +157,7 @@ Search PrepareSearch(const SearchArgs& args) {
   // The store is valid for one problem: the config's contents, the separation in force and
   // the phi3 solver settings (the seed, method and budget only choose which points are
   // evaluated, and the keys name the points).
-  const std::string text = ReadFile(args.config);
+  const std::string text = config_text != nullptr ? *config_text : ReadFile(args.config);
   s.config_hash = SqliteEvaluationStore::Fingerprint(text);
   std::ostringstream problem;
   // kStoreFormat changes whenever what a stored record means changes.
@@ -166,6 +173,10 @@ Search PrepareSearch(const SearchArgs& args) {
           << ph.constraint_epsilon << " " << ph.optimality_tolerance << " " << ph.max_iterations
           << " " << ph.max_evaluations << " " << ph.max_step_reductions << "\n";
   s.fingerprint = SqliteEvaluationStore::Fingerprint(problem.str());
+  if (worker) {
+    s.store = std::make_unique<MemoryEvaluationStore>();
+    return s;
+  }
   if (!args.out.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(args.out, ec);
@@ -356,11 +367,18 @@ Runner RegisterPsi(CLI::App& app) {
   app.add_option("--out", args->out,
                  "Directory for the worst-case figures (psi_rR.svg/png) and the default store");
   return [args, rs]() {
-    Search s = PrepareSearch(*args);
+    const bool worker = GetRanks().worker();
+    Search s = PrepareSearch(*args, worker);
     std::vector<double> radii = rs->empty() ? std::vector<double>{s.config.problem.safety.r} : *rs;
     for (double r : radii) CheckR(r, s.config, "--r");
     for (double r : radii) CheckDomain(s, r);
     PsiSearch search(*s.config.fleet, s.config.grid, s.config.problem, s.options);
+    if (worker) {
+      ServeTasks([&](int) -> PsiSearch& { return search; }, search.threads());
+      return 0;
+    }
+    const std::unique_ptr<Phi3TaskRunner> runner = MakeTaskRunner();
+    search.SetTaskRunner(runner.get());
     ProgressReporter progress(!args->quiet);
     std::vector<PsiResult> results;
     nlohmann::json doc = RunHeader(s, *args);
@@ -410,7 +428,8 @@ Runner RegisterCertify(CLI::App& app) {
   app.add_option("--resolution", range->resolution, "Bisection resolution, m (default 0.25)");
   app.add_option("--out", args->out, "Directory for the default store");
   return [args, range]() {
-    Search s = PrepareSearch(*args);
+    const bool worker = GetRanks().worker();
+    Search s = PrepareSearch(*args, worker);
     const double rho = s.config.problem.safety.rho_min;
     const double r_min = std::isnan(range->r_min) ? rho : range->r_min;
     const double r_max = std::isnan(range->r_max) ? 2.0 * s.config.problem.safety.r : range->r_max;
@@ -426,6 +445,12 @@ Runner RegisterCertify(CLI::App& app) {
     }
     CheckDomain(s, r_max);
     PsiSearch search(*s.config.fleet, s.config.grid, s.config.problem, s.options);
+    if (worker) {
+      ServeTasks([&](int) -> PsiSearch& { return search; }, search.threads());
+      return 0;
+    }
+    const std::unique_ptr<Phi3TaskRunner> runner = MakeTaskRunner();
+    search.SetTaskRunner(runner.get());
     ProgressReporter progress(!args->quiet);
     CertifyResult c = CertifySeparation(
         search, r_min, r_max, range->resolution, s.store.get(),
@@ -488,6 +513,132 @@ Runner RegisterCertify(CLI::App& app) {
       std::printf("warning: not monotone: %s\n", v.c_str());
     }
     return c.found ? 0 : 3;
+  };
+}
+
+}  // namespace fleetrhc::cli
+
+namespace fleetrhc::cli {
+
+Runner RegisterSweep(CLI::App& app) {
+  auto args = std::make_shared<SearchArgs>();
+  AddSearchOptions(app, args.get());
+  app.get_option("config")->description("Sweep file (YAML): base config, axes, certify range");
+  app.add_option("--out", args->out,
+                 "Directory for the table (sweep.csv), the plot (sweep.png/.svg) and the stores");
+  return [args]() {
+    const bool worker = GetRanks().worker();
+    const SweepSpec spec = LoadSweep(args->config);
+    const std::vector<SweepCondition> conditions = ExpandSweep(spec);
+    // One search (and store) per condition, built on first use on every rank alike.
+    std::vector<std::unique_ptr<Search>> searches(conditions.size());
+    std::vector<std::unique_ptr<PsiSearch>> engines(conditions.size());
+    auto search = [&](int k) -> PsiSearch& {
+      if (!engines[k]) {
+        searches[k] = std::make_unique<Search>(PrepareSearch(*args, worker, &conditions[k].config_text));
+        CheckDomain(*searches[k], spec.r_max);
+        const Search& s = *searches[k];
+        engines[k] = std::make_unique<PsiSearch>(*s.config.fleet, s.config.grid, s.config.problem,
+                                                 s.options);
+      }
+      return *engines[k];
+    };
+    if (worker) {
+      ServeTasks(search, args->threads > 0 ? args->threads
+                                           : static_cast<int>(std::thread::hardware_concurrency()));
+      return 0;
+    }
+    const std::string out = args->out.empty() ? "." : args->out;
+    std::filesystem::create_directories(out);
+    CheckWritable(args->json);
+    const std::unique_ptr<Phi3TaskRunner> runner = MakeTaskRunner();
+    nlohmann::json doc = {{"sweep", args->config},
+                          {"config", spec.config_path},
+                          {"samples", args->samples},
+                          {"seed", args->seed},
+                          {"r_min", spec.r_min},
+                          {"r_max", spec.r_max},
+                          {"resolution", spec.resolution},
+                          {"software", std::string("fleetrhc ") + FLEETRHC_VERSION}};
+    doc["axes"] = nlohmann::json::array();
+    for (const SweepAxis& a : spec.axes) doc["axes"].push_back({{"key", a.key}, {"values", a.values}});
+    doc["conditions"] = nlohmann::json::array();
+    std::ofstream csv(out + "/sweep.csv");
+    for (const SweepAxis& a : spec.axes) csv << a.key << ",";
+    csv << "found,r_star_m,r_below_m,psi_at_r_star_m,evaluations,time_s\n";
+    ProgressReporter progress(!args->quiet);
+    for (size_t k = 0; k < conditions.size(); ++k) {
+      PsiSearch& engine = search(static_cast<int>(k));
+      engine.SetTaskRunner(runner.get(), static_cast<int>(k));
+      Search& s = *searches[k];
+      if (!args->quiet) std::fprintf(stderr, "sweep %zu/%zu: %s\n", k + 1, conditions.size(),
+                                     conditions[k].label.c_str());
+      CertifyResult c = CertifySeparation(
+          engine, spec.r_min, spec.r_max, spec.resolution, s.store.get(),
+          [&](const PsiProgress& p) { progress.Update(p); },
+          [&](double r) { return SeedsFor(s, r); });
+      progress.Finish();
+      if (c.found && !args->no_verify) VerifyWithIpopt(s, &c.at_r_star);
+      long evaluations = 0;
+      double time = 0.0;
+      for (const PsiResult& r : c.evaluated) {
+        evaluations += r.evaluations;
+        time += r.time_s;
+      }
+      nlohmann::json entry = {{"label", conditions[k].label},
+                              {"values", conditions[k].values},
+                              {"found", c.found},
+                              {"message", c.message},
+                              {"phi3_evaluations", evaluations},
+                              {"time_s", time}};
+      if (c.found) {
+        entry["r_star"] = c.r_star;
+        entry["psi_distance_at_r_star"] = c.at_r_star.psi_distance;
+        entry["verification"] = VerificationToJson(c.at_r_star.verification);
+        if (c.r_below > 0.0) entry["r_below"] = c.r_below;
+      }
+      doc["conditions"].push_back(entry);
+      for (double v : conditions[k].values) csv << v << ",";
+      csv << (c.found ? "yes" : "no") << "," << (c.found ? std::to_string(c.r_star) : "") << ","
+          << (c.found && c.r_below > 0.0 ? std::to_string(c.r_below) : "") << ","
+          << (c.found ? std::to_string(c.at_r_star.psi_distance) : "") << "," << evaluations
+          << "," << time << "\n";
+      csv.flush();
+      if (!args->json.empty()) WriteJsonFile(args->json, doc);  // after every condition
+      std::printf("%-40s  %s\n", conditions[k].label.c_str(),
+                  c.found ? ("r* = " + std::to_string(c.r_star) + " m").c_str()
+                          : "not certified in range");
+      std::fflush(stdout);
+    }
+    // The plot: r* against the first axis, one line per value of the others.
+    LinePlot plot;
+    plot.title = "Certified separation r*";
+    plot.x_label = spec.axes[0].key;
+    plot.y_label = "r* [m]";
+    std::map<std::string, size_t> series;
+    for (size_t k = 0; k < conditions.size(); ++k) {
+      std::string label;
+      for (size_t a = 1; a < spec.axes.size(); ++a) {
+        std::ostringstream v;
+        v << spec.axes[a].key << " = " << conditions[k].values[a];
+        label += (a > 1 ? ", " : "") + v.str();
+      }
+      if (label.empty()) label = "r*";
+      auto [it, inserted] = series.emplace(label, plot.series.size());
+      if (inserted) plot.series.push_back({label, {}, {}, {}});
+      LineSeries& line = plot.series[it->second];
+      const nlohmann::json& e = doc["conditions"][k];
+      line.x.push_back(conditions[k].values[0]);
+      const bool found = e["found"].get<bool>();
+      line.y.push_back(found ? e["r_star"].get<double>() : spec.r_max);
+      line.lower_bound.push_back(!found);
+    }
+    std::string error;
+    if (!WriteLinePlot(plot, out + "/sweep.svg", out + "/sweep.png", &error)) {
+      throw std::runtime_error(error);
+    }
+    std::printf("table: %s/sweep.csv; plot: %s/sweep.png (.svg)\n", out.c_str(), out.c_str());
+    return 0;
   };
 }
 

@@ -54,7 +54,46 @@ std::shared_ptr<const VehicleModel> Build(const YamlReader& r, const Params& par
   return std::make_shared<Model>(params);
 }
 
-std::shared_ptr<const VehicleModel> ParseModel(const YamlReader& r, const std::string& model) {
+// The ambient velocity (wind, current) of `ambient:`, m/s, 3 components (z = 0 in 2-D).
+Eigen::Vector3d ParseAmbient(const YamlReader& root) {
+  const auto a = root.OptionalMap("ambient");
+  if (!a) return Eigen::Vector3d::Zero();
+  a->RequireOnlyKeys({"velocity", "speed", "toward_deg"});
+  if (a->Has("velocity") == (a->Has("speed") || a->Has("toward_deg"))) {
+    a->Fail("expected either 'velocity' ([vx, vy] or [vx, vy, vz], m/s) or 'speed' (m/s) with "
+            "'toward_deg' (the direction the air moves to, degrees counterclockwise from +x)");
+  }
+  Eigen::Vector3d w = Eigen::Vector3d::Zero();
+  if (a->Has("velocity")) {
+    const std::vector<double> v = a->NumberList("velocity");
+    if (v.size() != 2 && v.size() != 3) {
+      a->FailKey("velocity", "found " + std::to_string(v.size()) + " components: expected 2 or 3");
+    }
+    for (size_t c = 0; c < v.size(); ++c) w(c) = v[c];
+  } else {
+    const double speed = a->Number("speed");
+    if (speed < 0.0) a->FailKey("speed", "found " + Num(speed) + ": expected a speed >= 0 m/s");
+    const double toward = a->Number("toward_deg", 0.0) * kDegToRad;
+    w << speed * std::cos(toward), speed * std::sin(toward), 0.0;
+  }
+  if (w.norm() > 100.0) a->Fail("found a wind of " + Num(w.norm()) + " m/s: expected at most 100 m/s");
+  return w;
+}
+
+std::shared_ptr<const VehicleModel> ParseModel(const YamlReader& r, const std::string& model,
+                                               const Eigen::Vector3d& ambient) {
+  auto no_ambient = [&]() {
+    if (ambient.norm() > 0.0) {
+      r.FailKey("model", "'" + model + "' has no ambient drift (its velocity is its state): "
+                         "expected a fleet of unicycle, kinematic_bicycle or fixed_wing models "
+                         "with 'ambient'");
+    }
+  };
+  auto planar = [&]() {
+    if (ambient(2) != 0.0) {
+      r.FailKey("model", "'" + model + "' is planar: expected a 2-component ambient velocity");
+    }
+  };
   const std::vector<std::string> common = {"model", "count", "name"};
   auto keys = [&](std::vector<std::string> extra) {
     extra.insert(extra.end(), common.begin(), common.end());
@@ -67,6 +106,8 @@ std::shared_ptr<const VehicleModel> ParseModel(const YamlReader& r, const std::s
     p.v_max = r.Number("v_max");
     p.accel_max = Positive(r, "accel_max");
     p.yaw_rate_max = Angle(r, "yaw_rate_max", "yaw_rate_max_deg_s");
+    planar();
+    p.ambient = ambient.head<2>();
     return Build<UnicycleModel>(r, p);
   }
   if (model == "double_integrator_2d" || model == "double_integrator_3d") {
@@ -75,6 +116,7 @@ std::shared_ptr<const VehicleModel> ParseModel(const YamlReader& r, const std::s
     p.v_min = r.Number("v_min", 0.0);
     p.v_max = Positive(r, "v_max");
     p.accel_max = Positive(r, "accel_max");
+    no_ambient();
     if (model == "double_integrator_2d") return Build<DoubleIntegrator2dModel>(r, p);
     return Build<DoubleIntegrator3dModel>(r, p);
   }
@@ -82,6 +124,8 @@ std::shared_ptr<const VehicleModel> ParseModel(const YamlReader& r, const std::s
     keys({"wheelbase", "v_min", "v_max", "accel_max", "steer_max", "steer_max_deg"});
     KinematicBicycleParams p;
     p.wheelbase = Positive(r, "wheelbase");
+    planar();
+    p.ambient = ambient.head<2>();
     p.v_min = r.Number("v_min");
     p.v_max = r.Number("v_max");
     p.accel_max = Positive(r, "accel_max");
@@ -92,6 +136,7 @@ std::shared_ptr<const VehicleModel> ParseModel(const YamlReader& r, const std::s
     keys({"v_min", "v_max", "accel_max", "yaw_rate_max", "yaw_rate_max_deg_s", "climb_rate_max",
           "altitude_min", "altitude_max"});
     FixedWingParams p;
+    p.ambient = ambient;
     p.v_min = r.Number("v_min");
     p.v_max = r.Number("v_max");
     p.accel_max = Positive(r, "accel_max");
@@ -117,6 +162,7 @@ Eigen::VectorXd Point(const YamlReader& r, const std::string& key, int d, bool r
 }
 
 void ParseFleet(const YamlReader& root, Config* config) {
+  const Eigen::Vector3d ambient = ParseAmbient(root);
   std::vector<std::shared_ptr<const VehicleModel>> models;
   const std::vector<YamlReader> groups = root.MapList("fleet");
   if (groups.empty()) root.FailKey("fleet", "found an empty list: expected at least one vehicle");
@@ -132,7 +178,7 @@ void ParseFleet(const YamlReader& root, Config* config) {
                              " vehicles");
     }
     const std::string name = g.String("name", model);
-    auto m = ParseModel(g, model);
+    auto m = ParseModel(g, model, ambient);
     for (int c = 0; c < count; ++c) {
       models.push_back(m);
       config->vehicle_names.push_back(count == 1 ? name : name + "_" + std::to_string(c));
@@ -251,8 +297,8 @@ void ParseProblem(const YamlReader& root, Config* config) {
 
 namespace internal {
 const std::vector<std::string>& ConfigKeys() {
-  static const std::vector<std::string> keys = {"name",   "fleet",           "grid",
-                                                "safety", "holding_pattern", "cost"};
+  static const std::vector<std::string> keys = {"name",   "fleet",           "grid",   "safety",
+                                                "holding_pattern", "cost", "ambient"};
   return keys;
 }
 

@@ -320,6 +320,7 @@ json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result) {
   doc["optimal"] = result.optimal;
   doc["infeasible"] = result.infeasible;
   doc["failed"] = result.failed;
+  doc["unresolved"] = result.unresolved;
   doc["restarts"] = result.restarts;
   json history = json::array();
   for (const auto& [evaluations, psi] : result.history) history.push_back({evaluations, psi});

@@ -20,6 +20,9 @@ bool FixedWingParams::Validate(std::string* error) const {
     return Fail(error, "altitude_min = " + Num(altitude_min) + ", altitude_max = " +
                            Num(altitude_max) + ": expected altitude_min <= altitude_max");
   }
+  if (!ambient.allFinite() || ambient.norm() > 100.0) {
+    return internal::Fail(error, "ambient: expected a finite velocity of at most 100 m/s");
+  }
   return true;
 }
 

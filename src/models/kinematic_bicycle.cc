@@ -17,6 +17,9 @@ bool KinematicBicycleParams::Validate(std::string* error) const {
   if (steer_max >= M_PI / 2) {
     return Fail(error, "steer_max = " + Num(steer_max) + ": expected an angle < pi/2 rad");
   }
+  if (!ambient.allFinite() || ambient.norm() > 100.0) {
+    return internal::Fail(error, "ambient: expected a finite velocity of at most 100 m/s");
+  }
   return true;
 }
 

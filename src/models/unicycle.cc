@@ -9,6 +9,9 @@ namespace fleetrhc {
 bool UnicycleParams::Validate(std::string* error) const {
   using namespace internal;
   if (v_min < 0.0) return Fail(error, "v_min = " + Num(v_min) + ": expected a speed >= 0");
+  if (!ambient.allFinite() || ambient.norm() > 100.0) {
+    return internal::Fail(error, "ambient: expected a finite velocity of at most 100 m/s");
+  }
   return CheckOrdered("v_min", v_min, "v_max", v_max, error) &&
          CheckPositive("accel_max", accel_max, error) &&
          CheckPositive("yaw_rate_max", yaw_rate_max, error);

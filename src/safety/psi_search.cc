@@ -117,6 +117,25 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
 
 PsiSearch::~PsiSearch() = default;
 
+Phi3Record PsiSearch::EvaluateTask(const Phi3Task& task, int thread) {
+  Phi3Solver& solver = task.confirm ? *confirm_solvers_.at(thread) : *solvers_.at(thread);
+  const Phi3Result phi3 =
+      solver.Solve(task.zeta, task.r, task.warm.size() > 0 ? &task.warm : nullptr);
+  Phi3Record record;
+  record.r = task.r;
+  record.zeta = task.zeta;
+  record.status = phi3.status;
+  // kFailed with a feasible solution: its value is a lower bound, kept so that the
+  // configuration can still be confirmed; it never enters psi unconfirmed.
+  record.value = phi3.status == Phi3Status::kInfeasible ? 0.0 : phi3.phi3;
+  record.min_distance_grid = phi3.min_distance_grid;
+  record.min_distance_continuous = phi3.min_distance_continuous;
+  record.controls = phi3.controls;
+  record.zeta_gradient = phi3.zeta_gradient;
+  record.time_s = phi3.time_s;
+  return record;
+}
+
 // One run of the search at one r: the batch evaluator and the two strategies.
 class PsiSearch::Engine {
  public:
@@ -197,28 +216,27 @@ class PsiSearch::Engine {
         todo.push_back(q);
       }
     }
-    auto& solvers = confirm ? search_.confirm_solvers_ : search_.solvers_;
-    std::atomic<int> next{0};
+    std::vector<Phi3Task> tasks(todo.size());
+    for (size_t t = 0; t < todo.size(); ++t) {
+      const Request& q = requests[todo[t]];
+      tasks[t] = {r_, q.zeta, q.warm != nullptr ? *q.warm : Eigen::VectorXd(), confirm};
+    }
+    auto finish = [&](int t, Phi3Record record) {
+      const int q = todo[t];
+      records[q] = std::move(record);
+      if (store_ != nullptr) store_->Save(keys[q], records[q]);
+    };
     std::exception_ptr failure;
+    if (search_.runner_ != nullptr) {
+      search_.runner_->Run(search_, search_.problem_, tasks, finish);
+      return records;
+    }
+    std::atomic<int> next{0};
     std::mutex failure_mutex;
     auto work = [&](int thread) {
       try {
         for (int t = next++; t < static_cast<int>(todo.size()); t = next++) {
-          const int q = todo[t];
-          const Phi3Result phi3 = solvers[thread]->Solve(requests[q].zeta, r_, requests[q].warm);
-          Phi3Record& record = records[q];
-          record.r = r_;
-          record.zeta = requests[q].zeta;
-          record.status = phi3.status;
-          // kFailed with a feasible solution: its value is a lower bound, kept so that the
-          // configuration can still be confirmed; it never enters psi unconfirmed.
-          record.value = phi3.status == Phi3Status::kInfeasible ? 0.0 : phi3.phi3;
-          record.min_distance_grid = phi3.min_distance_grid;
-          record.min_distance_continuous = phi3.min_distance_continuous;
-          record.controls = phi3.controls;
-          record.zeta_gradient = phi3.zeta_gradient;
-          record.time_s = phi3.time_s;
-          if (store_ != nullptr) store_->Save(keys[q], record);
+          finish(t, search_.EvaluateTask(tasks[t], thread));
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(failure_mutex);
@@ -302,6 +320,10 @@ class PsiSearch::Engine {
       case Phi3Status::kOptimal: ++result_.optimal; break;
       case Phi3Status::kInfeasible: ++result_.infeasible; break;
       case Phi3Status::kFailed: ++result_.failed; break;
+    }
+    const double rho = search_.spec_.safety.rho_min;
+    if (record.status == Phi3Status::kFailed && !(record.value >= rho * rho)) {
+      ++result_.unresolved;
     }
     // Strictly lower only: the first of equal values wins, in request order.
     if (Usable(record) && (!have_best_ || record.value < result_.worst.value)) {
@@ -544,7 +566,7 @@ class PsiSearch::Engine {
     result_.psi = result_.worst.value;
     result_.psi_distance = std::sqrt(std::max(0.0, result_.psi));
     const double rho = search_.spec_.safety.rho_min;
-    result_.certified = result_.psi >= rho * rho;
+    result_.certified = result_.psi >= rho * rho && result_.unresolved == 0;
     std::ostringstream out;
     out << ToString(search_.options_.method) << ": " << result_.evaluations
         << " phi3 evaluations (" << result_.optimal << " optimal, " << result_.infeasible
@@ -555,6 +577,10 @@ class PsiSearch::Engine {
     if (sampling_stopped_) {
       out << "; stopped early: a vector of I(r) could not be drawn in "
           << search_.options_.sampler_attempts << " attempts (I(r) is nearly empty)";
+    }
+    if (result_.unresolved > 0) {
+      out << "; NOT certified: " << result_.unresolved
+          << " evaluations found no control keeping rho_min (phi3 unknown, possibly 0)";
     }
     result_.message = out.str();
   }
@@ -657,7 +683,7 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     result->psi = worst.value;
     result->psi_distance = std::sqrt(std::max(0.0, worst.value));
     const double rho = spec.safety.rho_min;
-    result->certified = result->psi >= rho * rho;
+    result->certified = result->psi >= rho * rho && result->unresolved == 0;
   }
   std::ostringstream m;
   m << v.checked << " worst-case candidates re-solved by " << nv << " verifiers, " << v.corrected

@@ -134,16 +134,34 @@ void CenteredText(cairo_t* cr, const std::string& text, double cx, double cy, bo
   cairo_show_text(cr, text.c_str());
 }
 
-void DrawAxes(cairo_t* cr, const FigureTransform& t) {
-  const double left = t.plot_left, top = t.plot_top;
-  const double right = left + t.plot_width, bottom = top + t.plot_height;
-  const double x_step = NiceStep(t.x_max - t.x_min, 8);
-  const double y_step = NiceStep(t.y_max - t.y_min, 8);
+LinearAxes AxesOf(const FigureTransform& t) {
+  LinearAxes a;
+  a.x_scale = a.y_scale = t.scale;
+  a.x_min = t.x_min;
+  a.x_max = t.x_max;
+  a.y_min = t.y_min;
+  a.y_max = t.y_max;
+  a.plot_left = t.plot_left;
+  a.plot_top = t.plot_top;
+  a.plot_width = t.plot_width;
+  a.plot_height = t.plot_height;
+  return a;
+}
+
+void DrawAxes(cairo_t* cr, const LinearAxes& a, const std::string& x_label,
+              const std::string& y_label) {
+  constexpr int kMaxTicks = 1000;  // and stop where v + step == v: never an endless loop
+  const double left = a.plot_left, top = a.plot_top;
+  const double right = left + a.plot_width, bottom = top + a.plot_height;
+  const double x_step = NiceStep(a.x_max - a.x_min, 8);
+  const double y_step = NiceStep(a.y_max - a.y_min, 8);
   SetFont(cr, 13.0);
   cairo_set_line_width(cr, 1.0);
   // Vertical grid lines and x ticks.
-  for (double v = std::ceil(t.x_min / x_step) * x_step; v <= t.x_max + 1e-9 * x_step; v += x_step) {
-    const double px = std::round(t.ToPixel({v, 0.0}).x()) + 0.5;
+  int ticks = 0;
+  for (double v = std::ceil(a.x_min / x_step) * x_step;
+       v <= a.x_max + 1e-9 * x_step && ticks < kMaxTicks && v + x_step > v; v += x_step, ++ticks) {
+    const double px = std::round(a.ToPixel({v, 0.0}).x()) + 0.5;
     cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
     cairo_move_to(cr, px, top);
     cairo_line_to(cr, px, bottom);
@@ -155,8 +173,10 @@ void DrawAxes(cairo_t* cr, const FigureTransform& t) {
     CenteredText(cr, FormatTick(v, x_step), px, bottom + 16.0, false);
   }
   // Horizontal grid lines and y ticks.
-  for (double v = std::ceil(t.y_min / y_step) * y_step; v <= t.y_max + 1e-9 * y_step; v += y_step) {
-    const double py = std::round(t.ToPixel({0.0, v}).y()) + 0.5;
+  ticks = 0;
+  for (double v = std::ceil(a.y_min / y_step) * y_step;
+       v <= a.y_max + 1e-9 * y_step && ticks < kMaxTicks && v + y_step > v; v += y_step, ++ticks) {
+    const double py = std::round(a.ToPixel({0.0, v}).y()) + 0.5;
     cairo_set_source_rgb(cr, 0.88, 0.88, 0.88);
     cairo_move_to(cr, left, py);
     cairo_line_to(cr, right, py);
@@ -171,18 +191,20 @@ void DrawAxes(cairo_t* cr, const FigureTransform& t) {
   }
   // Frame.
   cairo_set_source_rgb(cr, 0.0, 0.0, 0.0);
-  cairo_rectangle(cr, std::round(left) + 0.5, std::round(top) + 0.5, std::round(t.plot_width),
-                  std::round(t.plot_height));
+  cairo_rectangle(cr, std::round(left) + 0.5, std::round(top) + 0.5, std::round(a.plot_width),
+                  std::round(a.plot_height));
   cairo_stroke(cr);
   // Axis labels.
   SetFont(cr, 14.0);
-  CenteredText(cr, "x [m]", left + 0.5 * t.plot_width, bottom + 40.0, false);
+  CenteredText(cr, x_label, left + 0.5 * a.plot_width, bottom + 40.0, false);
   cairo_save(cr);
-  cairo_translate(cr, left - 58.0, top + 0.5 * t.plot_height);
+  cairo_translate(cr, left - 58.0, top + 0.5 * a.plot_height);
   cairo_rotate(cr, -0.5 * std::numbers::pi);
-  CenteredText(cr, "y [m]", 0.0, 0.0, false);
+  CenteredText(cr, y_label, 0.0, 0.0, false);
   cairo_restore(cr);
 }
+
+void DrawAxes(cairo_t* cr, const FigureTransform& t) { DrawAxes(cr, AxesOf(t), "x [m]", "y [m]"); }
 
 void DrawArrow(cairo_t* cr, const Eigen::Vector2d& p, double heading, const Rgb& colour) {
   const Eigen::Vector2d dir(std::cos(heading), -std::sin(heading));
@@ -227,15 +249,24 @@ void FitTransform(const Bounds& b, double margin_fraction, FigureTransform* t) {
   t->y_max = cy + 0.5 * t->plot_height / t->scale;
 }
 
-void AppendSegmentSamples(const FigureTransform& t, const Eigen::Vector2d& a,
-                          const Eigen::Vector2d& b, std::vector<Eigen::Vector2d>* samples) {
-  const Eigen::Vector2d pa = t.ToPixel(a), pb = t.ToPixel(b);
+void AppendPixelSegmentSamples(const Eigen::Vector2d& pa, const Eigen::Vector2d& pb,
+                               std::vector<Eigen::Vector2d>* samples) {
   const int n = std::clamp(static_cast<int>((pb - pa).norm() / 4.0), 1, 1000);
   for (int s = 0; s < n; ++s) samples->push_back(pa + (pb - pa) * (static_cast<double>(s) / n));
   samples->push_back(pb);
 }
 
+void AppendSegmentSamples(const FigureTransform& t, const Eigen::Vector2d& a,
+                          const Eigen::Vector2d& b, std::vector<Eigen::Vector2d>* samples) {
+  AppendPixelSegmentSamples(t.ToPixel(a), t.ToPixel(b), samples);
+}
+
 Eigen::Vector2d ChooseLegendOrigin(const FigureTransform& t, double w, double h,
+                                   const std::vector<Eigen::Vector2d>& samples) {
+  return ChooseLegendOrigin(AxesOf(t), w, h, samples);
+}
+
+Eigen::Vector2d ChooseLegendOrigin(const LinearAxes& t, double w, double h,
                                    const std::vector<Eigen::Vector2d>& samples) {
   constexpr double kInset = 10.0, kSlack = 16.0;
   const double left = t.plot_left + kInset, right = t.plot_left + t.plot_width - kInset - w;
@@ -266,6 +297,44 @@ Eigen::Vector2d ChooseLegendOrigin(const FigureTransform& t, double w, double h,
     }
   }
   return origin;
+}
+
+Eigen::Vector2d LegendBoxSize(cairo_t* cr, const std::vector<std::string>& texts) {
+  SetFont(cr, kLegendFont);
+  double text_w = 0.0;
+  for (const std::string& text : texts) text_w = std::max(text_w, MeasureText(cr, text).width);
+  return {2.0 * kLegendPad + kLegendSwatch + kLegendGap + text_w,
+          2.0 * kLegendPad + kLegendRow * static_cast<double>(texts.size())};
+}
+
+void DrawLegendBox(cairo_t* cr, const Eigen::Vector2d& origin, const Eigen::Vector2d& size,
+                   const std::vector<std::string>& texts,
+                   const std::function<void(cairo_t*, size_t, double, double, double)>& swatch) {
+  cairo_save(cr);
+  cairo_new_path(cr);
+  cairo_set_dash(cr, nullptr, 0, 0.0);
+  cairo_rectangle(cr, std::round(origin.x()) + 0.5, std::round(origin.y()) + 0.5,
+                  std::round(size.x()), std::round(size.y()));
+  cairo_set_source_rgba(cr, 1.0, 1.0, 1.0, 0.92);
+  cairo_fill_preserve(cr);
+  cairo_set_source_rgb(cr, 0.6, 0.6, 0.6);
+  cairo_set_line_width(cr, 1.0);
+  cairo_stroke(cr);
+  for (size_t r = 0; r < texts.size(); ++r) {
+    const double cy = origin.y() + kLegendPad + kLegendRow * (static_cast<double>(r) + 0.5);
+    const double x0 = origin.x() + kLegendPad, x1 = x0 + kLegendSwatch;
+    cairo_save(cr);
+    cairo_new_path(cr);
+    swatch(cr, r, x0, x1, cy);
+    cairo_restore(cr);
+    cairo_new_path(cr);
+    SetFont(cr, kLegendFont);
+    cairo_set_source_rgb(cr, 0.0, 0.0, 0.0);
+    const TextSize s = MeasureText(cr, texts[r]);
+    cairo_move_to(cr, x1 + kLegendGap, cy + 0.5 * (s.ascent - s.descent));
+    cairo_show_text(cr, texts[r].c_str());
+  }
+  cairo_restore(cr);
 }
 
 bool WriteSvgAndPng(int width, int height, const std::function<void(cairo_t*)>& draw,

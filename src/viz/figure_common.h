@@ -61,7 +61,25 @@ TextSize MeasureText(cairo_t* cr, const std::string& text);
 // Draws `text` with its centre at (cx, cy); with a white halo if `halo`.
 void CenteredText(cairo_t* cr, const std::string& text, double cx, double cy, bool halo);
 
-// Grid, ticks every NiceStep, frame and "x [m]", "y [m]" labels around t's plot area.
+// Independent linear x and y axes on a plot area, y up; FigureTransform is the equal-aspect
+// case (AxesOf). Pixels are plot_left + x_scale * (x - x_min), plot_top + y_scale * (y_max - y).
+struct LinearAxes {
+  double x_scale = 1.0, y_scale = 1.0;  // px per data unit
+  double x_min = 0.0, x_max = 1.0;      // visible data window
+  double y_min = 0.0, y_max = 1.0;
+  double plot_left = 0.0, plot_top = 0.0, plot_width = 1.0, plot_height = 1.0;  // px
+  Eigen::Vector2d ToPixel(const Eigen::Vector2d& p) const {
+    return {plot_left + x_scale * (p.x() - x_min), plot_top + y_scale * (y_max - p.y())};
+  }
+};
+// t with x_scale = y_scale = t.scale: the same pixels as t.ToPixel.
+LinearAxes AxesOf(const FigureTransform& t);
+
+// Grid, ticks every NiceStep (at most 1000 per axis), frame and the axis labels around a's
+// plot area.
+void DrawAxes(cairo_t* cr, const LinearAxes& a, const std::string& x_label,
+              const std::string& y_label);
+// The same with "x [m]", "y [m]".
 void DrawAxes(cairo_t* cr, const FigureTransform& t);
 
 // A filled triangle pointing along `heading` (rad, data frame) with its centroid at `p`
@@ -83,12 +101,29 @@ void FitTransform(const Bounds& b, double margin_fraction, FigureTransform* t);
 // Samples every ~4 px of the segment a-b (data) in pixels, for ChooseLegendOrigin.
 void AppendSegmentSamples(const FigureTransform& t, const Eigen::Vector2d& a,
                           const Eigen::Vector2d& b, std::vector<Eigen::Vector2d>* samples);
+// The same for the segment pa-pb already in pixels.
+void AppendPixelSegmentSamples(const Eigen::Vector2d& pa, const Eigen::Vector2d& pb,
+                               std::vector<Eigen::Vector2d>* samples);
 
 // Top-left corner of a w x h legend box inside t's plot area covering the fewest `samples`
 // (pixels, with slack for arrows and labels): the corners, then the edges' middles (first
 // wins ties).
 Eigen::Vector2d ChooseLegendOrigin(const FigureTransform& t, double w, double h,
                                    const std::vector<Eigen::Vector2d>& samples);
+Eigen::Vector2d ChooseLegendOrigin(const LinearAxes& a, double w, double h,
+                                   const std::vector<Eigen::Vector2d>& samples);
+
+// A legend box: one row per text, each a swatch kLegendSwatch px wide then the text, in
+// kLegendFont; white at 92% over what it covers, in a grey frame.
+inline constexpr double kLegendFont = 13.0, kLegendRow = 20.0, kLegendPad = 8.0,
+                        kLegendSwatch = 26.0, kLegendGap = 8.0;
+// Width and height (px) of the box for `texts`.
+Eigen::Vector2d LegendBoxSize(cairo_t* cr, const std::vector<std::string>& texts);
+// Draws the box of `size` at `origin` (top-left, px) and its rows; swatch(cr, row, x0, x1, cy)
+// draws row's swatch between x0 and x1 on the row's centre line cy (inside cairo_save/restore).
+void DrawLegendBox(cairo_t* cr, const Eigen::Vector2d& origin, const Eigen::Vector2d& size,
+                   const std::vector<std::string>& texts,
+                   const std::function<void(cairo_t*, size_t, double, double, double)>& swatch);
 
 // Runs `draw` on a width x height SVG surface (pt) and/or RGB24 image surface (PNG, px) and
 // writes the files; an empty path skips that format. SVG surface ids are renumbered so the

@@ -555,5 +555,65 @@ TEST_F(CliTest, GeneratedScenarioRuns) {
   EXPECT_EQ(s["violations"], 0);
 }
 
+// Under mpirun the evaluations are spread over the ranks, and the result is identical to
+// the threaded run's: the same psi, worst case, controls, history and evaluation count.
+TEST_F(CliTest, PsiUnderMpirunEqualsTheThreadedRun) {
+  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "no mpirun";
+  const std::string config = Write("small.yaml", SmallPsiConfig());
+  const std::string threaded = (dir_ / "threaded.json").string();
+  const std::string ranks = (dir_ / "ranks.json").string();
+  const std::string common = " psi " + config + " --r 23 --samples 24 --no-verify --no-db --quiet ";
+  ASSERT_EQ(Cli(common + "--threads 2 --json " + threaded).code, 0);
+  const std::string mpirun = "mpirun --allow-run-as-root --oversubscribe -np 2 " +
+                             std::string(FLEETRHC_CLI) + common + "--threads 1 --json " + ranks +
+                             " >" + (dir_ / "mpi.out").string() + " 2>&1";
+  ASSERT_EQ(std::system(mpirun.c_str()), 0) << Slurp(dir_ / "mpi.out");
+  const nlohmann::json a = ReadJsonFile(threaded), b = ReadJsonFile(ranks);
+  ASSERT_EQ(a["results"].size(), 1u);
+  ASSERT_EQ(b["results"].size(), 1u);
+  for (const char* key : {"psi", "worst_zeta", "worst_controls", "phi3_evaluations", "history",
+                          "certified", "worst_min_distance_continuous"}) {
+    EXPECT_EQ(a["results"][0][key], b["results"][0][key]) << key;
+  }
+}
+
+// A sweep over the wind: one certified r per condition in the table, the JSON and the plot;
+// under mpirun the same conditions give the same JSON.
+TEST_F(CliTest, SweepCertifiesEachConditionAlsoUnderMpirun) {
+  Write("small.yaml", SmallPsiConfig());
+  const std::string sweep = Write("sweep.yaml",
+                                  "config: small.yaml\naxes:\n  wind_speed: [0, 3]\n"
+                                  "  wind_toward_deg: [90]\ncertify:\n  r_min: 22\n  r_max: 30\n"
+                                  "  resolution: 8\n");
+  const std::string common = " sweep " + sweep + " --samples 8 --no-verify --no-db --quiet ";
+  const CliRun r = Cli(common + "--threads 2 --out " + (dir_ / "a").string() + " --json " +
+                       (dir_ / "a.json").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json a = ReadJsonFile((dir_ / "a.json").string());
+  ASSERT_EQ(a["conditions"].size(), 2u);
+  EXPECT_EQ(a["conditions"][1]["values"], nlohmann::json({3.0, 90.0}));
+  EXPECT_GT(fs::file_size(dir_ / "a" / "sweep.png"), 1000u);
+  std::ifstream csv(dir_ / "a" / "sweep.csv");
+  std::string line;
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 3);
+  if (std::system("command -v mpirun >/dev/null 2>&1") != 0) GTEST_SKIP() << "no mpirun";
+  const std::string mpirun = "mpirun --allow-run-as-root --oversubscribe -np 2 " +
+                             std::string(FLEETRHC_CLI) + common + "--threads 1 --out " +
+                             (dir_ / "b").string() + " --json " + (dir_ / "b.json").string() +
+                             " >" + (dir_ / "mpi.out").string() + " 2>&1";
+  ASSERT_EQ(std::system(mpirun.c_str()), 0) << Slurp(dir_ / "mpi.out");
+  const nlohmann::json b = ReadJsonFile((dir_ / "b.json").string());
+  ASSERT_EQ(b["conditions"].size(), 2u);
+  for (size_t k = 0; k < 2; ++k) {
+    for (const char* key : {"found", "r_star", "psi_distance_at_r_star", "phi3_evaluations"}) {
+      EXPECT_EQ(a["conditions"][k].value(key, nlohmann::json()),
+                b["conditions"][k].value(key, nlohmann::json()))
+          << k << " " << key;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace fleetrhc

@@ -108,6 +108,12 @@ inline std::vector<BadCase> BadConfigCases() {
                 Mutate("  - model: kinematic_bicycle\n    wheelbase: 2.0\n    v_min: -1\n    v_max: 5\n    accel_max: 1\n    steer_max_deg: 30\n",
                        "  - model: double_integrator_3d\n    v_max: 5\n    accel_max: 1\n"),
                 {"fleet", "3-D", "expected one position dimension"}},
+        BadCase{"ambient velocity and speed", Mutate("name: test\n", "name: test\nambient:\n  velocity: [1, 0]\n  speed: 3\n"),
+                {"ambient", "expected either 'velocity'"}},
+        BadCase{"ambient with 4 components", Mutate("name: test\n", "name: test\nambient:\n  velocity: [1, 0, 0, 0]\n"),
+                {"ambient.velocity", "expected 2 or 3"}},
+        BadCase{"ambient too strong", Mutate("name: test\n", "name: test\nambient:\n  speed: 500\n  toward_deg: 0\n"),
+                {"ambient", "at most 100 m/s"}},
         BadCase{"top level list", "- 1\n- 2\n", {"expected a YAML mapping"}}};
 }
 

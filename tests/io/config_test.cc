@@ -56,6 +56,31 @@ TEST(ConfigTest, ParsesEverySection) {
   EXPECT_EQ(c.problem.cost.radius, 100.0);
 }
 
+// A uniform wind by speed and direction enters every model's kinematics: a unicycle at
+// theta = 0 moves at (v + w_x, w_y).
+TEST(ConfigTest, AmbientWindEntersTheModels) {
+  const Config c = ParseConfig(Mutate("name: test\n", "name: test\nambient:\n  speed: 4\n  toward_deg: 90\n"),
+                               "wind.yaml");
+  Eigen::VectorXd xdot(4);
+  c.fleet->model(0).Dynamics(Eigen::Vector4d(0.0, 0.0, 14.0, 0.0), Eigen::Vector2d::Zero(), xdot);
+  EXPECT_NEAR(xdot(0), 14.0, 1e-12);
+  EXPECT_NEAR(xdot(1), 4.0, 1e-12);
+  c.fleet->model(2).Dynamics(Eigen::Vector4d(0.0, 0.0, 0.0, 3.0), Eigen::Vector2d::Zero(), xdot);
+  EXPECT_NEAR(xdot(0), 3.0, 1e-12);  // the bicycle (a tug, a vessel in a current) drifts too
+  EXPECT_NEAR(xdot(1), 4.0, 1e-12);
+  const Config v = ParseConfig(Mutate("name: test\n", "name: test\nambient:\n  velocity: [-2, 1]\n"),
+                               "wind.yaml");
+  v.fleet->model(1).Dynamics(Eigen::Vector4d(0.0, 0.0, 13.0, M_PI / 2), Eigen::Vector2d::Zero(), xdot);
+  EXPECT_NEAR(xdot(0), -2.0, 1e-12);
+  EXPECT_NEAR(xdot(1), 14.0, 1e-12);
+  // A double integrator's velocity is its state: an ambient drift has no meaning there.
+  EXPECT_THROW(ParseConfig(std::string("ambient:\n  velocity: [1, 0]\n") +
+                               Mutate("  - model: kinematic_bicycle\n    wheelbase: 2.0\n    v_min: -1\n    v_max: 5\n    accel_max: 1\n    steer_max_deg: 30\n",
+                                      "  - model: double_integrator_2d\n    v_max: 5\n    accel_max: 1\n"),
+                           "di.yaml"),
+               InputError);
+}
+
 class BadConfigTest : public ::testing::TestWithParam<BadCase> {};
 
 TEST_P(BadConfigTest, RejectedWithAMessageNamingFileKeyAndExpectation) {

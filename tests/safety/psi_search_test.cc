@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "fleetrhc/models/builtin_models.h"
+#include "fleetrhc/safety/evaluation_store.h"
 #include "fleetrhc/safety/initial_state_domain.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
 #include "safety/drone_problem.h"
@@ -352,6 +354,53 @@ TEST(CertifyTest, BisectionBracketsTheSmallestCertifiedR) {
       EXPECT_TRUE(r.certified) << r.r;
     }
   }
+}
+
+// A wind of 6 m/s pushes a drone at the downwind edge of S out of it: no control keeps
+// (18) there, phi3 = 0 (42), and psi is not certified.
+TEST(PsiSearchTest, WindThatPushesAVehicleOutOfSIsNotCertified) {
+  UnicycleParams windy;
+  windy.ambient = Eigen::Vector2d(6.0, 0.0);
+  const Fleet fleet(std::vector<std::shared_ptr<const VehicleModel>>(
+      3, std::make_shared<UnicycleModel>(windy)));
+  const TimeGrid grid(7.0, 35, 7.0);
+  PsiOptions options;
+  options.samples = 3;
+  options.threads = 1;
+  PsiSearch search(fleet, grid, DroneProblem(3).spec, options);
+  // drone 0 140 m east of the centre, flying east with the wind: out of S in 2 s.
+  const Eigen::VectorXd edge = States({{140.0, 0.0, 16.0, 0.0}, {-80.0, -40.0, 14.0, 1.0},
+                                       {-40.0, 60.0, 14.0, -1.0}});
+  const PsiResult r = search.Run(23.0, nullptr, {}, {edge});
+  EXPECT_GE(r.infeasible, 1);
+  EXPECT_EQ(r.psi, 0.0);
+  EXPECT_FALSE(r.certified) << r.message;
+}
+
+// An evaluation that ended without any feasible control (limits, not a proof) leaves phi3
+// unknown there, possibly 0: the same search that certifies without it must not with it.
+TEST(PsiSearchTest, UnknownPhi3WhereNoFeasibleControlWasFoundBlocksCertification) {
+  DroneProblem p(3, 35, 27.0);
+  PsiOptions options;
+  options.samples = 3;
+  options.threads = 1;
+  PsiSearch search(p.fleet, p.grid, p.spec, options);
+  const Eigen::VectorXd seed = States({{0.0, 0.0, 14.0, 0.0}, {60.0, 0.0, 14.0, 2.0},
+                                       {0.0, 70.0, 14.0, -2.0}});
+  MemoryEvaluationStore clean;
+  const PsiResult certified = search.Run(27.0, &clean, {}, {seed});
+  ASSERT_TRUE(certified.certified) << certified.message;
+  EXPECT_EQ(certified.unresolved, 0);
+  MemoryEvaluationStore planted;
+  Phi3Record failed;
+  failed.r = 27.0;
+  failed.zeta = seed;
+  failed.status = Phi3Status::kFailed;  // no feasible control found, none proved absent
+  planted.Save(EvaluationKey(27.0, seed, nullptr), failed);
+  const PsiResult blocked = search.Run(27.0, &planted, {}, {seed});
+  EXPECT_EQ(blocked.unresolved, 1);
+  EXPECT_FALSE(blocked.certified);
+  EXPECT_NE(blocked.message.find("NOT certified"), std::string::npos) << blocked.message;
 }
 
 }  // namespace

@@ -23,6 +23,8 @@ struct UnicycleParams {
   double v_max = 16.0;          // m/s, upper speed bound
   double accel_max = 0.5;       // m/s^2, |a| <= accel_max
   double yaw_rate_max = 0.5235987755982988;  // rad/s, |delta| <= yaw_rate_max (30 deg/s)
+  // m/s: the known, uniform velocity of the air (wind) added to the ground velocity.
+  Eigen::Vector2d ambient = Eigen::Vector2d::Zero();
   bool Validate(std::string* error) const;
 };
 
@@ -48,8 +50,8 @@ class UnicycleModel : public AutoDiffModel<UnicycleModel, 4, 2> {
                         Eigen::Matrix<T, 4, 1>& xdot) const {
     using std::cos;
     using std::sin;
-    xdot(0) = x(2) * cos(x(3));
-    xdot(1) = x(2) * sin(x(3));
+    xdot(0) = x(2) * cos(x(3)) + params_.ambient(0);
+    xdot(1) = x(2) * sin(x(3)) + params_.ambient(1);
     xdot(2) = u(0);
     xdot(3) = u(1);
   }
@@ -117,6 +119,8 @@ struct KinematicBicycleParams {
   double v_max = 10.0;      // m/s
   double accel_max = 1.0;   // m/s^2, |a| <= accel_max
   double steer_max = 0.5;   // rad, |steer| <= steer_max, must be < pi/2
+  // m/s: a known, uniform drift of the ground or water (a current, for a vessel).
+  Eigen::Vector2d ambient = Eigen::Vector2d::Zero();
   bool Validate(std::string* error) const;
 };
 
@@ -143,8 +147,8 @@ class KinematicBicycleModel : public AutoDiffModel<KinematicBicycleModel, 4, 2> 
     using std::cos;
     using std::sin;
     using std::tan;
-    xdot(0) = x(3) * cos(x(2));
-    xdot(1) = x(3) * sin(x(2));
+    xdot(0) = x(3) * cos(x(2)) + params_.ambient(0);
+    xdot(1) = x(3) * sin(x(2)) + params_.ambient(1);
     xdot(2) = x(3) * tan(u(1)) / params_.wheelbase;
     xdot(3) = u(0);
   }
@@ -167,6 +171,8 @@ struct FixedWingParams {
   double climb_rate_max = 2.0;    // m/s, |climb_rate| <= climb_rate_max
   double altitude_min = -std::numeric_limits<double>::infinity();  // m
   double altitude_max = std::numeric_limits<double>::infinity();   // m
+  // m/s: the known, uniform wind added to the ground velocity.
+  Eigen::Vector3d ambient = Eigen::Vector3d::Zero();
   bool Validate(std::string* error) const;
 };
 
@@ -192,9 +198,9 @@ class FixedWingModel : public AutoDiffModel<FixedWingModel, 5, 3> {
                         Eigen::Matrix<T, 5, 1>& xdot) const {
     using std::cos;
     using std::sin;
-    xdot(0) = x(3) * cos(x(4));
-    xdot(1) = x(3) * sin(x(4));
-    xdot(2) = u(2);
+    xdot(0) = x(3) * cos(x(4)) + params_.ambient(0);
+    xdot(1) = x(3) * sin(x(4)) + params_.ambient(1);
+    xdot(2) = u(2) + params_.ambient(2);
     xdot(3) = u(0);
     xdot(4) = u(1);
   }

@@ -104,6 +104,10 @@ struct PsiResult {
   int confirmations = 0;      // candidate worst cases re-solved with confirm_starts starts
   int corrected = 0;          // of which the wider multi-start raised by > 1e-6 relative
   int optimal = 0, infeasible = 0, failed = 0;  // their statuses
+  // Failed evaluations whose best feasible value (0 when no feasible control was found) is
+  // below rho_min^2: phi3 is unknown there and may be 0 (42), so psi is not certified while
+  // any remain (e.g. a wind that pushes a vehicle at the edge of S out of it).
+  int unresolved = 0;
   int restarts = 0;           // general steps (Hooke-Jeeves) / descents started
   std::vector<std::pair<int, double>> history;  // (evaluations, best psi) at each improvement
   // The worst-case candidates: every configuration evaluated with a feasible manoeuvre (or
@@ -122,6 +126,28 @@ struct PsiResult {
 void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                       const std::vector<Phi3Options>& verifiers, int max_checks,
                       double tolerance, PsiResult* result);
+
+// One phi3 evaluation of a search: at r, from zeta, started also from warm (empty: none),
+// with the search's normal or its confirming (wider) multi-start.
+struct Phi3Task {
+  double r = 0.0;
+  Eigen::VectorXd zeta, warm;
+  bool confirm = false;
+};
+
+class PsiSearch;
+
+// Evaluates a search's phi3 tasks elsewhere than its own thread pool (other processes: MPI
+// ranks). Every task must yield the record PsiSearch::EvaluateTask gives, so that results do
+// not depend on where they were computed.
+class Phi3TaskRunner {
+ public:
+  virtual ~Phi3TaskRunner() = default;
+  // Evaluates every task of search `problem` (an id the remote side knows it by); calls
+  // done(i, record) on the calling thread as task i finishes, in any order.
+  virtual void Run(PsiSearch& search, int problem, const std::vector<Phi3Task>& tasks,
+                   const std::function<void(int, Phi3Record)>& done) = 0;
+};
 
 class PsiSearch {
  public:
@@ -142,6 +168,15 @@ class PsiSearch {
   const ProblemSpec& spec() const { return spec_; }
   int threads() const { return threads_; }
 
+  // Hands every batch's evaluations to `runner` (not owned; null: this process's threads).
+  void SetTaskRunner(Phi3TaskRunner* runner, int problem = 0) {
+    runner_ = runner;
+    problem_ = problem;
+  }
+  // One evaluation with the solvers of thread slot `thread` (0 <= thread < threads()); slots
+  // may be used concurrently, one caller each.
+  Phi3Record EvaluateTask(const Phi3Task& task, int thread);
+
  private:
   class Engine;
   const Fleet* fleet_;
@@ -151,6 +186,8 @@ class PsiSearch {
   int threads_;
   std::vector<std::unique_ptr<Phi3Solver>> solvers_;          // one per thread
   std::vector<std::unique_ptr<Phi3Solver>> confirm_solvers_;  // one per thread
+  Phi3TaskRunner* runner_ = nullptr;
+  int problem_ = 0;
 };
 
 // The store key of phi3(r, zeta) started also from `warm_start` (null: none): 32 hex digits
