@@ -13,7 +13,7 @@ fleetrhc_test(models_test models/builtin_models_test.cc)
 fleetrhc_test(discretization_test discretization/time_grid_test.cc discretization/rollout_test.cc)
 fleetrhc_test(problem_test problem/separation_test.cc problem/constraints_test.cc
               problem/costs_test.cc problem/fleet_problem_test.cc)
-fleetrhc_test(io_test io/config_test.cc io/json_io_test.cc io/sqlite_store_test.cc)
+fleetrhc_test(io_test io/config_test.cc io/json_io_test.cc io/sqlite_store_test.cc io/sweep_test.cc)
 target_link_libraries(io_test PRIVATE SQLite::SQLite3)  # the tests write foreign databases
 fleetrhc_test(cli_test apps/cli_test.cc)
 target_compile_definitions(cli_test PRIVATE
