@@ -528,6 +528,13 @@ Runner RegisterSweep(CLI::App& app) {
                  "Directory for the table (sweep.csv), the plot (sweep.png/.svg) and the stores");
   return [args]() {
     const bool worker = GetRanks().worker();
+    if (!args->db.empty()) {
+      throw InputError("--db: found '" + args->db + "': a sweep keeps one store per condition "
+                       "in --out; expected no --db");
+    }
+    if (!args->seeds.empty()) {
+      throw InputError("--seeds: a sweep's conditions are different problems: expected none");
+    }
     const SweepSpec spec = LoadSweep(args->config);
     const std::vector<SweepCondition> conditions = ExpandSweep(spec);
     // One search (and store) per condition, built on first use on every rank alike.
