@@ -9,14 +9,6 @@
 
 namespace fleetrhc {
 
-namespace {
-RolloutOptions ValuesOnly() {
-  RolloutOptions o;
-  o.control_sensitivities = false;
-  return o;
-}
-}  // namespace
-
 OcpProblem::OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                        std::vector<int> commanded, OcpObjective objective, double margin)
     : fleet_(&fleet),
@@ -27,7 +19,7 @@ OcpProblem::OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSp
       objective_(objective),
       zeta_(Eigen::VectorXd::Zero(fleet.total_state_dim())),
       full_controls_(Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()))),
-      values_(fleet, grid, ValuesOnly()),
+      values_(fleet, grid, RolloutOptions{false, false, -1}),
       sensitivities_(fleet, grid) {
   if (commanded_.empty() || !std::is_sorted(commanded_.begin(), commanded_.end()) ||
       std::adjacent_find(commanded_.begin(), commanded_.end()) != commanded_.end() ||
@@ -226,20 +218,19 @@ void OcpProblem::ConstraintGradientOnSupport(int k, double* values) {
   Gradient(constraints_[k], values);
 }
 
-void OcpProblem::ObjectiveGradient(int j, Eigen::Ref<Eigen::VectorXd> grad) {
+void OcpProblem::DenseGradient(const Term& term, Eigen::Ref<Eigen::VectorXd> grad) {
   grad.setZero();
-  const Term& term = objectives_[j];
-  std::vector<double> values(term.indices.size());
-  Gradient(term, values.data());
-  for (size_t t = 0; t < values.size(); ++t) grad(term.indices[t]) = values[t];
+  dense_values_.resize(term.indices.size());
+  Gradient(term, dense_values_.data());
+  for (size_t t = 0; t < dense_values_.size(); ++t) grad(term.indices[t]) = dense_values_[t];
+}
+
+void OcpProblem::ObjectiveGradient(int j, Eigen::Ref<Eigen::VectorXd> grad) {
+  DenseGradient(objectives_[j], grad);
 }
 
 void OcpProblem::ConstraintGradient(int k, Eigen::Ref<Eigen::VectorXd> grad) {
-  grad.setZero();
-  const Term& term = constraints_[k];
-  std::vector<double> values(term.indices.size());
-  Gradient(term, values.data());
-  for (size_t t = 0; t < values.size(); ++t) grad(term.indices[t]) = values[t];
+  DenseGradient(constraints_[k], grad);
 }
 
 void OcpProblem::ObjectiveSupport(int j, std::vector<int>* indices) const {

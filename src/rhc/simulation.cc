@@ -246,15 +246,19 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
 
   // A non-member's input at `time`: the operator's command while a manual event is on,
   // else its own path (straight flight after a hand-back).
-  auto scheduled_input = [&](int i, double time) -> Eigen::VectorXd {
-    const int m = fleet.input_dim(i);
+  // The manual event of vehicle i in force at `time`, or null.
+  auto manual_event = [&](int i, double time) -> const OperatorEvent* {
     for (const OperatorEvent& ev : scenario.events) {
       if (ev.type == OperatorEvent::Type::kManual && ev.vehicle == i &&
           time + kTimeEps >= ev.start && time < ev.end - kTimeEps) {
-        return InputAt(ev.commands, time, m);
+        return &ev;
       }
     }
-    return InputAt(own[i], time, m);
+    return nullptr;
+  };
+  auto scheduled_input = [&](int i, double time) -> Eigen::VectorXd {
+    const OperatorEvent* ev = manual_event(i, time);
+    return InputAt(ev != nullptr ? ev->commands : own[i], time, fleet.input_dim(i));
   };
 
   for (int k = 0; k < steps; ++k) {
@@ -268,13 +272,7 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
 
     // Operator intervention: take over / hand back.
     for (int i = 0; i < nv; ++i) {
-      bool manual_now = false;
-      for (const OperatorEvent& ev : scenario.events) {
-        if (ev.type == OperatorEvent::Type::kManual && ev.vehicle == i &&
-            t + kTimeEps >= ev.start && t < ev.end - kTimeEps) {
-          manual_now = true;
-        }
-      }
+      const bool manual_now = manual_event(i, t) != nullptr;
       if (manual_now && roles[i] != Role::kManual) {
         record.notes.push_back("operator takes " + std::to_string(i) + " (was " +
                                ToString(roles[i]) + ")");

@@ -134,6 +134,17 @@ void CenteredText(cairo_t* cr, const std::string& text, double cx, double cy, bo
   cairo_show_text(cr, text.c_str());
 }
 
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+bool Fail(std::string* error, const std::string& message) {
+  if (error != nullptr) *error = message;
+  return false;
+}
+
 LinearAxes AxesOf(const FigureTransform& t) {
   LinearAxes a;
   a.x_scale = a.y_scale = t.scale;

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "fleetrhc/viz/line_plot.h"
 #include "fleetrhc/viz/trajectory_figure.h"
 
 namespace fleetrhc::viz_internal {
@@ -53,6 +54,10 @@ double NiceStep(double range, int target);
 // `value` with as many decimals as `step` needs; never "-0".
 std::string FormatTick(double value, double step);
 
+// A number for messages ("%g"), and the failure of a Write* function: *error = message.
+std::string Num(double v);
+bool Fail(std::string* error, const std::string& message);
+
 void SetFont(cairo_t* cr, double size, bool bold = false);
 struct TextSize {
   double width, ascent, descent;
@@ -61,17 +66,9 @@ TextSize MeasureText(cairo_t* cr, const std::string& text);
 // Draws `text` with its centre at (cx, cy); with a white halo if `halo`.
 void CenteredText(cairo_t* cr, const std::string& text, double cx, double cy, bool halo);
 
-// Independent linear x and y axes on a plot area, y up; FigureTransform is the equal-aspect
-// case (AxesOf). Pixels are plot_left + x_scale * (x - x_min), plot_top + y_scale * (y_max - y).
-struct LinearAxes {
-  double x_scale = 1.0, y_scale = 1.0;  // px per data unit
-  double x_min = 0.0, x_max = 1.0;      // visible data window
-  double y_min = 0.0, y_max = 1.0;
-  double plot_left = 0.0, plot_top = 0.0, plot_width = 1.0, plot_height = 1.0;  // px
-  Eigen::Vector2d ToPixel(const Eigen::Vector2d& p) const {
-    return {plot_left + x_scale * (p.x() - x_min), plot_top + y_scale * (y_max - p.y())};
-  }
-};
+// Independent linear x and y axes on a plot area, y up: the line plot's transform, of which
+// FigureTransform is the equal-aspect case (AxesOf).
+using LinearAxes = LinePlotTransform;
 // t with x_scale = y_scale = t.scale: the same pixels as t.ToPixel.
 LinearAxes AxesOf(const FigureTransform& t);
 

@@ -38,6 +38,7 @@ using viz_internal::CenteredText;
 using viz_internal::ChooseLegendOrigin;
 using viz_internal::DrawArrow;
 using viz_internal::DrawAxes;
+using viz_internal::Fail;
 using viz_internal::Finite;
 using viz_internal::FitTransform;
 using viz_internal::kDataMarginFraction;
@@ -45,6 +46,7 @@ using viz_internal::kMarginBottom;
 using viz_internal::kMarginLeft;
 using viz_internal::kMarginRight;
 using viz_internal::MeasureText;
+using viz_internal::Num;
 using viz_internal::Rgb;
 using viz_internal::SetColour;
 using viz_internal::SetFont;
@@ -56,17 +58,6 @@ constexpr double kHeader = 48.0;  // px: one line, "title — t = 14.0 s"
 constexpr int kMinSize = 16, kMaxSize = 4096;
 constexpr double kMaxFrames = 20000;
 constexpr Rgb kSwatchGrey = {0.35, 0.35, 0.35};
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%g", v);
-  return buf;
-}
-
-bool Fail(std::string* error, const std::string& message) {
-  if (error != nullptr) *error = message;
-  return false;
-}
 
 // ---------------------------------------------------------------------------------------
 // Arguments.
@@ -494,20 +485,17 @@ void DrawSnapshot(cairo_t* cr, const RunTrace& tr, double t, const SnapshotOptio
   cairo_rectangle(cr, ft.plot_left, ft.plot_top, ft.plot_width, ft.plot_height);
   cairo_clip(cr);
   // Circles underneath everything.
-  if (HasCircle(tr.terminal_set_center, tr.terminal_set_radius)) {
-    const Eigen::Vector2d c = ft.ToPixel(*tr.terminal_set_center);
+  auto circle = [&](const std::optional<Eigen::Vector2d>& center, double radius,
+                    void (*style)(cairo_t*)) {
+    if (!HasCircle(center, radius)) return;
+    const Eigen::Vector2d c = ft.ToPixel(*center);
     cairo_new_path(cr);
-    cairo_arc(cr, c.x(), c.y(), tr.terminal_set_radius * ft.scale, 0.0, 2.0 * kPi);
-    SetTerminalSetStyle(cr);
+    cairo_arc(cr, c.x(), c.y(), radius * ft.scale, 0.0, 2.0 * kPi);
+    style(cr);
     cairo_stroke(cr);
-  }
-  if (HasCircle(tr.circle_center, tr.circle_radius)) {
-    const Eigen::Vector2d c = ft.ToPixel(*tr.circle_center);
-    cairo_new_path(cr);
-    cairo_arc(cr, c.x(), c.y(), tr.circle_radius * ft.scale, 0.0, 2.0 * kPi);
-    SetHoldingCircleStyle(cr);
-    cairo_stroke(cr);
-  }
+  };
+  circle(tr.terminal_set_center, tr.terminal_set_radius, SetTerminalSetStyle);
+  circle(tr.circle_center, tr.circle_radius, SetHoldingCircleStyle);
   const size_t n = tr.names.size();
   std::vector<VehicleAt> now;
   for (size_t i = 0; i < n; ++i) now.push_back(At(tr, i, t));

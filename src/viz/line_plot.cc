@@ -21,13 +21,14 @@ using viz_internal::CenteredText;
 using viz_internal::ChooseLegendOrigin;
 using viz_internal::DrawAxes;
 using viz_internal::DrawLegendBox;
+using viz_internal::Fail;
 using viz_internal::kDataMarginFraction;
 using viz_internal::kMarginBottom;
 using viz_internal::kMarginLeft;
 using viz_internal::kMarginRight;
 using viz_internal::LegendBoxSize;
-using viz_internal::LinearAxes;
 using viz_internal::MeasureText;
+using viz_internal::Num;
 using viz_internal::Rgb;
 using viz_internal::SetColour;
 using viz_internal::SetFont;
@@ -44,17 +45,6 @@ constexpr Rgb kReferenceGrey = {0.45, 0.45, 0.45};
 constexpr Rgb kReferenceText = {0.3, 0.3, 0.3};
 constexpr Rgb kSwatchGrey = {0.35, 0.35, 0.35};
 constexpr char kLowerBoundText[] = "only a lower bound";
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%g", v);
-  return buf;
-}
-
-bool Fail(std::string* error, const std::string& message) {
-  if (error != nullptr) *error = message;
-  return false;
-}
 
 std::string SeriesLabel(const LinePlot& p, size_t i) {
   const std::string& label = p.series[i].label;
@@ -101,21 +91,6 @@ void FitAxis(Extent e, double pixels, double* min, double* max, double* scale) {
     *max = e.hi + margin;
   }
   *scale = pixels / (*max - *min);
-}
-
-LinearAxes AxesOf(const LinePlotTransform& t) {
-  LinearAxes a;
-  a.x_scale = t.x_scale;
-  a.y_scale = t.y_scale;
-  a.x_min = t.x_min;
-  a.x_max = t.x_max;
-  a.y_min = t.y_min;
-  a.y_max = t.y_max;
-  a.plot_left = t.plot_left;
-  a.plot_top = t.plot_top;
-  a.plot_width = t.plot_width;
-  a.plot_height = t.plot_height;
-  return a;
 }
 
 bool Usable(const LinePlotTransform& t) {
@@ -266,7 +241,7 @@ void DrawLegend(cairo_t* cr, const LinePlot& p, const LinePlotTransform& t,
   for (const LegendEntry& e : entries) texts.push_back(e.text);
   const Eigen::Vector2d size = LegendBoxSize(cr, texts);
   if (size.x() + 20.0 > t.plot_width || size.y() + 20.0 > t.plot_height) return;  // no room
-  const Eigen::Vector2d origin = ChooseLegendOrigin(AxesOf(t), size.x(), size.y(), samples);
+  const Eigen::Vector2d origin = ChooseLegendOrigin(t, size.x(), size.y(), samples);
   DrawLegendBox(cr, origin, size, texts,
                 [&entries](cairo_t* c, size_t row, double x0, double x1, double cy) {
                   const double xm = 0.5 * (x0 + x1);
@@ -293,7 +268,7 @@ void DrawPlot(cairo_t* cr, const LinePlot& p, int width, int height) {
     SetFont(cr, 18.0, true);
     CenteredText(cr, p.title, 0.5 * width, 24.0, false);
   }
-  DrawAxes(cr, AxesOf(t), p.x_label, p.y_label);
+  DrawAxes(cr, t, p.x_label, p.y_label);
 
   cairo_save(cr);
   cairo_rectangle(cr, t.plot_left, t.plot_top, t.plot_width, t.plot_height);

@@ -6,22 +6,13 @@
 
 #include "fleetrhc/io/scenario.h"
 #include "fleetrhc/problem/separation.h"
+#include "rhc/formation.h"
 #include "test_util.h"
 
 namespace fleetrhc {
 namespace {
 
-ProblemSpec FormationSpec() {
-  ProblemSpec spec;
-  spec.safety.rho_min = 4.0;
-  spec.safety.r = 26.0;
-  spec.safety.separation = SeparationKind::kContinuous;
-  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
-  spec.safety.terminal_set.radius = 150.0;
-  spec.cost.type = CostType::kFormation;
-  spec.cost.radius = 100.0;
-  return spec;
-}
+using test::FormationSpec;
 
 TimeGrid Rk4Grid() {
   TimeGrid grid(14.0, 70, 7.0);
@@ -29,12 +20,7 @@ TimeGrid Rk4Grid() {
   return grid;
 }
 
-Eigen::VectorXd FourDronesInside() {
-  Eigen::VectorXd zeta(16);
-  zeta << test::UnicycleState(0.0, 100.0, 14.0, 3.14), test::UnicycleState(-86.6, -50.0, 14.0, -1.05),
-      test::UnicycleState(86.6, -50.0, 14.0, 1.05), test::UnicycleState(-120.0, 10.0, 15.0, 0.0);
-  return zeta;
-}
+Eigen::VectorXd FourDronesInside() { return test::FourDrones(-120.0); }
 
 // The checker of the problem layer, independent of the controller's OCP assembly: every
 // constraint of (15)-(18) on a fresh rollout of the plan.

@@ -8,30 +8,16 @@
 
 #include "fleetrhc/models/builtin_models.h"
 #include "fleetrhc/testing/gradient_check.h"
+#include "rhc/formation.h"
 #include "test_util.h"
 
 namespace fleetrhc {
 namespace {
 
-ProblemSpec FormationSpec() {
-  ProblemSpec spec;
-  spec.safety.rho_min = 4.0;
-  spec.safety.r = 26.0;
-  spec.safety.separation = SeparationKind::kContinuous;
-  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
-  spec.safety.terminal_set.radius = 150.0;
-  spec.cost.type = CostType::kFormation;
-  spec.cost.radius = 100.0;
-  return spec;
-}
+using test::FormationSpec;
 
 // Three drones on the 100 m circle and a fourth outside S (an obstacle).
-Eigen::VectorXd FourDrones() {
-  Eigen::VectorXd zeta(16);
-  zeta << test::UnicycleState(0.0, 100.0, 14.0, 3.14), test::UnicycleState(-86.6, -50.0, 14.0, -1.05),
-      test::UnicycleState(86.6, -50.0, 14.0, 1.05), test::UnicycleState(-190.0, 10.0, 15.0, 0.0);
-  return zeta;
-}
+Eigen::VectorXd FourDrones() { return test::FourDrones(-190.0); }
 
 class OcpProblemTest : public ::testing::TestWithParam<Integrator> {};
 

@@ -23,8 +23,15 @@
 #include <string>
 #include <vector>
 
+#include "viz/png_pixels.h"
+
 namespace fleetrhc {
 namespace {
+
+using test::Channel;
+using test::LoadedPng;
+using test::Near;
+using test::ReadBytes;
 
 constexpr double kPi = std::numbers::pi;
 constexpr uint32_t kWhite = 0xFFFFFF;
@@ -36,50 +43,13 @@ std::string TempPath(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / ("fleetrhc_snapshot_" + name)).string();
 }
 
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
-int Channel(uint32_t rgb, int shift) { return static_cast<int>((rgb >> shift) & 0xFF); }
-bool Near(uint32_t a, uint32_t b, int tolerance) {
-  for (int shift : {0, 8, 16}) {
-    if (std::abs(Channel(a, shift) - Channel(b, shift)) > tolerance) return false;
-  }
-  return true;
-}
 // Anything drawn: neither the background nor a bare grid line.
 bool Inked(uint32_t rgb) { return rgb != kWhite && !Near(rgb, kGridGrey, 1); }
 // Strongly coloured: some channel well below white.
 bool Dark(uint32_t rgb) {
   return std::min({Channel(rgb, 0), Channel(rgb, 8), Channel(rgb, 16)}) <= 200;
 }
-
-// 0xRRGGBB pixels of a PNG decoded by Cairo.
-class LoadedPng {
- public:
-  explicit LoadedPng(const std::string& path)
-      : surface_(cairo_image_surface_create_from_png(path.c_str())) {}
-  ~LoadedPng() { cairo_surface_destroy(surface_); }
-  LoadedPng(const LoadedPng&) = delete;
-  LoadedPng& operator=(const LoadedPng&) = delete;
-  bool ok() const { return cairo_surface_status(surface_) == CAIRO_STATUS_SUCCESS; }
-  int width() const { return cairo_image_surface_get_width(surface_); }
-  int height() const { return cairo_image_surface_get_height(surface_); }
-  uint32_t Rgb(int x, int y) const {
-    const unsigned char* row =
-        cairo_image_surface_get_data(surface_) + y * cairo_image_surface_get_stride(surface_);
-    uint32_t pixel;
-    std::memcpy(&pixel, row + 4 * x, 4);
-    return pixel & 0xFFFFFFu;
-  }
-  uint32_t Rgb(const Eigen::Vector2d& pixel) const {
-    return Rgb(static_cast<int>(pixel.x()), static_cast<int>(pixel.y()));
-  }
-
- private:
-  cairo_surface_t* surface_;
-};
 
 // A GIF read back with DGifSlurp.
 class LoadedGif {

@@ -19,10 +19,13 @@
 #include <vector>
 
 #include "test_util.h"
+#include "viz/png_pixels.h"
 
 namespace fleetrhc {
 namespace {
 
+using test::LoadedPng;
+using test::ReadBytes;
 using test::UnicycleState;
 
 constexpr double kPi = std::numbers::pi;
@@ -31,10 +34,6 @@ std::string TempPath(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / ("fleetrhc_viz_" + name)).string();
 }
 
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 uint32_t BigEndian32(const std::string& bytes, size_t offset) {
   uint32_t v = 0;
@@ -223,29 +222,6 @@ TEST(ComputeTransformTest, DegenerateData) {
   EXPECT_NEAR(q.x(), t1.plot_left + 0.5 * t1.plot_width, 1e-9);
   EXPECT_NEAR(q.y(), t1.plot_top + 0.5 * t1.plot_height, 1e-9);
 }
-
-// ARGB32/RGB24 pixel (x, y) of a PNG loaded with Cairo, as 0xRRGGBB.
-class LoadedPng {
- public:
-  explicit LoadedPng(const std::string& path)
-      : surface_(cairo_image_surface_create_from_png(path.c_str())) {}
-  ~LoadedPng() { cairo_surface_destroy(surface_); }
-  LoadedPng(const LoadedPng&) = delete;
-  LoadedPng& operator=(const LoadedPng&) = delete;
-  bool ok() const { return cairo_surface_status(surface_) == CAIRO_STATUS_SUCCESS; }
-  int width() const { return cairo_image_surface_get_width(surface_); }
-  int height() const { return cairo_image_surface_get_height(surface_); }
-  uint32_t Rgb(int x, int y) const {
-    const unsigned char* row =
-        cairo_image_surface_get_data(surface_) + y * cairo_image_surface_get_stride(surface_);
-    uint32_t pixel;
-    std::memcpy(&pixel, row + 4 * x, 4);
-    return pixel & 0xFFFFFFu;
-  }
-
- private:
-  cairo_surface_t* surface_;
-};
 
 TEST(WriteFigureTest, WritesPngAndSvg) {
   const TrajectoryFigure f = TwoLanes();

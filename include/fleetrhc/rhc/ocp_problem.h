@@ -103,6 +103,7 @@ class OcpProblem : public MinimaxProblem {
   Term MakeTerm(const FleetFunction* f, double scale, double offset, bool cost) const;
   double Value(const Term& term, const FleetTrajectory& t) const;
   void Gradient(const Term& term, double* values);  // on term.indices
+  void DenseGradient(const Term& term, Eigen::Ref<Eigen::VectorXd> grad);
   bool Involves(const FleetFunction& f) const;
 
   const Fleet* fleet_;
@@ -122,7 +123,7 @@ class OcpProblem : public MinimaxProblem {
   Eigen::VectorXd zeta_, full_controls_;
   FleetTrajectory values_, sensitivities_;
   Partials partials_;
-  std::vector<double> scratch_;
+  std::vector<double> scratch_, dense_values_;
 };
 
 }  // namespace fleetrhc
