@@ -134,6 +134,24 @@ void CenteredText(cairo_t* cr, const std::string& text, double cx, double cy, bo
   cairo_show_text(cr, text.c_str());
 }
 
+void AddPolyline(cairo_t* cr, const std::vector<Eigen::Vector2d>& points,
+                 const FigureTransform& t) {
+  bool pen_down = false;
+  for (const Eigen::Vector2d& p : points) {
+    if (!Finite(p)) {
+      pen_down = false;
+      continue;
+    }
+    const Eigen::Vector2d q = t.ToPixel(p);
+    if (pen_down) {
+      cairo_line_to(cr, q.x(), q.y());
+    } else {
+      cairo_move_to(cr, q.x(), q.y());
+      pen_down = true;
+    }
+  }
+}
+
 std::string Num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%g", v);

@@ -54,6 +54,11 @@ double NiceStep(double range, int target);
 // `value` with as many decimals as `step` needs; never "-0".
 std::string FormatTick(double value, double step);
 
+// Adds to the current path a polyline through the finite points (data units, drawn by t),
+// lifting the pen at non-finite ones.
+void AddPolyline(cairo_t* cr, const std::vector<Eigen::Vector2d>& points,
+                 const FigureTransform& t);
+
 // A number for messages ("%g"), and the failure of a Write* function: *error = message.
 std::string Num(double v);
 bool Fail(std::string* error, const std::string& message);

@@ -32,6 +32,7 @@
 namespace fleetrhc {
 namespace {
 
+using viz_internal::AddPolyline;
 using viz_internal::AppendSegmentSamples;
 using viz_internal::Bounds;
 using viz_internal::CenteredText;
@@ -268,25 +269,6 @@ void DrawDisc(cairo_t* cr, const Eigen::Vector2d& c, double radius, const Rgb& c
   cairo_set_line_width(cr, 0.8);
   SetColour(cr, colour, 0.45);
   cairo_stroke(cr);
-}
-
-// A polyline through the finite points (pixels), lifting the pen at non-finite ones.
-void AddPolyline(cairo_t* cr, const std::vector<Eigen::Vector2d>& points,
-                 const FigureTransform& t) {
-  bool pen_down = false;
-  for (const Eigen::Vector2d& p : points) {
-    if (!Finite(p)) {
-      pen_down = false;
-      continue;
-    }
-    const Eigen::Vector2d q = t.ToPixel(p);
-    if (pen_down) {
-      cairo_line_to(cr, q.x(), q.y());
-    } else {
-      cairo_move_to(cr, q.x(), q.y());
-      pen_down = true;
-    }
-  }
 }
 
 // Vehicle i's path over [t0, t]: the interpolated ends and the samples between, each segment

@@ -15,6 +15,7 @@
 namespace fleetrhc {
 namespace {
 
+using viz_internal::AddPolyline;
 using viz_internal::AppendSegmentSamples;
 using viz_internal::Bounds;
 using viz_internal::CenteredText;
@@ -78,20 +79,7 @@ void DrawVehicles(cairo_t* cr, const TrajectoryFigure& f, const FigureTransform&
     const std::vector<Eigen::Vector2d>& path = f.vehicles[i].path;
     cairo_set_line_width(cr, 1.6);
     SetColour(cr, colour, 0.85);
-    bool pen_down = false;
-    for (const Eigen::Vector2d& p : path) {
-      if (!Finite(p)) {
-        pen_down = false;
-        continue;
-      }
-      const Eigen::Vector2d q = t.ToPixel(p);
-      if (pen_down) {
-        cairo_line_to(cr, q.x(), q.y());
-      } else {
-        cairo_move_to(cr, q.x(), q.y());
-        pen_down = true;
-      }
-    }
+    AddPolyline(cr, path, t);
     cairo_stroke(cr);
     SetColour(cr, colour);
     for (const Eigen::Vector2d& p : path) {
