@@ -30,6 +30,7 @@ Runner RegisterModels(CLI::App& app);
 Runner RegisterSimulate(CLI::App& app);
 Runner RegisterScenario(CLI::App& app);
 Runner RegisterSweep(CLI::App& app);
+Runner RegisterMonteCarlo(CLI::App& app);
 
 }  // namespace fleetrhc::cli
 

@@ -61,6 +61,8 @@ int main(int argc, char** argv) {
   add("sweep", "Certify the separation for every condition of a sweep (wind speed and "
       "direction, any numeric config key): a table and a plot of r* (also under mpirun).",
       fleetrhc::cli::RegisterSweep);
+  add("montecarlo", "Seeded closed-loop runs from random initial states of I(r) with random "
+      "disturbances: the check of a (robust) certificate.", fleetrhc::cli::RegisterMonteCarlo);
   add("validate", "Read and validate a config; print what it describes.",
       fleetrhc::cli::RegisterValidate);
   add("models", "List the built-in vehicle models with their states, inputs and bounds.",

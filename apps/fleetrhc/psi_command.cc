@@ -36,7 +36,8 @@ struct SearchArgs {
   int64_t seed = 1;
   int threads = 0;
   int starts = 4;
-  bool no_db = false, quiet = false, no_verify = false;
+  int edge_starts = 0;
+  bool no_db = false, quiet = false, no_verify = false, early_stop = false;
 };
 
 void AddSearchOptions(CLI::App& app, SearchArgs* args) {
@@ -66,6 +67,13 @@ void AddSearchOptions(CLI::App& app, SearchArgs* args) {
                  "Configurations to start from, before the random vectors (repeatable): a psi "
                  "or certify JSON (its worst cases) or a ZETA.json; each is used at every r "
                  "whose I(r) contains it");
+  app.add_option("--edge-starts", args->edge_starts,
+                 "Screen first N configurations with a vehicle on the edge of S moving straight "
+                 "out, the ones a wind or current pushes out of S (default 0)");
+  app.add_flag("--early-stop", args->early_stop,
+               "Stop each r at the first confirmed phi3 below rho_min^2 (the robust one's "
+               "(rho_min + 2e)^2 under a disturbance bound) or the first unresolved evaluation: "
+               "enough to know r is not certified (its psi is then an upper estimate)");
   app.add_option("--json", args->json, "Write the results here (JSON)");
 }
 
@@ -148,11 +156,17 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
   if (args.starts < 1 || args.starts > 729) {
     throw InputError("--starts: found " + std::to_string(args.starts) + ": expected 1 to 729");
   }
+  if (args.edge_starts < 0 || args.edge_starts > args.samples) {
+    throw InputError("--edge-starts: found " + std::to_string(args.edge_starts) +
+                     ": expected 0 to --samples = " + std::to_string(args.samples));
+  }
   if (args.no_db && !args.db.empty()) throw InputError("--db and --no-db: expected at most one");
   s.options.samples = args.samples;
   s.options.seed = static_cast<uint64_t>(args.seed);
   s.options.threads = args.threads;
   s.options.phi3.local_solves = args.starts;
+  s.options.edge_starts = args.edge_starts;
+  s.options.stop_when_refuted = args.early_stop;
 
   // The store is valid for one problem: the config's contents, the separation in force and
   // the phi3 solver settings (the seed, method and budget only choose which points are
@@ -309,16 +323,34 @@ std::vector<Eigen::VectorXd> SeedsFor(const Search& s, double r) {
 }
 
 nlohmann::json RunHeader(const Search& s, const SearchArgs& args) {
-  return {{"config", args.config},
-          {"config_hash", s.config_hash},
-          {"separation", ToString(s.config.problem.safety.separation)},
-          {"rho_min", s.config.problem.safety.rho_min},
-          {"method", ToString(s.options.method)},
-          {"samples", s.options.samples},
-          {"seed", s.options.seed},
-          {"starts", s.options.phi3.local_solves},
-          {"seeds", args.seeds},
-          {"software", std::string("fleetrhc ") + FLEETRHC_VERSION}};
+  nlohmann::json doc = {{"config", args.config},
+                        {"config_hash", s.config_hash},
+                        {"separation", ToString(s.config.problem.safety.separation)},
+                        {"rho_min", s.config.problem.safety.rho_min},
+                        {"method", ToString(s.options.method)},
+                        {"samples", s.options.samples},
+                        {"seed", s.options.seed},
+                        {"starts", s.options.phi3.local_solves},
+                        {"edge_starts", s.options.edge_starts},
+                        {"early_stop", s.options.stop_when_refuted},
+                        {"seeds", args.seeds},
+                        {"software", std::string("fleetrhc ") + FLEETRHC_VERSION}};
+  const DisturbanceBound& b = s.config.problem.safety.disturbance;
+  if (b.active()) {
+    // The robust certificate (docs/robust.md): what phi3 was solved with.
+    const double delta = s.config.grid.sample_time();
+    const ProblemSpec planning = PlanningSpec(s.config.problem, delta);
+    doc["disturbance"] = {{"position_error", b.position_error},
+                          {"gust", b.gust},
+                          {"model_error", b.model_error},
+                          {"deviation", b.Deviation(delta)},
+                          {"rho_min_planned", planning.safety.rho_min},
+                          {"terminal_separation_added", planning.safety.r - s.config.problem.safety.r},
+                          {"terminal_set_radius_planned", planning.safety.terminal_set.radius},
+                          {"initial_separation_removed", 2.0 * b.position_error},
+                          {"initial_region_radius", InitialRegionOf(s.config.problem, 1.0).region.radius}};
+  }
+  return doc;
 }
 
 nlohmann::json RunInfo(const Search& s, const PsiSearch& search,
@@ -351,8 +383,17 @@ void PrintTable(const std::vector<PsiResult>& results, const Config& config) {
                 r.worst.min_distance_grid, r.worst.min_distance_continuous,
                 r.certified ? "yes" : "no", r.evaluations, r.time_s, ipopt.c_str());
   }
-  std::printf("separation in force: %s; certified means psi >= rho_min = %g m (Prop. 3.2)\n",
-              ToString(config.problem.safety.separation).c_str(), config.problem.safety.rho_min);
+  const DisturbanceBound& b = config.problem.safety.disturbance;
+  if (b.active()) {
+    const double e = b.Deviation(config.grid.sample_time());
+    std::printf("separation in force: %s; robust: certified means psi >= rho_min + 2e = %g m "
+                "(e = %g m; docs/robust.md)\n",
+                ToString(config.problem.safety.separation).c_str(),
+                config.problem.safety.rho_min + 2.0 * e, e);
+  } else {
+    std::printf("separation in force: %s; certified means psi >= rho_min = %g m (Prop. 3.2)\n",
+                ToString(config.problem.safety.separation).c_str(), config.problem.safety.rho_min);
+  }
 }
 
 }  // namespace
@@ -566,6 +607,8 @@ Runner RegisterSweep(CLI::App& app) {
                           {"r_min", spec.r_min},
                           {"r_max", spec.r_max},
                           {"resolution", spec.resolution},
+                          {"edge_starts", args->edge_starts},
+                          {"early_stop", args->early_stop},
                           {"software", std::string("fleetrhc ") + FLEETRHC_VERSION}};
     doc["axes"] = nlohmann::json::array();
     for (const SweepAxis& a : spec.axes) doc["axes"].push_back({{"key", a.key}, {"values", a.values}});
@@ -574,7 +617,35 @@ Runner RegisterSweep(CLI::App& app) {
     for (const SweepAxis& a : spec.axes) csv << a.key << ",";
     csv << "found,r_star_m,r_below_m,psi_at_r_star_m,evaluations,time_s\n";
     ProgressReporter progress(!args->quiet);
+    // One row of sweep.csv from a condition's JSON entry.
+    auto write_row = [&csv](const std::vector<double>& values, const nlohmann::json& entry) {
+      auto number = [&entry](const char* key) {
+        return entry.contains(key) ? std::to_string(entry[key].get<double>()) : std::string();
+      };
+      for (double v : values) csv << v << ",";
+      csv << (entry["found"].get<bool>() ? "yes" : "no") << "," << number("r_star") << ","
+          << number("r_below") << "," << number("psi_distance_at_r_star") << ","
+          << entry["phi3_evaluations"].get<long>() << "," << entry["time_s"].get<double>()
+          << "\n";
+      csv.flush();
+    };
+    std::map<std::string, size_t> first_with;  // config text -> the condition certifying it
     for (size_t k = 0; k < conditions.size(); ++k) {
+      const auto [same, fresh] = first_with.emplace(conditions[k].config_text, k);
+      if (!fresh) {  // the same problem (e.g. a calm in every direction): the same answer
+        nlohmann::json entry = doc["conditions"][same->second];
+        entry["label"] = conditions[k].label;
+        entry["values"] = conditions[k].values;
+        entry["same_as"] = conditions[same->second].label;
+        entry["phi3_evaluations"] = 0;
+        entry["time_s"] = 0.0;
+        doc["conditions"].push_back(entry);
+        write_row(conditions[k].values, entry);
+        if (!args->json.empty()) WriteJsonFile(args->json, doc);
+        std::printf("%-40s  same as %s\n", conditions[k].label.c_str(),
+                    conditions[same->second].label.c_str());
+        continue;
+      }
       PsiSearch& engine = search(static_cast<int>(k));
       engine.SetTaskRunner(runner.get(), static_cast<int>(k));
       Search& s = *searches[k];
@@ -605,12 +676,7 @@ Runner RegisterSweep(CLI::App& app) {
         if (c.r_below > 0.0) entry["r_below"] = c.r_below;
       }
       doc["conditions"].push_back(entry);
-      for (double v : conditions[k].values) csv << v << ",";
-      csv << (c.found ? "yes" : "no") << "," << (c.found ? std::to_string(c.r_star) : "") << ","
-          << (c.found && c.r_below > 0.0 ? std::to_string(c.r_below) : "") << ","
-          << (c.found ? std::to_string(c.at_r_star.psi_distance) : "") << "," << evaluations
-          << "," << time << "\n";
-      csv.flush();
+      write_row(conditions[k].values, entry);
       if (!args->json.empty()) WriteJsonFile(args->json, doc);  // after every condition
       std::printf("%-40s  %s\n", conditions[k].label.c_str(),
                   c.found ? ("r* = " + std::to_string(c.r_star) + " m").c_str()

@@ -321,6 +321,7 @@ json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result) {
   doc["infeasible"] = result.infeasible;
   doc["failed"] = result.failed;
   doc["unresolved"] = result.unresolved;
+  doc["refuted_early"] = result.refuted_early;
   doc["restarts"] = result.restarts;
   json history = json::array();
   for (const auto& [evaluations, psi] : result.history) history.push_back({evaluations, psi});

@@ -58,12 +58,6 @@ std::vector<InputCommand> Commands(const YamlReader& r, const std::string& key,
   return out;
 }
 
-double NonNegative(const YamlReader& r, const std::string& key, double fallback) {
-  const double v = r.Number(key, fallback);
-  if (v < 0.0) r.FailKey(key, "found " + Num(v) + ": expected a number >= 0");
-  return v;
-}
-
 double PositiveNumber(const YamlReader& r, const std::string& key, double fallback) {
   const double v = r.Number(key, fallback);
   if (v <= 0.0) r.FailKey(key, "found " + Num(v) + ": expected a number > 0");
@@ -130,7 +124,7 @@ void ParseController(const YamlReader& c, ControllerOptions* o) {
                      "phi3_max_candidates"});
   o->fallback_budget_s = PositiveNumber(c, "fallback_budget_s", o->fallback_budget_s);
   o->scale_variables = c.Boolean("scale_variables", o->scale_variables);
-  o->separation_margin = NonNegative(c, "separation_margin", o->separation_margin);
+  o->separation_margin = c.NonNegative("separation_margin", o->separation_margin);
   o->time_budget_s = PositiveNumber(c, "time_budget_s", o->time_budget_s);
   if (c.Has("max_iterations")) {
     o->solver.max_iterations = c.Integer("max_iterations");
@@ -143,7 +137,7 @@ void ParseController(const YamlReader& c, ControllerOptions* o) {
   }
   o->solver.optimality_tolerance =
       PositiveNumber(c, "optimality_tolerance", o->solver.optimality_tolerance);
-  o->feasibility_tolerance = NonNegative(c, "feasibility_tolerance", o->feasibility_tolerance);
+  o->feasibility_tolerance = c.NonNegative("feasibility_tolerance", o->feasibility_tolerance);
   o->polish_fallback = c.Boolean("polish_fallback", o->polish_fallback);
   if (c.Has("phi3_local_solves")) {
     o->phi3.local_solves = c.Integer("phi3_local_solves");
@@ -184,13 +178,16 @@ void ParseSimulation(const YamlReader& sim, const Config& config, ScenarioFile* 
   }
   const int d = config.fleet->position_dim();
   if (const auto dist = sim.OptionalMap("disturbances")) {
-    dist->RequireOnlyKeys({"wind", "gust_std", "gust_period", "position_noise_std",
+    dist->RequireOnlyKeys({"wind", "gust_std", "gust_max", "gust_period", "position_noise_std",
+                           "position_noise_max",
                            "state_noise_std", "seed"});
     Disturbances& w = s.disturbances;
     if (dist->Has("wind")) w.wind = Vector(*dist, "wind", d, "m/s per axis");
-    w.gust_std = NonNegative(*dist, "gust_std", 0.0);
+    w.gust_std = dist->NonNegative("gust_std", 0.0);
     w.gust_period = PositiveNumber(*dist, "gust_period", w.gust_period);
-    w.position_noise_std = NonNegative(*dist, "position_noise_std", 0.0);
+    w.position_noise_std = dist->NonNegative("position_noise_std", 0.0);
+    w.gust_max = dist->NonNegative("gust_max", 0.0);
+    w.position_noise_max = dist->NonNegative("position_noise_max", 0.0);
     if (dist->Has("state_noise_std")) {
       const int n = config.fleet->state_dim(0);
       for (int i = 1; i < config.fleet->size(); ++i) {

@@ -144,6 +144,13 @@ std::vector<SweepCondition> ExpandSweep(const SweepSpec& spec) {
                          "' in " + spec.config_path + ": expected a key path of the config");
       }
     }
+    // A calm has no direction: its conditions become one config, certified once.
+    YAML::Node ambient = root["ambient"];
+    double speed = 1.0;
+    if (ambient.IsMap() && ambient["speed"] && ambient["toward_deg"] &&
+        YAML::convert<double>::decode(ambient["speed"], speed) && speed == 0.0) {
+      ambient["toward_deg"] = 0.0;
+    }
     YAML::Emitter emitter;
     emitter.SetDoublePrecision(17);
     emitter << root;

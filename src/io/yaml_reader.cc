@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "fleetrhc/io/input_error.h"
 
@@ -114,6 +115,16 @@ double YamlReader::Number(const std::string& key) const { return ToNumber(Get(ke
 
 double YamlReader::Number(const std::string& key, double fallback) const {
   return Has(key) ? Number(key) : fallback;
+}
+
+double YamlReader::NonNegative(const std::string& key, double fallback) const {
+  const double v = Number(key, fallback);
+  if (v < 0.0) {
+    std::ostringstream found;
+    found << v;
+    FailKey(key, "found " + found.str() + ": expected a number >= 0");
+  }
+  return v;
 }
 
 int YamlReader::Integer(const std::string& key) const {

@@ -30,6 +30,7 @@ class YamlReader {
 
   double Number(const std::string& key) const;  // finite
   double Number(const std::string& key, double fallback) const;
+  double NonNegative(const std::string& key, double fallback) const;  // finite, >= 0
   int Integer(const std::string& key) const;
   bool Boolean(const std::string& key, bool fallback) const;
   std::string String(const std::string& key) const;

@@ -45,6 +45,27 @@ bool FromString(const std::string& name, CostType* type) {
   return false;
 }
 
+ProblemSpec PlanningSpec(const ProblemSpec& spec, double delta) {
+  ProblemSpec out = spec;
+  const DisturbanceBound& b = spec.safety.disturbance;
+  if (!b.active()) return out;
+  const double e = b.Deviation(delta);
+  out.safety.rho_min += 2.0 * e;
+  out.safety.r += 2.0 * e;
+  out.safety.terminal_set.radius -= e;
+  if (out.holding_pattern) out.holding_pattern->radius -= e;  // (38) holds for the truth too
+  out.safety.initial_region_slack = spec.safety.initial_region_slack + e + b.position_error;
+  out.safety.disturbance = DisturbanceBound{};  // the planning problem is a nominal one
+  return out;
+}
+
+InitialRegion InitialRegionOf(const ProblemSpec& spec, double r) {
+  const double eta = spec.safety.disturbance.position_error;
+  InitialRegion out{r - 2.0 * eta, spec.safety.terminal_set};
+  out.region.radius += eta + spec.safety.initial_region_slack;
+  return out;
+}
+
 bool ValidateProblemSpec(const ProblemSpec& spec, int position_dim, std::string* error) {
   auto fail = [&](const std::string& m) {
     if (error != nullptr) *error = m;
@@ -65,6 +86,19 @@ bool ValidateProblemSpec(const ProblemSpec& spec, int position_dim, std::string*
   if (s.terminal_set.center.size() != position_dim || !s.terminal_set.center.allFinite()) {
     return fail("terminal_set.center: expected " + std::to_string(position_dim) +
                 " finite coordinates (the fleet's position dimension)");
+  }
+  const DisturbanceBound& b = s.disturbance;
+  // Two measured positions may be 2 eta closer than the true ones, which are >= rho_min apart.
+  if (!(b.position_error >= 0.0 && b.position_error < 0.5 * s.rho_min)) {
+    return fail("disturbance.position_error = " + Num(b.position_error) +
+                ": expected an error from 0 to below rho_min / 2 = " + Num(0.5 * s.rho_min) +
+                " m");
+  }
+  if (!(b.gust >= 0.0 && b.gust <= 100.0)) {
+    return fail("disturbance.gust = " + Num(b.gust) + ": expected 0 to 100 m/s");
+  }
+  if (!(b.model_error >= 0.0 && b.model_error <= 1000.0)) {
+    return fail("disturbance.model_error = " + Num(b.model_error) + ": expected 0 to 1000 m");
   }
   if (spec.holding_pattern) {
     const HoldingPattern& h = *spec.holding_pattern;

@@ -113,7 +113,10 @@ bool ControllerOptions::Validate(std::string* error) const {
 
 RhcController::RhcController(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                              const ControllerOptions& options)
-    : fleet_(&fleet), grid_(grid), spec_(spec), options_(options) {
+    : fleet_(&fleet),
+      grid_(grid),
+      spec_(PlanningSpec(spec, grid.sample_time())),
+      options_(options) {
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("controller: " + error);
 }

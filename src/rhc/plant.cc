@@ -19,7 +19,22 @@ double Gaussian(uint64_t seed, uint64_t stream, uint64_t index, uint64_t axis) {
   const double u2 = static_cast<double>(SplitMix64(h) >> 11) * 0x1.0p-53;
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);  // Box-Muller
 }
-constexpr uint64_t kGustStream = 1, kNoiseStream = 2;
+constexpr uint64_t kGustStream = 1, kNoiseStream = 2, kBoundedGustStream = 3,
+                   kBoundedNoiseStream = 4;
+
+// A point uniform in the d-ball of `radius`, a pure function of (seed, stream, index, key):
+// a Gaussian direction, and radius u^(1/d).
+Eigen::VectorXd UniformInBall(uint64_t seed, uint64_t stream, uint64_t index, uint64_t key,
+                              int d, double radius) {
+  Eigen::VectorXd v(d);
+  for (int a = 0; a < d; ++a) v(a) = Gaussian(seed, stream, index, key * 8 + static_cast<uint64_t>(a));
+  const uint64_t h = internal::SplitMix64(internal::SplitMix64(seed ^ (stream << 56) ^ index) ^
+                                          (key * 8 + 7));
+  const double u = static_cast<double>(h >> 11) * 0x1.0p-53;
+  const double norm = v.norm();
+  if (!(norm > 0.0)) return Eigen::VectorXd::Zero(d);
+  return v * (radius * std::pow(u, 1.0 / d) / norm);
+}
 
 std::string Num(double v) {
   std::ostringstream out;
@@ -54,6 +69,12 @@ bool Disturbances::Validate(int position_dim, std::string* error) const {
   }
   if (!std::isfinite(gust_period) || gust_period <= 0.0) {
     return fail("gust_period = " + Num(gust_period) + ": expected > 0 s");
+  }
+  if (!(gust_max >= 0.0 && gust_max <= 100.0)) {
+    return fail("gust_max = " + Num(gust_max) + ": expected 0 to 100 m/s");
+  }
+  if (!(position_noise_max >= 0.0 && position_noise_max <= 1000.0)) {
+    return fail("position_noise_max = " + Num(position_noise_max) + ": expected 0 to 1000 m");
   }
   if (!(position_noise_std >= 0.0 && position_noise_std <= 1000.0)) {
     return fail("position_noise_std = " + Num(position_noise_std) + ": expected 0 to 1000 m");
@@ -100,8 +121,16 @@ Eigen::VectorXd Plant::WindAt(double t) const {
   return w;
 }
 
+Eigen::VectorXd Plant::GustAt(double t, int i) const {
+  const int d = fleet_->position_dim();
+  if (!(disturbances_.gust_max > 0.0)) return Eigen::VectorXd::Zero(d);
+  const auto period = static_cast<uint64_t>(std::floor(t / disturbances_.gust_period));
+  return UniformInBall(disturbances_.seed, kBoundedGustStream, period, static_cast<uint64_t>(i), d,
+                       disturbances_.gust_max);
+}
+
 void Plant::Derivative(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
-                       const Eigen::VectorXd& wind, Eigen::VectorXd* xdot) const {
+                       const Eigen::MatrixXd& winds, Eigen::VectorXd* xdot) const {
   const int N = 1;
   for (int i = 0; i < fleet_->size(); ++i) {
     const int n = fleet_->state_dim(i), so = fleet_->state_offset(i);
@@ -109,7 +138,7 @@ void Plant::Derivative(const Eigen::VectorXd& x, const Eigen::VectorXd& u,
     auto out = xdot->segment(so, n);
     fleet_->model(i).Dynamics(x.segment(so, n), u.segment(uo, m), out);
     const std::vector<int>& p = fleet_->position_indices(i);
-    for (size_t a = 0; a < p.size(); ++a) (*xdot)(so + p[a]) += wind(a);
+    for (size_t a = 0; a < p.size(); ++a) (*xdot)(so + p[a]) += winds(static_cast<int>(a), i);
   }
 }
 
@@ -123,7 +152,9 @@ void Plant::Advance(const Eigen::VectorXd& inputs,
   const double t0 = static_cast<double>(intervals_) * sigma_;
   // Gusts are held over a control interval (they change every gust_period >= sigma in
   // practice), so the RK4 stages see a smooth right-hand side.
-  const Eigen::VectorXd wind = WindAt(t0);
+  Eigen::MatrixXd wind(fleet_->position_dim(), fleet_->size());  // per vehicle
+  const Eigen::VectorXd common = WindAt(t0);
+  for (int i = 0; i < fleet_->size(); ++i) wind.col(i) = common + GustAt(t0, i);
   Eigen::VectorXd k1(state_.size()), k2(state_.size()), k3(state_.size()), k4(state_.size());
   for (int s = 0; s < substeps_; ++s) {
     Derivative(state_, inputs, wind, &k1);
@@ -153,6 +184,12 @@ Eigen::VectorXd Plant::Measure() const {
         z(so + e) += std_dev * Gaussian(disturbances_.seed, kNoiseStream, when,
                                         static_cast<uint64_t>(so + e));
       }
+    }
+    if (disturbances_.position_noise_max > 0.0) {
+      const Eigen::VectorXd error =
+          UniformInBall(disturbances_.seed, kBoundedNoiseStream, when, static_cast<uint64_t>(i),
+                        static_cast<int>(p.size()), disturbances_.position_noise_max);
+      for (size_t a = 0; a < p.size(); ++a) z(so + p[a]) += error(static_cast<int>(a));
     }
   }
   return z;

@@ -228,7 +228,15 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
   }
   Plant plant(fleet, zeta0, sigma, scenario.plant_substeps, scenario.disturbances);
   SafetyMonitor monitor(fleet, spec.safety.rho_min);
+  // Under a disturbance bound the controller plans the robust problem (docs/robust.md) from
+  // the measured states; the monitor judges the true ones against the nominal rho_min.
   RhcController controller(fleet, grid, spec, scenario.controller);
+  // A joiner is admitted when its true state is surely in I(r): measured inside S shrunk by
+  // eta and r + 2 eta from every measured member.
+  ProblemSpec admission = spec;
+  const double eta = spec.safety.disturbance.position_error;
+  admission.safety.terminal_set.radius -= eta;
+  admission.safety.r += 2.0 * eta;
   RolloutOptions values_only;
   values_only.control_sensitivities = false;
   FleetTrajectory prediction(fleet, grid, values_only);
@@ -297,11 +305,11 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
     // Fleet assembly: admit joining outsiders inside S and at least r from every member.
     for (int i = 0; i < nv; ++i) {
       if (roles[i] != Role::kOutsider || !joins[i]) continue;
-      if (!InsideS(fleet, spec, zeta, i, nullptr)) continue;
+      if (!InsideS(fleet, admission, zeta, i, nullptr)) continue;
       bool clear = true;
       for (int j = 0; j < nv && clear; ++j) {
         if (roles[j] == Role::kMember &&
-            (fleet.PositionOf(zeta, i) - fleet.PositionOf(zeta, j)).norm() < spec.safety.r) {
+            (fleet.PositionOf(zeta, i) - fleet.PositionOf(zeta, j)).norm() < admission.safety.r) {
           clear = false;
         }
       }

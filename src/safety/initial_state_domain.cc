@@ -15,7 +15,9 @@ constexpr uint64_t kScaleSeed = 0x5ca1e5ULL;
 }  // namespace
 
 InitialStateDomain::InitialStateDomain(const Fleet& fleet, const ProblemSpec& spec, double r)
-    : fleet_(&fleet), spec_(spec), r_(r) {
+    : fleet_(&fleet), spec_(spec), r_(InitialRegionOf(spec, r).separation) {
+  spec_.safety.terminal_set = InitialRegionOf(spec, r).region;
+  spec_.safety.initial_region_slack = 0.0;  // folded into the region above
   const int n = fleet.total_state_dim();
   std::vector<bool> is_position(n, false);
   for (int i = 0; i < fleet.size(); ++i) {

@@ -1,6 +1,7 @@
 #include "fleetrhc/safety/initial_state_sampler.h"
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -44,11 +45,17 @@ void DrawConfiguration(const Fleet& fleet, const TerminalSet& set, Uniform& unif
 
 InitialStateSampler::InitialStateSampler(const Fleet& fleet, const ProblemSpec& spec, double r,
                                          uint64_t seed, int max_attempts)
-    : fleet_(&fleet), spec_(spec), r_(r), seed_(seed), max_attempts_(max_attempts) {
-  if (!(r > 0.0) || !std::isfinite(r)) {
+    : fleet_(&fleet),
+      spec_(spec),
+      r_(InitialRegionOf(spec, r).separation),
+      seed_(seed),
+      max_attempts_(max_attempts) {
+  if (!(r_ > 0.0) || !std::isfinite(r_)) {
     throw std::invalid_argument("InitialStateSampler: r = " + std::to_string(r) +
-                                ": expected a finite distance > 0 m");
+                                ": expected a finite distance > 2 position_error m");
   }
+  spec_.safety.terminal_set = InitialRegionOf(spec, r).region;
+  spec_.safety.initial_region_slack = 0.0;  // folded into the region above
   if (max_attempts < 1) throw std::invalid_argument("InitialStateSampler: max_attempts < 1");
 }
 
@@ -61,6 +68,39 @@ bool InitialStateSampler::Sample(uint64_t index, Eigen::VectorXd* zeta) const {
     if (CheckInitialState(*fleet_, spec_, *zeta, r_, &error, &note) && note.empty()) return true;
   }
   return false;
+}
+
+bool InitialStateSampler::EdgeSample(uint64_t index, uint64_t count, Eigen::VectorXd* zeta) const {
+  if (count == 0 || !Sample(SplitMix64(index ^ 0xed9e5ULL), zeta)) return false;
+  const Fleet& fleet = *fleet_;
+  const TerminalSet& set = spec_.safety.terminal_set;
+  const int i = static_cast<int>(index % static_cast<uint64_t>(fleet.size()));
+  const int d = fleet.position_dim();
+  const double bearing = 2.0 * M_PI * static_cast<double>(index) / static_cast<double>(count);
+  Eigen::VectorXd outward = Eigen::VectorXd::Zero(d);
+  outward(0) = std::cos(bearing);
+  if (d > 1) outward(1) = std::sin(bearing);
+  const Eigen::VectorXd position = set.center + (set.radius * (1.0 - 1e-9)) * outward;
+  // Of 32 states drawn at that point, the one moving out fastest with mid-range inputs.
+  const VehicleModel& model = fleet.model(i);
+  const Eigen::VectorXd mid = 0.5 * (model.InputLower() + model.InputUpper());
+  Uniform uniform(SplitMix64(SplitMix64(seed_ ^ 0xed9eULL) ^ index));
+  const std::function<double()> draw = [&uniform] { return uniform(); };
+  Eigen::VectorXd x(model.StateDim()), xdot(model.StateDim()), best;
+  double best_speed = -std::numeric_limits<double>::infinity();
+  const std::vector<int> p = model.PositionIndices();
+  for (int k = 0; k < 32; ++k) {
+    model.SampleState(position, draw, x);
+    model.Dynamics(x, mid, xdot);
+    double speed = 0.0;
+    for (int a = 0; a < d; ++a) speed += xdot(p[a]) * outward(a);
+    if (k == 0 || speed > best_speed) {
+      best_speed = speed;
+      best = x;
+    }
+  }
+  zeta->segment(fleet.state_offset(i), fleet.state_dim(i)) = best;
+  return true;
 }
 
 double InitialStateSampler::EstimateAcceptance(int draws) const {

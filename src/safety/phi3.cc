@@ -72,10 +72,14 @@ bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen:
   auto position = [&](int i) { return fleet.PositionOf(zeta, i); };
   for (int i = 0; i < fleet.size(); ++i) {
     const double distance = (position(i) - set.center).norm();
-    if (distance > set.radius) {
+    const double allowed = set.radius + spec.safety.initial_region_slack;
+    // Relative slack for rounding: S grown by eta is R + eta here, (R - e) + (e + eta) in the
+    // planning spec.
+    if (distance > allowed * (1.0 + 1e-12)) {
       std::ostringstream out;
       out << "vehicle " << i << " is " << distance << " m from the centre of S: expected <= "
-          << set.radius << " m (zeta must lie in S)";
+          << allowed << " m (zeta must lie in S"
+          << (spec.safety.initial_region_slack > 0.0 ? " grown by the measurement error)" : ")");
       return fail(out.str());
     }
     const VehicleModel& model = fleet.model(i);

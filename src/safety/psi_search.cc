@@ -55,6 +55,10 @@ bool PsiOptions::Validate(std::string* error) const {
   if (descents < 1) return fail("descents = " + std::to_string(descents) + ": expected >= 1");
   if (sampler_attempts < 1) return fail("sampler_attempts: expected >= 1");
   if (confirm_starts < 1) return fail("confirm_starts: expected >= 1");
+  if (edge_starts < 0 || edge_starts > samples) {
+    return fail("edge_starts = " + std::to_string(edge_starts) + ": expected 0 to samples = " +
+                std::to_string(samples));
+  }
   std::string sub;
   if (!phi3.Validate(&sub)) return fail("phi3." + sub);
   return true;
@@ -101,17 +105,28 @@ std::string EvaluationKey(double r, const Eigen::VectorXd& zeta, const Eigen::Ve
 
 PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                      const PsiOptions& options)
-    : fleet_(&fleet), grid_(grid), spec_(spec), options_(options) {
+    : fleet_(&fleet),
+      grid_(grid),
+      spec_(spec),
+      planning_spec_(PlanningSpec(spec, grid.sample_time())),
+      options_(options) {
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("psi options: " + error);
+  if (spec.safety.initial_region_slack != 0.0) {
+    throw std::invalid_argument("psi: expected the problem with its disturbance bound, not a "
+                                "planning spec (PlanningSpec is applied here)");
+  }
+  if (!(planning_spec_.safety.terminal_set.radius > 0.0)) {
+    throw std::invalid_argument("psi: the disturbance bound's deviation leaves no terminal set");
+  }
   threads_ = options_.threads > 0
                  ? options_.threads
                  : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   Phi3Options confirm = options_.phi3;
   confirm.local_solves = std::max(options_.confirm_starts, options_.phi3.local_solves);
   for (int t = 0; t < threads_; ++t) {
-    solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, spec, options_.phi3));
-    confirm_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, spec, confirm));
+    solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, options_.phi3));
+    confirm_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, confirm));
   }
 }
 
@@ -143,6 +158,7 @@ class PsiSearch::Engine {
          const std::vector<Eigen::VectorXd>& seeds)
       : search_(search),
         r_(r),
+        phi3_r_(search.PlanningSeparation(r)),
         store_(store),
         progress_(progress),
         domain_(*search.fleet_, search.spec_, r),
@@ -171,7 +187,18 @@ class PsiSearch::Engine {
     const Eigen::VectorXd* warm = nullptr;  // controls to start from (owned by the caller)
   };
 
-  int remaining() const { return search_.options_.samples - result_.evaluations; }
+  // The budget left; none once stop_when_refuted has seen psi(r) fall below rho_min^2.
+  int remaining() {
+    const int left = search_.options_.samples - result_.evaluations;
+    if (left > 0 && search_.options_.stop_when_refuted) {
+      const double rho = search_.planning_spec_.safety.rho_min;
+      if (result_.unresolved > 0 || (have_best_ && result_.worst.value < rho * rho)) {
+        result_.refuted_early = true;
+        return 0;
+      }
+    }
+    return left;
+  }
   bool empty_domain() const { return result_.status == PsiStatus::kEmptyDomain; }
 
   // The next given seed, else random vector `next_sample_` of I(r); false when none could be
@@ -182,6 +209,14 @@ class PsiSearch::Engine {
     if (next_seed_ < seeds_.size()) {
       *zeta = seeds_[next_seed_++];
       return true;
+    }
+    const auto edges = static_cast<uint64_t>(search_.options_.edge_starts);
+    while (next_edge_ < edges) {
+      const uint64_t k = next_edge_++;
+      if (sampler_.EdgeSample(k, edges, zeta) && domain_.Repair(zeta)) {
+        if (seeded != nullptr) *seeded = true;  // kept as built (no pair moved to r)
+        return true;
+      }
     }
     if (sampler_.Sample(next_sample_++, zeta)) return true;
     if (next_sample_ == 1) {
@@ -206,9 +241,9 @@ class PsiSearch::Engine {
       const Eigen::VectorXd* warm = search_.options_.warm_start || confirm ? requests[q].warm : nullptr;
       if (warm != nullptr && warm->size() == 0) warm = nullptr;
       requests[q].warm = warm;
-      keys[q] = (confirm ? "confirm:" : "") + EvaluationKey(r_, requests[q].zeta, warm);
+      keys[q] = (confirm ? "confirm:" : "") + EvaluationKey(phi3_r_, requests[q].zeta, warm);
       Phi3Record found;
-      if (store_ != nullptr && store_->Find(keys[q], &found) && found.r == r_ &&
+      if (store_ != nullptr && store_->Find(keys[q], &found) && found.r == phi3_r_ &&
           found.zeta.size() == requests[q].zeta.size() && found.zeta == requests[q].zeta) {
         records[q] = std::move(found);
         if (!confirm) ++result_.reused;
@@ -219,7 +254,7 @@ class PsiSearch::Engine {
     std::vector<Phi3Task> tasks(todo.size());
     for (size_t t = 0; t < todo.size(); ++t) {
       const Request& q = requests[todo[t]];
-      tasks[t] = {r_, q.zeta, q.warm != nullptr ? *q.warm : Eigen::VectorXd(), confirm};
+      tasks[t] = {phi3_r_, q.zeta, q.warm != nullptr ? *q.warm : Eigen::VectorXd(), confirm};
     }
     auto finish = [&](int t, Phi3Record record) {
       const int q = todo[t];
@@ -265,10 +300,9 @@ class PsiSearch::Engine {
     std::vector<Request> confirm;
     std::vector<int> which;
     for (size_t q = 0; q < records.size(); ++q) {
-      // Failed evaluations that found a feasible manoeuvre are confirmed too: the search must
-      // not be blind where the first multi-start stopped early.
-      const bool candidate = Usable(records[q]) || records[q].controls.size() > 0;
-      if (candidate && records[q].value < best) {
+      // Failed evaluations are confirmed too, with or without a feasible manoeuvre: the
+      // search must not be blind where the first multi-start stopped early.
+      if (records[q].value < best) {
         confirm.push_back({records[q].zeta, &records[q].controls});
         which.push_back(static_cast<int>(q));
       }
@@ -321,9 +355,10 @@ class PsiSearch::Engine {
       case Phi3Status::kInfeasible: ++result_.infeasible; break;
       case Phi3Status::kFailed: ++result_.failed; break;
     }
-    const double rho = search_.spec_.safety.rho_min;
+    const double rho = search_.planning_spec_.safety.rho_min;
     if (record.status == Phi3Status::kFailed && !(record.value >= rho * rho)) {
       ++result_.unresolved;
+
     }
     // Strictly lower only: the first of equal values wins, in request order.
     if (Usable(record) && (!have_best_ || record.value < result_.worst.value)) {
@@ -536,7 +571,7 @@ class PsiSearch::Engine {
     }
     if (bi < 0 || !(closest > 0.0)) return false;
     const Eigen::VectorXd target =
-        position(bi) + (position(bj) - position(bi)) * ((r_ * (1.0 + 1e-9)) / closest);
+        position(bi) + (position(bj) - position(bi)) * ((domain_.r() * (1.0 + 1e-9)) / closest);
     fleet.SetPositionOf(bj, target, zeta);
     return domain_.Repair(zeta);
   }
@@ -565,8 +600,9 @@ class PsiSearch::Engine {
     result_.status = PsiStatus::kOk;
     result_.psi = result_.worst.value;
     result_.psi_distance = std::sqrt(std::max(0.0, result_.psi));
-    const double rho = search_.spec_.safety.rho_min;
-    result_.certified = result_.psi >= rho * rho && result_.unresolved == 0;
+    const double rho = search_.planning_spec_.safety.rho_min;
+    result_.certified = result_.psi >= rho * rho && result_.unresolved == 0 &&
+                        !result_.refuted_early;
     std::ostringstream out;
     out << ToString(search_.options_.method) << ": " << result_.evaluations
         << " phi3 evaluations (" << result_.optimal << " optimal, " << result_.infeasible
@@ -578,6 +614,13 @@ class PsiSearch::Engine {
       out << "; stopped early: a vector of I(r) could not be drawn in "
           << search_.options_.sampler_attempts << " attempts (I(r) is nearly empty)";
     }
+    if (result_.refuted_early) {
+      out << (result_.unresolved > 0
+                  ? "; stopped at the first unresolved evaluation (stop_when_refuted)"
+                  : "; stopped at the first value below rho_min^2 (stop_when_refuted): psi is "
+                    "an upper estimate")
+          << "; not certified whatever verification finds";
+    }
     if (result_.unresolved > 0) {
       out << "; NOT certified: " << result_.unresolved
           << " evaluations found no control keeping rho_min (phi3 unknown, possibly 0)";
@@ -586,7 +629,8 @@ class PsiSearch::Engine {
   }
 
   PsiSearch& search_;
-  double r_;
+  double r_;       // the separation of I(r) the true states keep at sampling times
+  double phi3_r_;  // (17)'s separation in phi3: r, or r + 2e with a disturbance bound
   EvaluationStore* store_;
   const PsiProgressCallback& progress_;
   InitialStateDomain domain_;
@@ -594,6 +638,7 @@ class PsiSearch::Engine {
   Clock::time_point start_;
   const std::vector<Eigen::VectorXd>& seeds_;
   size_t next_seed_ = 0;
+  uint64_t next_edge_ = 0;
   uint64_t next_sample_ = 0;
   bool sampling_stopped_ = false;
   bool have_best_ = false;
@@ -626,10 +671,17 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     v.message = "nothing to verify";
     return;
   }
+  if (spec.safety.initial_region_slack != 0.0) {
+    throw std::invalid_argument("VerifyWorstCases: expected the search's spec(), not a planning "
+                                "spec");
+  }
   v.performed = true;
+  // phi3's problem, as in PsiSearch: the robust one under a disturbance bound.
+  const ProblemSpec planning = PlanningSpec(spec, grid.sample_time());
+  const double phi3_r = result->r + (planning.safety.r - spec.safety.r);
   std::vector<std::unique_ptr<Phi3Solver>> solvers;
   for (const Phi3Options& options : verifiers) {
-    solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, spec, options));
+    solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning, options));
   }
   const size_t nv = solvers.size();
   std::vector<Phi3Record>& list = result->candidates;
@@ -650,7 +702,7 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     Phi3Record& record = list[at];
     ++v.checked;
     while (next[at] < nv) {
-      const Phi3Result check = solvers[next[at]++]->Solve(record.zeta, result->r);
+      const Phi3Result check = solvers[next[at]++]->Solve(record.zeta, phi3_r);
       if (check.status != Phi3Status::kOptimal) continue;
       ++solved[at];
       const double excess = (check.phi3 - record.value) / std::max(record.value, 1e-12);
@@ -682,8 +734,9 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     result->worst = worst;
     result->psi = worst.value;
     result->psi_distance = std::sqrt(std::max(0.0, worst.value));
-    const double rho = spec.safety.rho_min;
-    result->certified = result->psi >= rho * rho && result->unresolved == 0;
+    const double rho = planning.safety.rho_min;
+    result->certified =
+        result->psi >= rho * rho && result->unresolved == 0 && !result->refuted_early;
   }
   std::ostringstream m;
   m << v.checked << " worst-case candidates re-solved by " << nv << " verifiers, " << v.corrected
@@ -718,8 +771,13 @@ CertifyResult CertifySeparation(PsiSearch& search, double r_min, double r_max, d
   }
   if (!high.certified) {
     std::ostringstream m;
-    m << "psi(r_max = " << r_max << " m) = " << high.psi_distance
-      << " m is below rho_min: no r <= r_max is certified; raise --r-max";
+    m << "psi(r_max = " << r_max << " m) = " << high.psi_distance << " m is not certified (";
+    if (high.unresolved > 0) {
+      m << "unresolved evaluations";
+    } else {
+      m << "below rho_min = " << search.planning_spec().safety.rho_min << " m";
+    }
+    m << "): no r <= r_max is certified; raise --r-max";
     out.message = m.str();
     return out;
   }
@@ -760,7 +818,8 @@ CertifyResult CertifySeparation(PsiSearch& search, double r_min, double r_max, d
   // Pairs r1 < r2 with psi(r1) > psi(r2) contradict monotonicity.
   for (const PsiResult& a : out.evaluated) {
     for (const PsiResult& b : out.evaluated) {
-      if (a.r < b.r && usable(a) && usable(b) && a.psi > b.psi) {
+      // An early-stopped psi(a) is only an upper estimate: a.psi > b.psi says nothing then.
+      if (a.r < b.r && usable(a) && usable(b) && !a.refuted_early && a.psi > b.psi) {
         std::ostringstream m;
         m << "psi(" << a.r << " m) = " << a.psi << " m^2 > psi(" << b.r << " m) = " << b.psi
           << " m^2";
@@ -770,7 +829,8 @@ CertifyResult CertifySeparation(PsiSearch& search, double r_min, double r_max, d
   }
   std::ostringstream m;
   m << "smallest certified r = " << out.r_star << " m (psi = " << hi.psi_distance
-    << " m >= rho_min = " << search.spec().safety.rho_min << " m)";
+    << " m >= rho_min = " << search.planning_spec().safety.rho_min << " m"
+    << (search.spec().safety.disturbance.active() ? ", the robust problem's" : "") << ")";
   out.message = m.str();
   return out;
 }

@@ -389,6 +389,7 @@ TEST_F(CliTest, PsiBadInputExitsTwoAndKeepsTheStore) {
   expect("--r 23 --method random --no-db", "--method: found 'random'");
   expect("--r 600 --no-db", "I(r) is empty for r = 600 m");
   expect("--r 400 --no-db", "I(r) is nearly empty for r = 400 m");
+  expect("--r 23 --samples 10 --edge-starts 11 --no-db", "--edge-starts: found 11");
   const std::string empty = Write("empty.json", "{\"results\": []}");
   expect("--r 23 --no-db --seeds " + empty, "--seeds: " + empty + ": found no configurations");
   // A file that is not a database is refused and left as it was.
@@ -437,6 +438,32 @@ TEST_F(CliTest, CertifyWritesACertificate) {
                          "--quiet --no-db --json " + none);
   EXPECT_EQ(low.code, 3) << low.err << low.out;
   EXPECT_FALSE(ReadJsonFile(none)["found"].get<bool>());
+}
+
+// A config with a disturbance bound: psi is the robust one, and the JSON says what it was
+// solved with (docs/robust.md).
+TEST_F(CliTest, PsiWithADisturbanceBoundReportsTheRobustProblem) {
+  std::string text = SmallPsiConfig();
+  const std::string radius = "    radius: 150.0";
+  ASSERT_NE(text.find(radius), std::string::npos);
+  text.insert(text.find(radius) + radius.size(),
+              "\n  disturbance: {position_error: 0.5, gust: 0.1, model_error: 0.0}");
+  const std::string grid = "separation: grid", delta = "  sample_time: 7.0";
+  text.replace(text.find(grid), grid.size(), "separation: continuous");
+  text.replace(text.find(delta), delta.size(), delta + "\n  integrator: rk4");
+  const std::string out = (dir_ / "robust.json").string();
+  const CliRun r = Cli("psi " + Write("robust.yaml", text) +
+                       " --r 30 --samples 6 --no-verify --quiet --no-db --json " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("rho_min + 2e = 6.4 m"), std::string::npos) << r.out;
+  const nlohmann::json doc = ReadJsonFile(out);
+  ASSERT_TRUE(doc.contains("disturbance"));
+  EXPECT_NEAR(doc["disturbance"]["deviation"].get<double>(), 1.2, 1e-12);
+  EXPECT_NEAR(doc["disturbance"]["rho_min_planned"].get<double>(), 6.4, 1e-12);
+  EXPECT_NEAR(doc["disturbance"]["terminal_separation_added"].get<double>(), 2.4, 1e-12);
+  EXPECT_NEAR(doc["disturbance"]["initial_region_radius"].get<double>(), 150.5, 1e-12);
+  const nlohmann::json& result = doc["results"][0];
+  EXPECT_EQ(result["certified"].get<bool>(), result["psi_distance"].get<double>() >= 6.4);
 }
 
 // The paper's joining scenario, four steps: the summary carries the contract, the log one
@@ -496,6 +523,49 @@ TEST_F(CliTest, SimulateWritesTheContractLogAndSnapshots) {
       EXPECT_GT(fs::file_size(out / (std::string("snapshot_t") + t + ext)), 1000u) << t << ext;
     }
   }
+}
+
+// Seeded closed-loop runs from random vectors of I(r) inside the disturbance bound: none comes
+// closer than rho_min, each row is a run, and the result does not depend on the threads.
+TEST_F(CliTest, MonteCarloRunsAreSeededSafeAndIndependentOfThreads) {
+  const std::string scenario = Example("robust_montecarlo.yaml");
+  const CliRun one = Cli("montecarlo " + scenario + " --runs 4 --duration 14 --threads 1 --quiet --out " +
+                         (dir_ / "one").string());
+  ASSERT_EQ(one.code, 0) << one.err;
+  const CliRun two = Cli("montecarlo " + scenario + " --runs 4 --duration 14 --threads 2 --quiet --out " +
+                         (dir_ / "two").string());
+  ASSERT_EQ(two.code, 0) << two.err;
+  const nlohmann::json a = ReadJsonFile((dir_ / "one" / "montecarlo.json").string());
+  const nlohmann::json b = ReadJsonFile((dir_ / "two" / "montecarlo.json").string());
+  EXPECT_EQ(a["runs"], 4);
+  EXPECT_EQ(a["violations"], 0);
+  EXPECT_TRUE(a["inside_bound"].get<bool>());
+  EXPECT_GE(a["min_separation"].get<double>(), 4.0);
+  EXPECT_NEAR(a["bound"]["deviation"].get<double>(), 1.0, 1e-12);
+  EXPECT_EQ(a["min_separation"], b["min_separation"]);
+  EXPECT_EQ(a["worst_run"], b["worst_run"]);
+  // The rows, in run order, are the same whatever the order the runs finished in.
+  auto rows = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(line.substr(0, line.rfind(',')));
+    std::sort(lines.begin() + 1, lines.end());
+    return lines;
+  };
+  const std::vector<std::string> ra = rows(dir_ / "one" / "montecarlo.csv");
+  EXPECT_EQ(ra.size(), 5u);
+  EXPECT_EQ(ra, rows(dir_ / "two" / "montecarlo.csv"));  // all but the solve times
+  // Bad input: exit 2, naming what is wrong.
+  const CliRun runs = Cli("montecarlo " + scenario + " --runs 0");
+  EXPECT_EQ(runs.code, 2);
+  EXPECT_NE(runs.err.find("--runs: found 0"), std::string::npos) << runs.err;
+  std::string text = Slurp(scenario);
+  const std::string last = "state: [0.0, -100.0, 14.0, 0.0]}";
+  text.replace(text.find(last), last.size(),
+               "state: [0.0, -100.0, 14.0, 0.0], member: false, path: [{at: 0, input: [0, 0]}]}");
+  const CliRun outsider = Cli("montecarlo " + Write("outsider.yaml", text) + " --runs 1");
+  EXPECT_EQ(outsider.code, 2) << outsider.err;
+  EXPECT_NE(outsider.err.find("expected every vehicle a member"), std::string::npos) << outsider.err;
 }
 
 TEST_F(CliTest, SimulateBadInputExitsTwo) {

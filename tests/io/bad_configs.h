@@ -49,6 +49,14 @@ inline std::string Mutate(const std::string& from, const std::string& to) {
   return text.replace(at, from.size(), to);
 }
 
+// The valid config with RK4 predictions and `disturbance_keys` (indented lines) under
+// safety.disturbance: a robust certificate's config.
+inline std::string WithDisturbance(const std::string& disturbance_keys) {
+  std::string text = Mutate("    radius: 150\n", "    radius: 150\n  disturbance:\n" + disturbance_keys);
+  const std::string grid = "  sample_time: 7\n";
+  return text.replace(text.find(grid), grid.size(), grid + "  integrator: rk4\n");
+}
+
 struct BadCase {
   const char* label;
   std::string text;
@@ -56,7 +64,26 @@ struct BadCase {
 };
 
 inline std::vector<BadCase> BadConfigCases() {
-  return {BadCase{"missing grid", Mutate("grid:\n  horizon: 14\n  step: 0.2\n  sample_time: 7\n", ""),
+  std::string grid_separation = WithDisturbance("    gust: 0.1\n");
+  grid_separation.replace(grid_separation.find("continuous"), 10, "grid");
+  std::string euler = WithDisturbance("    gust: 0.1\n");
+  euler.replace(euler.find("  integrator: rk4\n"), 18, "");
+  return {BadCase{"measurement error of half rho_min", WithDisturbance("    position_error: 2\n"),
+                  {"safety.disturbance.position_error", "found 2", "below rho_min / 2 = 2"}},
+          BadCase{"deviation that leaves no S", WithDisturbance("    gust: 30\n"),
+                  {"safety.disturbance", "e = position_error + gust * Delta + model_error = 210",
+                   "below the terminal set's radius 150"}},
+          BadCase{"deviation that leaves no holding pattern", WithDisturbance("    gust: 18\n"),
+                  {"holding_pattern.radius", "found 120", "e = 126"}},
+          BadCase{"negative model error", WithDisturbance("    model_error: -1\n"),
+                  {"safety.disturbance.model_error", "-1", "expected a number >= 0"}},
+          BadCase{"unknown disturbance key", WithDisturbance("    gusts: 1\n"),
+                  {"safety.disturbance", "gusts"}},
+          BadCase{"disturbance with grid separation", grid_separation,
+                  {"safety.separation", "found 'grid'", "expected continuous"}},
+          BadCase{"disturbance with Euler predictions", euler,
+                  {"safety.disturbance", "expected grid.integrator: rk4"}},
+          BadCase{"missing grid", Mutate("grid:\n  horizon: 14\n  step: 0.2\n  sample_time: 7\n", ""),
                 {"missing key 'grid'"}},
         BadCase{"missing key", Mutate("  sample_time: 7\n", ""), {"grid", "missing key 'sample_time'"}},
         BadCase{"wrong type", Mutate("v_max: 16", "v_max: fast"),

@@ -81,6 +81,19 @@ TEST(ConfigTest, AmbientWindEntersTheModels) {
                InputError);
 }
 
+// safety.disturbance: the bound of the robust certificate (docs/robust.md), e = 1 m here.
+TEST(ConfigTest, DisturbanceBoundIsParsed) {
+  const Config c = ParseConfig(
+      testing::WithDisturbance("    position_error: 0.25\n    gust: 0.1\n    model_error: 0.05\n"),
+      "robust.yaml");
+  const DisturbanceBound& b = c.problem.safety.disturbance;
+  EXPECT_EQ(b.position_error, 0.25);
+  EXPECT_EQ(b.gust, 0.1);
+  EXPECT_EQ(b.model_error, 0.05);
+  EXPECT_NEAR(b.Deviation(c.grid.sample_time()), 1.0, 1e-12);
+  EXPECT_FALSE(ParseConfig(testing::kValidConfig, "plain.yaml").problem.safety.disturbance.active());
+}
+
 class BadConfigTest : public ::testing::TestWithParam<BadCase> {};
 
 TEST_P(BadConfigTest, RejectedWithAMessageNamingFileKeyAndExpectation) {

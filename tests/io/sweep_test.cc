@@ -53,6 +53,21 @@ TEST_F(SweepTest, ConditionsAreTheProductWithEachValueSet) {
   EXPECT_EQ(spec.r_max, 40.0);
 }
 
+// A calm has no direction: its conditions are one problem (one config text, certified once
+// by `fleetrhc sweep`); any wind keeps its direction.
+TEST_F(SweepTest, CalmConditionsAreOneProblem) {
+  const std::vector<SweepCondition> c =
+      ExpandSweep(LoadSweep(Sweep("  wind_speed: [0, 2]\n  wind_toward_deg: [0, 90]\n")));
+  ASSERT_EQ(c.size(), 4u);
+  EXPECT_EQ(c[0].config_text, c[1].config_text);
+  EXPECT_NE(c[0].label, c[1].label);
+  EXPECT_NE(c[2].config_text, c[3].config_text);
+  const Config windy = ParseConfig(c[3].config_text, "condition");
+  Eigen::VectorXd xdot(4);
+  windy.fleet->model(0).Dynamics(Eigen::Vector4d(0.0, 0.0, 14.0, 0.0), Eigen::Vector2d::Zero(), xdot);
+  EXPECT_NEAR(xdot(1), 2.0, 1e-9);  // toward 90 deg: north
+}
+
 TEST_F(SweepTest, BadAxesAreNamed) {
   auto message = [&](const std::string& axes) {
     try {

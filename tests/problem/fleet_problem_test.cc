@@ -38,6 +38,42 @@ ProblemSpec PaperSpec() {
   return spec;
 }
 
+// The robust problem's margins, by hand: eta = 0.25 m, g = 0.1 m/s, epsilon = 0.05 m over
+// Delta = 7 s give e = 1 m.
+TEST(PlanningSpecTest, TightensByTheDeviationAndIsTheIdentityWithoutABound) {
+  ProblemSpec spec;
+  spec.safety.rho_min = 4.0;
+  spec.safety.r = 30.0;
+  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
+  spec.safety.terminal_set.radius = 150.0;
+  const ProblemSpec same = PlanningSpec(spec, 7.0);
+  EXPECT_EQ(same.safety.rho_min, 4.0);
+  EXPECT_EQ(same.safety.r, 30.0);
+  EXPECT_EQ(same.safety.terminal_set.radius, 150.0);
+  EXPECT_EQ(same.safety.initial_region_slack, 0.0);
+  EXPECT_EQ(InitialRegionOf(spec, 30.0).separation, 30.0);
+  EXPECT_EQ(InitialRegionOf(spec, 30.0).region.radius, 150.0);
+
+  spec.safety.disturbance = DisturbanceBound{0.25, 0.1, 0.05};
+  EXPECT_NEAR(spec.safety.disturbance.Deviation(7.0), 1.0, 1e-15);
+  const ProblemSpec robust = PlanningSpec(spec, 7.0);
+  EXPECT_NEAR(robust.safety.rho_min, 6.0, 1e-12);             // rho_min + 2e
+  EXPECT_NEAR(robust.safety.r, 32.0, 1e-12);                  // r + 2e
+  EXPECT_NEAR(robust.safety.terminal_set.radius, 149.0, 1e-12);  // S shrunk by e
+  EXPECT_NEAR(robust.safety.initial_region_slack, 1.25, 1e-12);  // back out to S grown by eta
+  EXPECT_FALSE(robust.safety.disturbance.active());
+  const InitialRegion measured = InitialRegionOf(spec, 30.0);
+  EXPECT_NEAR(measured.separation, 29.5, 1e-12);      // r - 2 eta
+  EXPECT_NEAR(measured.region.radius, 150.25, 1e-12);  // S grown by eta
+  // The planning problem's initial region is the same set of measured states.
+  EXPECT_NEAR(InitialRegionOf(robust, 30.0).region.radius, 150.25, 1e-12);
+  std::string error;
+  EXPECT_TRUE(ValidateProblemSpec(spec, 2, &error)) << error;
+  spec.safety.disturbance.position_error = 2.0;
+  EXPECT_FALSE(ValidateProblemSpec(spec, 2, &error));
+  EXPECT_NE(error.find("disturbance.position_error"), std::string::npos) << error;
+}
+
 TEST(BuildProblemFunctionsTest, PaperSpecCounts) {
   const Fleet fleet = test::MakePaperFleet();
   const ProblemFunctions p = BuildProblemFunctions(fleet, test::PaperGrid(), PaperSpec());

@@ -85,6 +85,53 @@ TEST(PlantTest, DisturbancesAreSeededAndHaveTheirStatedSpread) {
   EXPECT_NE(m(0), 0.0);
 }
 
+// Bounded disturbances (the robust certificate's model): each vehicle's own gust, uniform in
+// the disk of gust_max, and position errors uniform in the disk of position_noise_max.
+TEST(PlantTest, BoundedDisturbancesStayInsideTheirBoundsAndFillThem) {
+  const Fleet fleet = test::MakePaperFleet(2);
+  Disturbances d;
+  d.gust_max = 0.3;
+  d.gust_period = 1.0;
+  d.position_noise_max = 0.2;
+  d.seed = 11;
+  Eigen::VectorXd zeta(8);
+  zeta << test::UnicycleState(0.0, 0.0, 14.0, 0.0), test::UnicycleState(50.0, 0.0, 14.0, 1.0);
+  Plant plant(fleet, zeta, 0.2, 10, d);
+  double largest = 0.0, inner = 0.0;
+  int differ = 0;
+  const int periods = 2000;
+  for (int p = 0; p < periods; ++p) {
+    const Eigen::VectorXd g0 = plant.GustAt(p + 0.5, 0), g1 = plant.GustAt(p + 0.5, 1);
+    EXPECT_EQ(g0, plant.GustAt(p + 0.1, 0));  // held over the period
+    EXPECT_LE(g0.norm(), 0.3);
+    EXPECT_LE(g1.norm(), 0.3);
+    largest = std::max(largest, g0.norm());
+    inner += g0.norm() < 0.3 / std::sqrt(2.0);  // uniform in the disk: half inside r/sqrt(2)
+    differ += g0 != g1;
+  }
+  EXPECT_GT(largest, 0.29);
+  EXPECT_NEAR(inner / periods, 0.5, 0.05);
+  EXPECT_EQ(differ, periods) << "each vehicle has its own gust";
+  // A gust drifts a vehicle by at most gust_max per second: 0.3 m over 1 s here.
+  Disturbances calm;
+  Plant reference(fleet, zeta, 0.2, 10, calm);
+  for (int k = 0; k < 35; ++k) {
+    const Eigen::VectorXd u = Eigen::VectorXd::Zero(4);
+    plant.Advance(u, {});
+    reference.Advance(u, {});
+    for (int i = 0; i < 2; ++i) {
+      const double drift = (plant.state().segment(4 * i, 2) - reference.state().segment(4 * i, 2)).norm();
+      EXPECT_LE(drift, 0.3 * plant.time() + 1e-9);
+    }
+    const Eigen::VectorXd m = plant.Measure();
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_LE((m.segment(4 * i, 2) - plant.state().segment(4 * i, 2)).norm(), 0.2);
+      EXPECT_EQ(m(4 * i + 2), plant.state()(4 * i + 2));  // speed and heading exact
+      EXPECT_EQ(m(4 * i + 3), plant.state()(4 * i + 3));
+    }
+  }
+}
+
 // Two drones crossing at right angles between samples: the monitor finds the closest
 // approach inside the segment, not at an observation, and counts one violation episode.
 TEST(SafetyMonitorTest, FindsTheClosestApproachBetweenObservations) {

@@ -6,6 +6,7 @@
 
 #include "fleetrhc/models/builtin_models.h"
 #include "fleetrhc/safety/phi3.h"
+#include "safety/drone_problem.h"
 
 namespace fleetrhc {
 namespace {
@@ -100,6 +101,27 @@ TEST(InitialStateSamplerTest, EmptyAndNearlyEmptyIrAreReported) {
   // r = 200 m: not excluded by volume, but almost no configuration qualifies.
   const InitialStateSampler tight(fleet, spec, 200.0, 1, 1000);
   EXPECT_NE(tight.Diagnose().find("nearly empty"), std::string::npos) << tight.Diagnose();
+}
+
+// Edge starts put vehicle k mod N_v on the boundary of S at evenly spaced bearings, moving
+// straight out (the configurations a wind or current pushes out of S).
+TEST(InitialStateSamplerTest, EdgeSamplesSitOnTheBoundaryMovingOut) {
+  DroneProblem p(3, 10);
+  const InitialStateSampler sampler(p.fleet, p.spec, 23.0, 5);
+  for (uint64_t k = 0; k < 12; ++k) {
+    Eigen::VectorXd zeta;
+    ASSERT_TRUE(sampler.EdgeSample(k, 12, &zeta));
+    const int i = static_cast<int>(k % 3);
+    const double x = zeta(4 * i), y = zeta(4 * i + 1), theta = zeta(4 * i + 3);
+    EXPECT_NEAR(std::hypot(x, y), 150.0, 1e-6);
+    EXPECT_NEAR(std::atan2(y, x), std::remainder(2.0 * M_PI * k / 12.0, 2.0 * M_PI), 1e-9);
+    // The heading is the best of 32 draws: within ~30 degrees of the outward normal.
+    EXPECT_GT(std::cos(theta - std::atan2(y, x)), std::cos(M_PI / 6.0)) << "edge start " << k;
+  }
+  Eigen::VectorXd a, b;
+  ASSERT_TRUE(sampler.EdgeSample(4, 12, &a));
+  ASSERT_TRUE(sampler.EdgeSample(4, 12, &b));
+  EXPECT_EQ(a, b);  // a function of (seed, index)
 }
 
 }  // namespace

@@ -403,5 +403,64 @@ TEST(PsiSearchTest, UnknownPhi3WhereNoFeasibleControlWasFoundBlocksCertification
   EXPECT_NE(blocked.message.find("NOT certified"), std::string::npos) << blocked.message;
 }
 
+// Under a disturbance bound the search evaluates measured states (pairs r - 2 eta apart,
+// positions in S grown by eta), solves phi3 with r + 2e at Delta, and certifies only
+// psi >= (rho_min + 2e)^2 (docs/robust.md).
+TEST(PsiSearchTest, RobustSearchCoversMeasuredStatesAndDemandsTheTightenedSeparation) {
+  DroneProblem p(3, 35, 30.0);
+  p.spec.safety.disturbance = DisturbanceBound{1.5, 0.1, 0.0};  // e = 2.2 m
+  const double e = 2.2;
+  PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kDescent, 24, 2));
+  EXPECT_NEAR(search.planning_spec().safety.rho_min, 4.0 + 2.0 * e, 1e-12);
+  EXPECT_NEAR(search.PlanningSeparation(30.0), 30.0 + 2.0 * e, 1e-12);
+  RecordingStore store;
+  const PsiResult r = search.Run(30.0, &store);
+  ASSERT_EQ(r.status, PsiStatus::kOk) << r.message;
+  double closest = INFINITY;
+  for (const Phi3Record& record : store.saved_) {
+    EXPECT_NEAR(record.r, 30.0 + 2.0 * e, 1e-12);
+    const double d = MinPairDistance(p.fleet, record.zeta);
+    EXPECT_GE(d, 30.0 - 2.0 * 1.5 - 1e-6);
+    closest = std::min(closest, d);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LE(std::hypot(record.zeta(4 * i), record.zeta(4 * i + 1)), 151.5 + 1e-9);
+    }
+  }
+  EXPECT_LT(closest, 30.0 - 1.0) << "the measured region must really be larger than I(r)";
+  // psi here would certify the nominal problem (>= 16 m^2) but not the robust one.
+  EXPECT_GE(r.psi, 16.0);
+  EXPECT_LT(r.psi, std::pow(4.0 + 2.0 * e, 2));
+  EXPECT_FALSE(r.certified) << r.psi;
+}
+
+// stop_when_refuted ends the search at its first confirmed value below rho_min^2: the answer
+// (not certified) is the full search's, for a fraction of the budget.
+TEST(PsiSearchTest, StopWhenRefutedEndsAtTheFirstValueBelowRhoMin) {
+  UnicycleParams windy;
+  windy.ambient = Eigen::Vector2d(6.0, 0.0);
+  const Fleet fleet(std::vector<std::shared_ptr<const VehicleModel>>(
+      3, std::make_shared<UnicycleModel>(windy)));
+  const TimeGrid grid(7.0, 35, 7.0);
+  PsiOptions options = SmallSearch(PsiMethod::kDescent, 20, 2);
+  options.edge_starts = 8;  // the downwind edge is where the wind refutes r
+  const PsiResult full = PsiSearch(fleet, grid, DroneProblem(3).spec, options).Run(23.0, nullptr);
+  options.stop_when_refuted = true;
+  const PsiResult early = PsiSearch(fleet, grid, DroneProblem(3).spec, options).Run(23.0, nullptr);
+  EXPECT_FALSE(full.certified);
+  EXPECT_FALSE(full.refuted_early);
+  EXPECT_EQ(full.evaluations, 20);
+  EXPECT_FALSE(early.certified);
+  EXPECT_TRUE(early.refuted_early);
+  // Refuted by a value below rho_min^2 or by an evaluation with no feasible control.
+  EXPECT_TRUE(early.psi < 16.0 || early.unresolved > 0) << early.message;
+  EXPECT_LE(early.evaluations, 8) << "the first batch, the edge starts, refutes r";
+  EXPECT_NE(early.message.find("stopped at the first"), std::string::npos) << early.message;
+  // A certified r is searched in full whatever the option.
+  DroneProblem calm(3, 35, 27.0);
+  const PsiResult fine = PsiSearch(calm.fleet, calm.grid, calm.spec, options).Run(27.0, nullptr);
+  EXPECT_EQ(fine.evaluations, 20);
+  EXPECT_FALSE(fine.refuted_early);
+}
+
 }  // namespace
 }  // namespace fleetrhc

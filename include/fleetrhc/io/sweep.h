@@ -24,7 +24,7 @@ struct SweepSpec {
 
 struct SweepCondition {
   std::vector<double> values;  // one per axis
-  std::string config_text;     // the base config with the values set
+  std::string config_text;     // the base config with the values set (a calm: direction 0)
   std::string label;           // "wind_speed = 4, wind_toward_deg = 90"
 };
 

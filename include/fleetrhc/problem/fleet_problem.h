@@ -21,11 +21,30 @@ struct TerminalSet {
   double radius = 150.0;   // m, rho of (50)
 };
 
+// Bounded unknown disturbances (docs/robust.md): each measured position is within
+// position_error of the true one, an unknown gust of at most `gust` (m/s) adds to each
+// vehicle's velocity, and the model's predicted path (what the separation in force
+// measures, e.g. chords between grid points) is within model_error of the path the same
+// controls fly. The other state entries evolve exactly as the model says.
+struct DisturbanceBound {
+  double position_error = 0.0;  // m, eta
+  double gust = 0.0;            // m/s, g
+  double model_error = 0.0;     // m, epsilon
+  bool active() const { return position_error > 0.0 || gust > 0.0 || model_error > 0.0; }
+  // e = eta + g Delta + epsilon: a true position's distance from the position the model
+  // predicts from the measured state, at any time in [0, Delta] under the same controls.
+  double Deviation(double delta) const { return position_error + gust * delta + model_error; }
+};
+
 struct SafetySpec {
   double rho_min = 4.0;  // m, minimum separation over [0, Delta] (16)
   double r = 23.0;       // m, separation at Delta (17); r >= rho_min
   SeparationKind separation = SeparationKind::kGrid;
   TerminalSet terminal_set;
+  DisturbanceBound disturbance;  // none by default: the paper's nominal problem
+  // m: initial states may lie this far outside S (0: in S). PlanningSpec sets e + eta: the
+  // measured states whose true states are in S, against S shrunk by e.
+  double initial_region_slack = 0.0;
 };
 
 // The holding-pattern constraint (22)/(38), enforced at every grid point when present.
@@ -57,6 +76,21 @@ struct ProblemSpec {
   std::optional<HoldingPattern> holding_pattern;
   CostSpec cost;
 };
+
+// The robust problem for a disturbance bound (docs/robust.md). A controller that keeps the
+// true states in I(r) at sampling times plans from measured states, which lie in the
+// initial region below, with the planning spec: rho_min + 2e over [0, Delta], r + 2e at
+// Delta, and S shrunk by e (e = DisturbanceBound::Deviation). Then the true positions keep
+// rho_min over [0, Delta] and return to I(r) at Delta. Without a bound both are the
+// nominal problem.
+ProblemSpec PlanningSpec(const ProblemSpec& spec, double delta);
+// The region of the measured states whose true states are in I(r): pairs at least
+// r - 2 eta apart, positions in S grown by eta (the returned spec's terminal set).
+struct InitialRegion {
+  double separation = 0.0;  // m
+  TerminalSet region;
+};
+InitialRegion InitialRegionOf(const ProblemSpec& spec, double r);
 
 // The functions of one problem instance (42)/(44)/(45)/OCP 2.1.
 struct ProblemFunctions {

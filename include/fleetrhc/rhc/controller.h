@@ -87,7 +87,9 @@ struct StepReport {
 
 class RhcController {
  public:
-  // `fleet` (every vehicle that may be commanded or be an obstacle) must outlive it.
+  // `fleet` (every vehicle that may be commanded or be an obstacle) must outlive it. Under a
+  // disturbance bound (spec.safety.disturbance) it plans and checks PlanningSpec(spec):
+  // the robust problem of docs/robust.md, from the measured states it is given.
   RhcController(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                 const ControllerOptions& options = {});
 

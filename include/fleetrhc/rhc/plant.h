@@ -25,6 +25,11 @@ struct Disturbances {
   double position_noise_std = 0.0;  // m per axis, on every measured position
   // Per state entry, on the other measured entries (size n of each model; empty: none).
   Eigen::VectorXd state_noise_std;
+  // Bounded disturbances (the robust certificate's model, DisturbanceBound): each vehicle's
+  // own gust, uniform in the disk (ball) of radius gust_max and redrawn every gust_period,
+  // and each measured position's error, uniform in the disk of radius position_noise_max.
+  double gust_max = 0.0;            // m/s
+  double position_noise_max = 0.0;  // m
   uint64_t seed = 1;
   bool Validate(int position_dim, std::string* error) const;
 };
@@ -46,9 +51,12 @@ class Plant {
   double time() const { return time_; }
   // The disturbance velocity added to every position at time t (wind + gust).
   Eigen::VectorXd WindAt(double t) const;
+  // Vehicle i's own bounded gust at time t (size d; zero without gust_max).
+  Eigen::VectorXd GustAt(double t, int i) const;
 
  private:
-  void Derivative(const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::VectorXd& wind,
+  // `winds`: the disturbance velocity of each vehicle (column i).
+  void Derivative(const Eigen::VectorXd& x, const Eigen::VectorXd& u, const Eigen::MatrixXd& winds,
                   Eigen::VectorXd* xdot) const;
 
   const Fleet* fleet_;

@@ -3,6 +3,9 @@
 // uniform in range, any heading), every pair of positions at least r apart. Configurations
 // are drawn whole and rejected whole, so the samples are uniform over I(r) itself.
 //
+// With a disturbance bound, the samples are of the measured states' region InitialRegionOf
+// (see InitialStateDomain).
+//
 // Sample i depends only on (seed, i): results do not depend on how many threads or
 // processes draw them, or in which order.
 #ifndef FLEETRHC_SAFETY_INITIAL_STATE_SAMPLER_H_
@@ -27,6 +30,13 @@ class InitialStateSampler {
   // Writes sample `index` of I(r). False when max_attempts configurations were all rejected:
   // I(r) is empty or nearly so (see Diagnose()).
   bool Sample(uint64_t index, Eigen::VectorXd* zeta) const;
+
+  // Edge start `index` of `count`: a random vector of I(r) whose vehicle index mod N_v is put
+  // on the boundary of S at bearing 2 pi index / count (in the first two axes), moving
+  // straight out (the best of 32 drawn states there, by outward velocity at mid-range
+  // inputs): where a wind or current makes S hardest to keep. The move may break the
+  // separation: the caller repairs it into I(r). False when no vector of I(r) was drawn.
+  bool EdgeSample(uint64_t index, uint64_t count, Eigen::VectorXd* zeta) const;
 
   // Fraction of configurations drawn uniformly from S^Nv that lie in I(r), estimated from
   // `draws` draws (seeded; reproducible).

@@ -74,9 +74,9 @@ struct Phi3Result {
 };
 
 // Checks that zeta lies in S^Nv (24), the domain of phi3: finite, every position inside the
-// terminal set's disk/ball, every model state bound satisfied. False with a message naming
-// the vehicle, the quantity, its value and the range otherwise. `note` (may be null) is set
-// when zeta is not in I(r) (25) (two vehicles closer than r): phi3 is still defined there.
+// terminal set's disk/ball (grown by spec.safety.initial_region_slack), every model state
+// bound satisfied. False with a message naming the vehicle, the quantity, its value and the
+// range otherwise. `note` (may be null) is set when zeta is not in I(r) (25) (two vehicles closer than r): phi3 is still defined there.
 bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen::VectorXd& zeta,
                        double r, std::string* error, std::string* note);
 

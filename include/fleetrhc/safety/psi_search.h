@@ -58,6 +58,15 @@ struct PsiOptions {
   // re-solved with confirm_starts distinct starts (and the first solution as a warm start);
   // only confirmed values enter psi. These solves do not count against `samples`.
   int confirm_starts = 128;
+  // The first `edge_starts` screened vectors (after any seeds) each put one vehicle on the
+  // boundary of S moving straight out (InitialStateSampler::EdgeSample, repaired into I(r)):
+  // the configurations a wind or current pushes out of S, which random vectors seldom hit.
+  int edge_starts = 0;
+  // Stop at the first confirmed value below rho_min^2, or the first unresolved evaluation:
+  // psi(r) is then not certified whatever the rest of the budget would find, which is all a
+  // bisection needs. The psi reported is an upper estimate, and `refuted_early` keeps the
+  // result uncertified even if verification raises that value.
+  bool stop_when_refuted = false;
   Phi3Options phi3;
   bool Validate(std::string* error) const;
 };
@@ -109,6 +118,7 @@ struct PsiResult {
   // any remain (e.g. a wind that pushes a vehicle at the edge of S out of it).
   int unresolved = 0;
   int restarts = 0;           // general steps (Hooke-Jeeves) / descents started
+  bool refuted_early = false;  // PsiOptions::stop_when_refuted ended the search
   std::vector<std::pair<int, double>> history;  // (evaluations, best psi) at each improvement
   // The worst-case candidates: every configuration evaluated with a feasible manoeuvre (or
   // proven infeasible), once each with its best estimate of phi3, lowest first.
@@ -122,7 +132,8 @@ struct PsiResult {
 // until one holds: no verifier finds more than (1 + tolerance) times our phi3 there. Where a
 // verifier finds more, its value (and manoeuvre) replaces ours and the next candidate is
 // checked; psi, the worst case and `certified` are updated (values only rise). At most
-// max_checks candidates; verification.verified says whether one held.
+// max_checks candidates; verification.verified says whether one held. `spec` is the search's
+// spec() (a disturbance bound makes phi3 the robust one, as in PsiSearch).
 void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                       const std::vector<Phi3Options>& verifiers, int max_checks,
                       double tolerance, PsiResult* result);
@@ -151,7 +162,8 @@ class Phi3TaskRunner {
 
 class PsiSearch {
  public:
-  // `fleet` must outlive the search. Throws std::invalid_argument on invalid options.
+  // `fleet` must outlive the search. `spec` is the problem with its disturbance bound, if
+  // any (not a PlanningSpec). Throws std::invalid_argument on invalid options.
   PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
             const PsiOptions& options);
   ~PsiSearch();
@@ -166,6 +178,13 @@ class PsiSearch {
 
   const PsiOptions& options() const { return options_; }
   const ProblemSpec& spec() const { return spec_; }
+  // The problem phi3 solves: spec() itself, or with a disturbance bound its PlanningSpec
+  // (rho_min + 2e, S shrunk by e); certified means psi >= its rho_min^2.
+  const ProblemSpec& planning_spec() const { return planning_spec_; }
+  // (17)'s separation in phi3 for I(r): r, or r + 2e with a disturbance bound.
+  double PlanningSeparation(double r) const {
+    return r + (planning_spec_.safety.r - spec_.safety.r);
+  }
   int threads() const { return threads_; }
 
   // Hands every batch's evaluations to `runner` (not owned; null: this process's threads).
@@ -182,6 +201,7 @@ class PsiSearch {
   const Fleet* fleet_;
   TimeGrid grid_;
   ProblemSpec spec_;
+  ProblemSpec planning_spec_;
   PsiOptions options_;
   int threads_;
   std::vector<std::unique_ptr<Phi3Solver>> solvers_;          // one per thread
