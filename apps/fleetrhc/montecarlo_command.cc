@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -24,6 +25,7 @@ struct RunOutcome {
   Eigen::VectorXd initial_state;  // the true zeta of I(r) the run started from
   double min_distance = 0.0;  // m, continuous plant trajectory, all pairs
   int violations = 0, solver_failures = 0, fallbacks = 0, steps = 0;
+  std::map<std::string, int> plan_sources;  // steps flown by each source of plan
   double median_solve_s = 0.0;
 };
 
@@ -151,7 +153,10 @@ Runner RegisterMonteCarlo(CLI::App& app) {
           o.fallbacks = r.fallbacks;
           o.steps = static_cast<int>(r.steps.size());
           std::vector<double> solves;
-          for (const StepRecord& s : r.steps) solves.push_back(s.report.solve_time_s);
+          for (const StepRecord& s : r.steps) {
+            solves.push_back(s.report.solve_time_s);
+            ++o.plan_sources[ToString(s.report.source)];
+          }
           o.median_solve_s = Median(solves);
           std::lock_guard<std::mutex> lock(mutex);
           outcomes[k] = o;
@@ -178,6 +183,7 @@ Runner RegisterMonteCarlo(CLI::App& app) {
     if (failure) std::rethrow_exception(failure);
 
     int violations = 0, with_violation = 0, failures = 0, fallbacks = 0;
+    std::map<std::string, int> sources;
     double min_distance = std::numeric_limits<double>::infinity();
     int worst_run = -1;
     for (const RunOutcome& o : outcomes) {
@@ -185,6 +191,7 @@ Runner RegisterMonteCarlo(CLI::App& app) {
       with_violation += o.violations > 0;
       failures += o.solver_failures;
       fallbacks += o.fallbacks;
+      for (const auto& [source, count] : o.plan_sources) sources[source] += count;
       if (o.min_distance < min_distance) {
         min_distance = o.min_distance;
         worst_run = o.run;
@@ -233,6 +240,7 @@ Runner RegisterMonteCarlo(CLI::App& app) {
         {"runs_with_violation", with_violation},
         {"solver_failures", failures},
         {"fallbacks", fallbacks},
+        {"plan_sources", sources},
         {"min_separation", min_distance},
         {"worst_run", worst_run},
         {"per_run", per_run},
