@@ -21,12 +21,25 @@
 #include "fleetrhc/discretization/time_grid.h"
 #include "fleetrhc/models/builtin_models.h"
 #include "fleetrhc/problem/fleet_function.h"
+#include "fleetrhc/problem/fleet_problem.h"
 #include "fleetrhc/testing/gradient_check.h"
 
 namespace fleetrhc::test {
 
 // Sect. 5: T = Delta = 7 s, N = N_Delta = 35, sigma = 0.2 s.
 inline TimeGrid PaperGrid() { return TimeGrid(7.0, 35, 7.0); }
+
+// Sect. 5's safety problem: rho_min = 4 m, S the disk of 150 m about the origin; r and the
+// separation in force as given. No cost, no holding pattern, no disturbance bound.
+inline ProblemSpec PaperSafetySpec(double r, SeparationKind kind) {
+  ProblemSpec spec;
+  spec.safety.rho_min = 4.0;
+  spec.safety.r = r;
+  spec.safety.separation = kind;
+  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
+  spec.safety.terminal_set.radius = 150.0;
+  return spec;
+}
 
 // Sect. 5: N_v = 4 drones with the default (paper) unicycle parameters.
 inline Fleet MakePaperFleet(int num_vehicles = 4) {

@@ -3,7 +3,10 @@
 #ifndef FLEETRHC_APPS_FLEETRHC_COMMANDS_H_
 #define FLEETRHC_APPS_FLEETRHC_COMMANDS_H_
 
+#include <filesystem>
 #include <functional>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -20,6 +23,17 @@ using Runner = std::function<int()>;
 double ApplyTerminalSeparation(const CLI::Option& r_option, double r_argument,
                                const InitialStates& zeta, const std::string& zeta_path,
                                Config* config);
+
+// Creates the output directory `dir` (and its parents) of option `option`; InputError
+// naming the option when it cannot.
+std::filesystem::path CreateOutputDirectory(const std::string& option, const std::string& dir);
+
+// --duration (s) when given on `option`: a time in (0, 1e7] s, else InputError; returns
+// `fallback` (the scenario's) when it was not given.
+double DurationOption(const CLI::Option& option, double value, double fallback);
+
+// The q-quantile of v (linear interpolation); 0 for an empty v.
+double Quantile(std::vector<double> v, double q);
 
 Runner RegisterRollout(CLI::App& app);
 Runner RegisterPhi3(CLI::App& app);

@@ -29,13 +29,6 @@ struct RunOutcome {
   double median_solve_s = 0.0;
 };
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 }  // namespace
 
 Runner RegisterMonteCarlo(CLI::App& app) {
@@ -74,13 +67,7 @@ Runner RegisterMonteCarlo(CLI::App& app) {
       throw InputError("--threads: found " + std::to_string(args->threads) +
                        ": expected 0 (all cores) to 1024");
     }
-    if (duration->count() > 0) {
-      if (!(args->duration > 0.0) || !(args->duration <= 1e7)) {
-        throw InputError("--duration: found " + std::to_string(args->duration) +
-                         ": expected a time in (0, 1e7] s");
-      }
-      base.duration = args->duration;
-    }
+    base.duration = DurationOption(*duration, args->duration, base.duration);
     // The wall-clock budgets bound a real controller's step; here they would make a run depend
     // on the machine's load and the number of runs at a time. The iteration caps still hold.
     base.controller.time_budget_s = 3600.0;
@@ -98,13 +85,7 @@ Runner RegisterMonteCarlo(CLI::App& app) {
         throw InputError(args->scenario + ": " + error);
       }
     }
-    std::error_code ec;
-    std::filesystem::create_directories(args->out, ec);
-    if (ec || !std::filesystem::is_directory(args->out)) {
-      throw InputError("--out: cannot create directory '" + args->out + "'" +
-                       (ec ? ": " + ec.message() : ""));
-    }
-    const std::filesystem::path out(args->out);
+    const std::filesystem::path out = CreateOutputDirectory("--out", args->out);
     const std::string json_path = (out / "montecarlo.json").string();
     CheckWritable(json_path);
     std::ofstream csv((out / "montecarlo.csv").string());
@@ -157,7 +138,7 @@ Runner RegisterMonteCarlo(CLI::App& app) {
             solves.push_back(s.report.solve_time_s);
             ++o.plan_sources[ToString(s.report.source)];
           }
-          o.median_solve_s = Median(solves);
+          o.median_solve_s = Quantile(solves, 0.5);
           std::lock_guard<std::mutex> lock(mutex);
           outcomes[k] = o;
           done[k] = true;

@@ -191,13 +191,7 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
     s.store = std::make_unique<MemoryEvaluationStore>();
     return s;
   }
-  if (!args.out.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(args.out, ec);
-    if (ec || !std::filesystem::is_directory(args.out)) {
-      throw InputError("--out: cannot create directory '" + args.out + "': " + ec.message());
-    }
-  }
+  if (!args.out.empty()) CreateOutputDirectory("--out", args.out);
   for (const std::string& path : args.seeds) {
     const nlohmann::json doc = ReadJsonFile(path);
     std::vector<nlohmann::json> found;
@@ -597,7 +591,7 @@ Runner RegisterSweep(CLI::App& app) {
       return 0;
     }
     const std::string out = args->out.empty() ? "." : args->out;
-    std::filesystem::create_directories(out);
+    CreateOutputDirectory("--out", out);
     CheckWritable(args->json);
     const std::unique_ptr<Phi3TaskRunner> runner = MakeTaskRunner();
     nlohmann::json doc = {{"sweep", args->config},

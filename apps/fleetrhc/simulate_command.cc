@@ -15,15 +15,6 @@ namespace fleetrhc::cli {
 
 namespace {
 
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
-
 // JSON has no infinity: distances with no pair to measure are null.
 nlohmann::json Distance(double d) { return std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(); }
 
@@ -278,13 +269,7 @@ Runner RegisterSimulate(CLI::App& app) {
   return [args, duration]() {
     ScenarioFile file = LoadScenario(args->scenario);
     Scenario& scenario = file.scenario;
-    if (duration->count() > 0) {
-      if (!(args->duration > 0.0) || !(args->duration <= 1e7)) {
-        throw InputError("--duration: found " + std::to_string(args->duration) +
-                         ": expected a time in (0, 1e7] s");
-      }
-      scenario.duration = args->duration;
-    }
+    scenario.duration = DurationOption(*duration, args->duration, scenario.duration);
     const std::string snapshot_source =
         args->snapshots.empty() ? file.config.source + ": simulation.output.snapshots"
                                 : "--snapshots";
@@ -309,13 +294,7 @@ Runner RegisterSimulate(CLI::App& app) {
       }
       file.output.animation = args->animation;
     }
-    std::error_code ec;
-    std::filesystem::create_directories(args->out, ec);
-    if (ec || !std::filesystem::is_directory(args->out)) {
-      throw InputError("--out: cannot create directory '" + args->out + "'" +
-                       (ec ? ": " + ec.message() : ""));
-    }
-    const std::filesystem::path out(args->out);
+    const std::filesystem::path out = CreateOutputDirectory("--out", args->out);
     const std::string summary_path = (out / "summary.json").string();
     CheckWritable(summary_path);
     StepLog log((out / "steps.csv").string(), file.config);

@@ -28,24 +28,12 @@ using test::UnicycleState;
 constexpr double kPi = std::numbers::pi;
 
 // Sect. 5: rho_min = 4 m, r = 23 m, S centred at the origin with rho = 150 m, grid separation.
-ProblemSpec PaperSpec() {
-  ProblemSpec spec;
-  spec.safety.rho_min = 4.0;
-  spec.safety.r = 23.0;
-  spec.safety.separation = SeparationKind::kGrid;
-  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
-  spec.safety.terminal_set.radius = 150.0;
-  return spec;
-}
+ProblemSpec PaperSpec() { return test::PaperSafetySpec(23.0, SeparationKind::kGrid); }
 
 // The robust problem's margins, by hand: eta = 0.25 m, g = 0.1 m/s, epsilon = 0.05 m over
 // Delta = 7 s give e = 1 m.
 TEST(PlanningSpecTest, TightensByTheDeviationAndIsTheIdentityWithoutABound) {
-  ProblemSpec spec;
-  spec.safety.rho_min = 4.0;
-  spec.safety.r = 30.0;
-  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
-  spec.safety.terminal_set.radius = 150.0;
+  ProblemSpec spec = test::PaperSafetySpec(30.0, SeparationKind::kGrid);
   const ProblemSpec same = PlanningSpec(spec, 7.0);
   EXPECT_EQ(same.safety.rho_min, 4.0);
   EXPECT_EQ(same.safety.r, 30.0);

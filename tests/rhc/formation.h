@@ -9,12 +9,7 @@
 namespace fleetrhc::test {
 
 inline ProblemSpec FormationSpec() {
-  ProblemSpec spec;
-  spec.safety.rho_min = 4.0;
-  spec.safety.r = 26.0;
-  spec.safety.separation = SeparationKind::kContinuous;
-  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
-  spec.safety.terminal_set.radius = 150.0;
+  ProblemSpec spec = PaperSafetySpec(26.0, SeparationKind::kContinuous);
   spec.cost.type = CostType::kFormation;
   spec.cost.radius = 100.0;
   return spec;

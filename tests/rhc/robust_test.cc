@@ -86,12 +86,7 @@ TEST(RobustCertificateTest, PlansFromMeasuredStatesKeepTheTrueFleetInIr) {
   const Fleet fleet = test::MakePaperFleet(3);
   TimeGrid grid(7.0, 35, 7.0);
   grid.set_integrator(Integrator::kRk4);
-  ProblemSpec spec;
-  spec.safety.rho_min = 4.0;
-  spec.safety.r = 30.0;
-  spec.safety.separation = SeparationKind::kContinuous;
-  spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
-  spec.safety.terminal_set.radius = 150.0;
+  const ProblemSpec spec = test::PaperSafetySpec(30.0, SeparationKind::kContinuous);
   // Large on purpose, so the margins matter: e = 1 + 0.3 * 7 + 0.05 = 3.15 m.
   const DisturbanceBound bound{1.0, 0.3, 0.05};
   auto planner = [&](const DisturbanceBound& assumed) {
@@ -110,8 +105,7 @@ TEST(RobustCertificateTest, PlansFromMeasuredStatesKeepTheTrueFleetInIr) {
   planners.push_back({planner(half), half.Deviation(7.0)});
   planners.push_back({planner(DisturbanceBound{}), 0.0});
   // True initial states: I(r) itself; its sampler puts pairs at every distance from r up.
-  ProblemSpec true_region = spec;
-  const InitialStateSampler sampler(fleet, true_region, spec.safety.r, 3);
+  const InitialStateSampler sampler(fleet, spec, spec.safety.r, 3);
   for (uint64_t k = 0; k < 8; ++k) {
     Eigen::VectorXd zeta;
     ASSERT_TRUE(sampler.Sample(k, &zeta));

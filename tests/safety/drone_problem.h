@@ -13,6 +13,7 @@
 #include "fleetrhc/discretization/time_grid.h"
 #include "fleetrhc/models/builtin_models.h"
 #include "fleetrhc/problem/fleet_problem.h"
+#include "test_util.h"
 
 namespace fleetrhc {
 
@@ -22,17 +23,20 @@ struct DroneProblem {
                  SeparationKind kind = SeparationKind::kGrid)
       : fleet(std::vector<std::shared_ptr<const VehicleModel>>(
             vehicles, std::make_shared<UnicycleModel>())),
-        grid(0.2 * steps, steps, 0.2 * steps) {
-    spec.safety.rho_min = 4.0;
-    spec.safety.r = r;
-    spec.safety.separation = kind;
-    spec.safety.terminal_set.center = Eigen::Vector2d::Zero();
-    spec.safety.terminal_set.radius = 150.0;
-  }
+        grid(0.2 * steps, steps, 0.2 * steps),
+        spec(test::PaperSafetySpec(r, kind)) {}
   Fleet fleet;
   TimeGrid grid;
   ProblemSpec spec;
 };
+
+// `vehicles` of the paper's drones in a uniform wind (ambient velocity, m/s).
+inline Fleet WindyDrones(int vehicles, const Eigen::Vector2d& wind) {
+  UnicycleParams windy;
+  windy.ambient = wind;
+  return Fleet(std::vector<std::shared_ptr<const VehicleModel>>(
+      vehicles, std::make_shared<UnicycleModel>(windy)));
+}
 
 inline Eigen::VectorXd States(std::initializer_list<std::array<double, 4>> rows) {
   Eigen::VectorXd z(4 * rows.size());

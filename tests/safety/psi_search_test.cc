@@ -359,10 +359,7 @@ TEST(CertifyTest, BisectionBracketsTheSmallestCertifiedR) {
 // A wind of 6 m/s pushes a drone at the downwind edge of S out of it: no control keeps
 // (18) there, phi3 = 0 (42), and psi is not certified.
 TEST(PsiSearchTest, WindThatPushesAVehicleOutOfSIsNotCertified) {
-  UnicycleParams windy;
-  windy.ambient = Eigen::Vector2d(6.0, 0.0);
-  const Fleet fleet(std::vector<std::shared_ptr<const VehicleModel>>(
-      3, std::make_shared<UnicycleModel>(windy)));
+  const Fleet fleet = WindyDrones(3, Eigen::Vector2d(6.0, 0.0));
   const TimeGrid grid(7.0, 35, 7.0);
   PsiOptions options;
   options.samples = 3;
@@ -436,10 +433,7 @@ TEST(PsiSearchTest, RobustSearchCoversMeasuredStatesAndDemandsTheTightenedSepara
 // stop_when_refuted ends the search at its first confirmed value below rho_min^2: the answer
 // (not certified) is the full search's, for a fraction of the budget.
 TEST(PsiSearchTest, StopWhenRefutedEndsAtTheFirstValueBelowRhoMin) {
-  UnicycleParams windy;
-  windy.ambient = Eigen::Vector2d(6.0, 0.0);
-  const Fleet fleet(std::vector<std::shared_ptr<const VehicleModel>>(
-      3, std::make_shared<UnicycleModel>(windy)));
+  const Fleet fleet = WindyDrones(3, Eigen::Vector2d(6.0, 0.0));
   const TimeGrid grid(7.0, 35, 7.0);
   PsiOptions options = SmallSearch(PsiMethod::kDescent, 20, 2);
   options.edge_starts = 8;  // the downwind edge is where the wind refutes r
