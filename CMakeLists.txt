@@ -42,6 +42,7 @@ add_library(fleetrhc_core
   src/discretization/time_grid.cc
   src/discretization/fleet.cc
   src/discretization/rollout.cc
+  src/discretization/interval_rollout.cc
   src/problem/partials.cc
   src/problem/separation.cc
   src/problem/constraints.cc
@@ -77,6 +78,7 @@ target_link_libraries(fleetrhc_ipopt PUBLIC fleetrhc_optimization PRIVATE PkgCon
 add_library(fleetrhc_safety
   src/safety/phi3_problem.cc
   src/safety/phi3.cc
+  src/safety/phi3_bound.cc
   src/safety/initial_state_sampler.cc
   src/safety/initial_state_domain.cc
   src/safety/psi_search.cc

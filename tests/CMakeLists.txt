@@ -9,8 +9,9 @@ function(fleetrhc_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-fleetrhc_test(models_test models/builtin_models_test.cc)
-fleetrhc_test(discretization_test discretization/time_grid_test.cc discretization/rollout_test.cc)
+fleetrhc_test(models_test models/builtin_models_test.cc models/interval_test.cc)
+fleetrhc_test(discretization_test discretization/time_grid_test.cc discretization/rollout_test.cc
+              discretization/interval_rollout_test.cc)
 fleetrhc_test(problem_test problem/separation_test.cc problem/constraints_test.cc
               problem/costs_test.cc problem/fleet_problem_test.cc)
 fleetrhc_test(io_test io/config_test.cc io/json_io_test.cc io/sqlite_store_test.cc io/sweep_test.cc)
@@ -28,7 +29,7 @@ fleetrhc_test(optimization_test optimization/test_problems.cc optimization/test_
 target_link_libraries(optimization_test PRIVATE fleetrhc_optimization)
 fleetrhc_test(ipopt_test optimization/ipopt_backend_test.cc)
 target_link_libraries(ipopt_test PRIVATE fleetrhc_ipopt)
-fleetrhc_test(safety_test safety/phi3_test.cc safety/initial_state_sampler_test.cc
+fleetrhc_test(safety_test safety/phi3_test.cc safety/phi3_bound_test.cc safety/initial_state_sampler_test.cc
               safety/psi_search_test.cc)
 target_link_libraries(safety_test PRIVATE fleetrhc_safety)
 fleetrhc_test(viz_test viz/trajectory_figure_test.cc viz/fleet_snapshot_test.cc

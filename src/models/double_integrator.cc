@@ -65,6 +65,22 @@ double DoubleIntegratorModel<D>::EvaluateStateBound(int index, const ConstVector
 }
 
 template <int D>
+bool DoubleIntegratorModel<D>::EncloseStateBound(int index, const Interval* x, Interval* value,
+                                                 Interval* grad) const {
+  if (index != 0) return false;
+  Interval s(0.0);
+  for (int i = 0; i < D; ++i) s += Square(x[D + i]);
+  *value = s;
+  if (grad != nullptr) {
+    for (int i = 0; i < D; ++i) {
+      grad[i] = Interval(0.0);
+      grad[D + i] = Interval(2.0) * x[D + i];
+    }
+  }
+  return true;
+}
+
+template <int D>
 std::vector<std::pair<int, int>> DoubleIntegratorModel<D>::StateJacobianPattern() const {
   std::vector<std::pair<int, int>> pattern;
   for (int i = 0; i < D; ++i) pattern.emplace_back(i, D + i);

@@ -48,6 +48,13 @@ double FixedWingModel::EvaluateStateBound(int index, const ConstVectorRef& x,
   return VehicleModel::EvaluateStateBound(index, x, grad);
 }
 
+bool FixedWingModel::EncloseStateBound(int index, const Interval* x, Interval* value,
+                                       Interval* grad) const {
+  if (index == 0) return internal::EncloseStateEntry(x, 5, 3, value, grad);
+  const bool altitude = std::isfinite(params_.altitude_min) || std::isfinite(params_.altitude_max);
+  return index == 1 && altitude && internal::EncloseStateEntry(x, 5, 2, value, grad);
+}
+
 std::vector<std::pair<int, int>> FixedWingModel::StateJacobianPattern() const {
   return {{0, 3}, {0, 4}, {1, 3}, {1, 4}};
 }

@@ -40,6 +40,11 @@ double KinematicBicycleModel::EvaluateStateBound(int index, const ConstVectorRef
   return internal::StateEntryBound(x, 3, grad);
 }
 
+bool KinematicBicycleModel::EncloseStateBound(int index, const Interval* x, Interval* value,
+                                              Interval* grad) const {
+  return index == 0 && internal::EncloseStateEntry(x, 4, 3, value, grad);
+}
+
 std::vector<std::pair<int, int>> KinematicBicycleModel::StateJacobianPattern() const {
   return {{0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
 }

@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include "fleetrhc/models/interval.h"
+
 namespace fleetrhc::internal {
 
 // Throws std::invalid_argument("<model>: <error>") unless params.Validate() passes.
@@ -32,6 +34,17 @@ inline double StateEntryBound(const Eigen::Ref<const Eigen::VectorXd>& x, int in
     grad[index] = 1.0;
   }
   return x(index);
+}
+
+// Its enclosure over a box of n states.
+inline bool EncloseStateEntry(const Interval* x, int n, int index, Interval* value,
+                              Interval* grad) {
+  *value = x[index];
+  if (grad != nullptr) {
+    for (int i = 0; i < n; ++i) grad[i] = Interval(0.0);
+    grad[index] = Interval(1.0);
+  }
+  return true;
 }
 
 }  // namespace fleetrhc::internal

@@ -33,6 +33,11 @@ double UnicycleModel::EvaluateStateBound(int index, const ConstVectorRef& x,
   return internal::StateEntryBound(x, 2, grad);
 }
 
+bool UnicycleModel::EncloseStateBound(int index, const Interval* x, Interval* value,
+                                      Interval* grad) const {
+  return index == 0 && internal::EncloseStateEntry(x, 4, 2, value, grad);
+}
+
 std::vector<std::pair<int, int>> UnicycleModel::StateJacobianPattern() const {
   return {{0, 2}, {0, 3}, {1, 2}, {1, 3}};
 }

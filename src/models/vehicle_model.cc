@@ -23,4 +23,15 @@ std::vector<std::pair<int, int>> VehicleModel::StateJacobianPattern() const {
   return pattern;
 }
 
+bool VehicleModel::EncloseDynamics(const Interval* /*x*/, const Interval* /*u*/,
+                                   Interval* /*xdot*/, Interval* /*dfdx*/,
+                                   Interval* /*dfdu*/) const {
+  return false;
+}
+
+bool VehicleModel::EncloseStateBound(int /*index*/, const Interval* /*x*/, Interval* /*value*/,
+                                     Interval* /*grad*/) const {
+  return false;
+}
+
 }  // namespace fleetrhc

@@ -11,7 +11,9 @@
 //   };
 //
 // A model may still override Jacobians() with a hand-written fast path; the tests compare
-// both against finite differences.
+// both against finite differences. The same templated dynamics, instantiated with Interval and
+// IntervalJet (interval.h), enclose h and its Jacobians over boxes (EncloseDynamics); they may
+// use + - * /, sin, cos, tan, sqrt and constants.
 #ifndef FLEETRHC_MODELS_AUTODIFF_MODEL_H_
 #define FLEETRHC_MODELS_AUTODIFF_MODEL_H_
 
@@ -43,6 +45,31 @@ class AutoDiffModel : public VehicleModel {
   void Jacobians(const ConstVectorRef& x, const ConstVectorRef& u, MatrixRef dfdx,
                  MatrixRef dfdu) const override {
     AutoDiffJacobians(x, u, dfdx, dfdu);
+  }
+
+  bool EncloseDynamics(const Interval* x, const Interval* u, Interval* xdot, Interval* dfdx,
+                       Interval* dfdu) const override {
+    if (dfdx == nullptr) {
+      Eigen::Matrix<Interval, kN, 1> xs, out;
+      Eigen::Matrix<Interval, kM, 1> us;
+      for (int i = 0; i < kN; ++i) xs(i) = x[i];
+      for (int i = 0; i < kM; ++i) us(i) = u[i];
+      static_cast<const Derived&>(*this).EvaluateDynamics(xs, us, out);
+      for (int i = 0; i < kN; ++i) xdot[i] = out(i);
+      return true;
+    }
+    using Jet = IntervalJet<kN + kM>;
+    Eigen::Matrix<Jet, kN, 1> xs, out;
+    Eigen::Matrix<Jet, kM, 1> us;
+    for (int i = 0; i < kN; ++i) xs(i) = Jet::Variable(x[i], i);
+    for (int i = 0; i < kM; ++i) us(i) = Jet::Variable(u[i], kN + i);
+    static_cast<const Derived&>(*this).EvaluateDynamics(xs, us, out);
+    for (int r = 0; r < kN; ++r) {
+      xdot[r] = out(r).value;
+      for (int c = 0; c < kN; ++c) dfdx[r * kN + c] = out(r).d[c];
+      for (int c = 0; c < kM; ++c) dfdu[r * kM + c] = out(r).d[kN + c];
+    }
+    return true;
   }
 
   // The automatic-differentiation Jacobians, also available when Derived overrides

@@ -41,6 +41,8 @@ class UnicycleModel : public AutoDiffModel<UnicycleModel, 4, 2> {
   const Eigen::VectorXd& InputUpper() const override { return upper_; }
   std::vector<StateBound> StateBounds() const override;
   double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override;
+  bool EncloseStateBound(int index, const Interval* x, Interval* value,
+                         Interval* grad) const override;
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
   void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                    VectorRef x) const override;
@@ -91,6 +93,8 @@ class DoubleIntegratorModel : public AutoDiffModel<DoubleIntegratorModel<D>, 2 *
   const Eigen::VectorXd& InputUpper() const override { return upper_; }
   std::vector<StateBound> StateBounds() const override;
   double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override;
+  bool EncloseStateBound(int index, const Interval* x, Interval* value,
+                         Interval* grad) const override;
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
   void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                    VectorRef x) const override;
@@ -137,6 +141,8 @@ class KinematicBicycleModel : public AutoDiffModel<KinematicBicycleModel, 4, 2> 
   const Eigen::VectorXd& InputUpper() const override { return upper_; }
   std::vector<StateBound> StateBounds() const override;
   double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override;
+  bool EncloseStateBound(int index, const Interval* x, Interval* value,
+                         Interval* grad) const override;
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
   void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                    VectorRef x) const override;
@@ -189,6 +195,8 @@ class FixedWingModel : public AutoDiffModel<FixedWingModel, 5, 3> {
   const Eigen::VectorXd& InputUpper() const override { return upper_; }
   std::vector<StateBound> StateBounds() const override;
   double EvaluateStateBound(int index, const ConstVectorRef& x, double* grad) const override;
+  bool EncloseStateBound(int index, const Interval* x, Interval* value,
+                         Interval* grad) const override;
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
   void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                    VectorRef x) const override;

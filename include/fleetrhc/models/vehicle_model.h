@@ -12,6 +12,8 @@
 
 #include <Eigen/Core>
 
+#include "fleetrhc/models/interval.h"
+
 namespace fleetrhc {
 
 using VectorRef = Eigen::Ref<Eigen::VectorXd>;
@@ -68,6 +70,19 @@ class VehicleModel {
   // Entries (row, col) of dh/dx that can be nonzero anywhere; the rollout propagates
   // sensitivities through these only. Default: dense.
   virtual std::vector<std::pair<int, int>> StateJacobianPattern() const;
+
+  // Enclosures over a box (interval.h), the ground of every proven upper bound on phi3: for
+  // every x in the box x[0..n) and u in the box u[0..m), h(x, u) lies in xdot[0..n) and, when
+  // dfdx is non-null, dh/dx in dfdx and dh/du in dfdu (row-major n x n and n x m; both or
+  // neither). False when the model cannot enclose its dynamics: bounds that need them are
+  // then not proven. Default: false (AutoDiffModel provides them from the templated dynamics).
+  virtual bool EncloseDynamics(const Interval* x, const Interval* u, Interval* xdot,
+                               Interval* dfdx, Interval* dfdu) const;
+  // Encloses state-bound function `index` over the box x: its value, and ds/dx in grad[0..n)
+  // when grad is non-null. False when the model cannot (the bound is then dropped from
+  // relaxations, which stay valid but looser). Default: false.
+  virtual bool EncloseStateBound(int index, const Interval* x, Interval* value,
+                                 Interval* grad) const;
 };
 
 }  // namespace fleetrhc
