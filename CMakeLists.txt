@@ -49,11 +49,12 @@ add_library(fleetrhc_core
   src/problem/costs.cc
   src/problem/fleet_problem.cc
   src/testing/gradient_check.cc
+  src/common/parallel_for.cc
 )
 target_include_directories(fleetrhc_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_include_directories(fleetrhc_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_core PUBLIC Eigen3::Eigen PRIVATE fleetrhc_warnings)
+target_link_libraries(fleetrhc_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE fleetrhc_warnings)
 
 # Problem-independent min-max solvers.
 add_library(fleetrhc_optimization
@@ -79,9 +80,17 @@ add_library(fleetrhc_safety
   src/safety/phi3_problem.cc
   src/safety/phi3.cc
   src/safety/phi3_bound.cc
+  src/safety/phi3_starts.cc
+  src/safety/encounters.cc
   src/safety/initial_state_sampler.cc
   src/safety/initial_state_domain.cc
   src/safety/psi_search.cc
+  src/safety/psi_engine.cc
+  src/safety/psi_structured.cc
+  src/safety/psi_descent.cc
+  src/safety/psi_hooke_jeeves.cc
+  src/safety/psi_verification.cc
+  src/safety/certification.cc
 )
 target_include_directories(fleetrhc_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fleetrhc_safety PUBLIC fleetrhc_core fleetrhc_optimization fleetrhc_ipopt

@@ -39,6 +39,7 @@ Runner RegisterRollout(CLI::App& app);
 Runner RegisterPhi3(CLI::App& app);
 Runner RegisterPsi(CLI::App& app);
 Runner RegisterCertify(CLI::App& app);
+Runner RegisterChallenge(CLI::App& app);
 Runner RegisterValidate(CLI::App& app);
 Runner RegisterModels(CLI::App& app);
 Runner RegisterSimulate(CLI::App& app);

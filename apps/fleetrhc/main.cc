@@ -53,6 +53,9 @@ int main(int argc, char** argv) {
       fleetrhc::cli::RegisterPsi);
   add("certify", "Find the smallest r with psi(r) >= rho_min^2 by bisection and write a "
       "certificate.", fleetrhc::cli::RegisterCertify);
+  add("challenge", "Test a configuration of your own against a certificate: solve phi3 there "
+      "and say whether it refutes r* (proven either way, or undecided).",
+      fleetrhc::cli::RegisterChallenge);
   add("simulate", "Run Algorithm 2.1 in closed loop on a scenario (plant, joins, operator "
       "events, fallbacks) and write the log, summary.json, snapshots and an animation.",
       fleetrhc::cli::RegisterSimulate);

@@ -12,8 +12,9 @@ Runner RegisterPhi3(CLI::App& app) {
   struct Args {
     std::string config, zeta, json, separation, backend = "polak-he";
     double r = NAN;
-    int starts = 4;
-    int candidates = 729;
+    int starts = -1, random_starts = -1;  // -1: not given
+    int combinations = 200000;
+    bool no_bound = false;
   };
   auto args = std::make_shared<Args>();
   app.add_option("config", args->config, "Config file (YAML)")->required();
@@ -25,9 +26,18 @@ Runner RegisterPhi3(CLI::App& app) {
   app.add_option("--backend", args->backend, "polak-he (default) | ipopt");
   app.add_option("--separation", args->separation,
                  "grid | continuous (default: the config's safety.separation)");
-  app.add_option("--starts", args->starts, "Local solves from the best candidates (default 4)");
-  app.add_option("--candidates", args->candidates,
-                 "Candidate manoeuvres to rank (default 729)");
+  app.add_option("--starts", args->starts,
+                 "Exactly N local solves from the best distinct combinations of evasive "
+                 "manoeuvres (default: adaptive, at most 6, stopping once a bound is met or "
+                 "two distinct starts agree)");
+  app.add_option("--random-starts", args->random_starts,
+                 "Instead: N local solves from seeded random piecewise-constant controls (a start "
+                 "family independent of the structured one)");
+  app.add_flag("--no-bound", args->no_bound,
+               "Skip the relaxation's branch and bound (status optimal then needs the a-priori "
+               "bound)");
+  app.add_option("--combinations", args->combinations,
+                 "Nodes of the combination search that picks the starts (default 200000)");
   app.add_option("--json", args->json, "Write the result here (JSON)");
   return [args, app_r]() {
     Config config = LoadConfig(args->config);
@@ -40,19 +50,32 @@ Runner RegisterPhi3(CLI::App& app) {
       throw InputError("--separation: found '" + args->separation +
                        "': expected 'grid' or 'continuous'");
     }
-    if (args->starts < 1) {
-      throw InputError("--starts: found " + std::to_string(args->starts) + ": expected >= 1");
+    if (args->starts != -1 && (args->starts < 1 || args->starts > 10000)) {
+      throw InputError("--starts: found " + std::to_string(args->starts) +
+                       ": expected 1 to 10000");
     }
-    if (args->candidates < 1) {
-      throw InputError("--candidates: found " + std::to_string(args->candidates) +
-                       ": expected >= 1");
+    if (args->combinations < 1 || args->combinations > 100000000) {
+      throw InputError("--combinations: found " + std::to_string(args->combinations) +
+                       ": expected 1 to 100000000");
     }
-    if (args->candidates > 1000000) {
-      throw InputError("--candidates: found " + std::to_string(args->candidates) +
-                       ": expected <= 1000000");
+    if (args->random_starts != -1 && (args->random_starts < 1 || args->random_starts > 10000)) {
+      throw InputError("--random-starts: found " + std::to_string(args->random_starts) +
+                       ": expected 1 to 10000");
     }
-    options.local_solves = args->starts;
-    options.max_candidates = args->candidates;
+    if (args->starts > 0 && args->random_starts > 0) {
+      throw InputError("--starts and --random-starts: expected at most one");
+    }
+    if (args->starts > 0) {
+      options.local_solves = args->starts;
+      options.adaptive = false;
+    }
+    if (args->random_starts > 0) {
+      options.starts = Phi3Starts::kRandom;
+      options.local_solves = args->random_starts;
+      options.adaptive = false;
+    }
+    options.prove = !args->no_bound;
+    options.max_combinations = args->combinations;
     const Fleet& fleet = *config.fleet;
     if (fleet.size() < 2) {
       throw InputError(args->config + ": fleet: found " + std::to_string(fleet.size()) +
@@ -89,10 +112,16 @@ Runner RegisterPhi3(CLI::App& app) {
       std::printf("solution: %.4f m at grid points, %.4f m between samples\n",
                   result.min_distance_grid, result.min_distance_continuous);
     }
-    std::printf("%s: %d candidates ranked, %zu local solves, spread %.3g m^2, %d iterations, "
-                "%.3f s\n",
-                ToString(options.backend).c_str(), result.candidates_ranked,
-                result.starts.size(), result.spread, result.iterations, result.time_s);
+    if (std::isfinite(result.upper_bound)) {
+      std::printf("upper bound: %.6f m^2 (%s), gap %.3g\n", result.upper_bound,
+                  result.bound.method.c_str(), result.gap);
+    } else {
+      std::printf("upper bound: none proven\n");
+    }
+    std::printf("%s: %d combinations searched, %zu local solves, %d distinct local maxima, "
+                "spread %.3g m^2, %d iterations, %.3f s\n",
+                ToString(options.backend).c_str(), result.combinations, result.starts.size(),
+                result.distinct_maxima, result.spread, result.iterations, result.time_s);
     if (!result.message.empty()) std::printf("%s\n", result.message.c_str());
     if (!args->json.empty()) {
       WriteJsonFile(args->json, Phi3ResultToJson(fleet, config.grid.steps(), result,

@@ -17,7 +17,9 @@
 #include "fleetrhc/problem/separation.h"
 #include "fleetrhc/safety/initial_state_domain.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
+#include "fleetrhc/safety/certification.h"
 #include "fleetrhc/safety/psi_search.h"
+#include "fleetrhc/safety/psi_verification.h"
 #include "fleetrhc/io/sweep.h"
 #include "fleetrhc/viz/line_plot.h"
 #include "fleetrhc/viz/trajectory_figure.h"
@@ -30,13 +32,14 @@ namespace {
 
 // Options shared by psi and certify.
 struct SearchArgs {
-  std::string config, separation, method = "descent", db, json, out;
+  std::string config, separation, method = "combined", db, json, out;
   std::vector<std::string> seeds;
   int samples = 5000;
   int64_t seed = 1;
   int threads = 0;
-  int starts = 4;
-  int edge_starts = 0;
+  int starts = -1;       // -1: not given (the default multi-start, adaptive)
+  int edge_starts = -1;  // -1: not given (64, at most --samples)
+  int pair_evaluations = -1;  // -1: automatic (--samples / 4 within [120, 1200])
   bool no_db = false, quiet = false, no_verify = false, early_stop = false;
 };
 
@@ -48,28 +51,33 @@ void AddSearchOptions(CLI::App& app, SearchArgs* args) {
   app.add_option("--seed", args->seed, "Seed of the random vectors of I(r) (default 1)");
   app.add_option("--threads", args->threads, "Worker threads (default: all cores)");
   app.add_option("--method", args->method,
-                 "descent (default: screening + descents along d phi3/d zeta) | hooke-jeeves "
-                 "(the paper's)");
+                 "combined (default: the pair stage, clusters and edge starts, then screening, "
+                 "descents and Hooke-Jeeves seeded from them) | descent | hooke-jeeves (the "
+                 "paper's)");
   app.add_option("--separation", args->separation,
                  "grid | continuous (default: the config's safety.separation)");
   app.add_option("--starts", args->starts,
-                 "Local solves per phi3 from the best candidate manoeuvres (default 4)");
+                 "Local solves per phi3 at most, from the best distinct combinations of evasive "
+                 "manoeuvres (default 6, adaptive)");
+  app.add_option("--pair-evaluations", args->pair_evaluations,
+                 "Two-vehicle phi3 evaluations of the pair stage (combined; default --samples / "
+                 "4, within [120, 1200])");
   app.add_option("--db", args->db,
                  "Result store (SQLite): every phi3 evaluation is recorded there and reused "
                  "when the run is restarted (default: DIR/fleetrhc-psi-<fingerprint>.sqlite, "
                  "DIR = --out or the current directory)");
   app.add_flag("--no-db", args->no_db, "Keep evaluations in memory only (not resumable)");
   app.add_flag("--no-verify", args->no_verify,
-               "Skip the re-verification of each worst case (Polak-He from every candidate "
-               "manoeuvre, then IPOPT's multi-start)");
+               "Skip the re-verification of each worst case (Polak-He from 64 distinct starts, "
+               "then IPOPT's multi-start, both with the relaxation bound)");
   app.add_flag("--quiet", args->quiet, "No progress on stderr");
   app.add_option("--seeds", args->seeds,
                  "Configurations to start from, before the random vectors (repeatable): a psi "
                  "or certify JSON (its worst cases) or a ZETA.json; each is used at every r "
                  "whose I(r) contains it");
   app.add_option("--edge-starts", args->edge_starts,
-                 "Screen first N configurations with a vehicle on the edge of S moving straight "
-                 "out, the ones a wind or current pushes out of S (default 0)");
+                 "Configurations with a vehicle on the edge of S moving straight out, the ones a "
+                 "wind or current pushes out of S (default 64)");
   app.add_flag("--early-stop", args->early_stop,
                "Stop each r at the first confirmed phi3 below rho_min^2 (the robust one's "
                "(rho_min + 2e)^2 under a disturbance bound) or the first unresolved evaluation: "
@@ -88,7 +96,7 @@ struct Search {
   Config config;
   PsiOptions options;
   std::vector<Eigen::VectorXd> seeds;  // from --seeds, in file order
-  std::string config_hash, fingerprint, db_path;
+  std::string config_text, config_hash, fingerprint, db_path;
   std::unique_ptr<EvaluationStore> store;
 };
 
@@ -138,7 +146,8 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
                      "': expected 'grid' or 'continuous'");
   }
   if (!FromString(args.method, &s.options.method)) {
-    throw InputError("--method: found '" + args.method + "': expected 'descent' or 'hooke-jeeves'");
+    throw InputError("--method: found '" + args.method +
+                     "': expected 'combined', 'descent' or 'hooke-jeeves'");
   }
   if (args.samples < 1) {
     throw InputError("--samples: found " + std::to_string(args.samples) + ": expected >= 1");
@@ -153,40 +162,33 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
     throw InputError("--threads: found " + std::to_string(args.threads) +
                      ": expected 0 (all cores) to 1024");
   }
-  if (args.starts < 1 || args.starts > 729) {
-    throw InputError("--starts: found " + std::to_string(args.starts) + ": expected 1 to 729");
+  if (args.starts != -1 && (args.starts < 1 || args.starts > 10000)) {
+    throw InputError("--starts: found " + std::to_string(args.starts) + ": expected 1 to 10000");
   }
-  if (args.edge_starts < 0 || args.edge_starts > args.samples) {
+  if (args.edge_starts != -1 && (args.edge_starts < 0 || args.edge_starts > args.samples)) {
     throw InputError("--edge-starts: found " + std::to_string(args.edge_starts) +
                      ": expected 0 to --samples = " + std::to_string(args.samples));
+  }
+  if (args.pair_evaluations != -1 &&
+      (args.pair_evaluations < 0 || args.pair_evaluations > 10000000)) {
+    throw InputError("--pair-evaluations: found " + std::to_string(args.pair_evaluations) +
+                     ": expected 0 to 10000000");
   }
   if (args.no_db && !args.db.empty()) throw InputError("--db and --no-db: expected at most one");
   s.options.samples = args.samples;
   s.options.seed = static_cast<uint64_t>(args.seed);
   s.options.threads = args.threads;
-  s.options.phi3.local_solves = args.starts;
-  s.options.edge_starts = args.edge_starts;
+  if (args.starts > 0) s.options.phi3.local_solves = args.starts;
+  s.options.edge_starts =
+      args.edge_starts >= 0 ? args.edge_starts : std::min(s.options.edge_starts, args.samples);
+  s.options.pair_evaluations = args.pair_evaluations;
   s.options.stop_when_refuted = args.early_stop;
 
-  // The store is valid for one problem: the config's contents, the separation in force and
-  // the phi3 solver settings (the seed, method and budget only choose which points are
-  // evaluated, and the keys name the points).
-  const std::string text = config_text != nullptr ? *config_text : ReadFile(args.config);
-  s.config_hash = SqliteEvaluationStore::Fingerprint(text);
-  std::ostringstream problem;
-  // kStoreFormat changes whenever what a stored record means changes.
-  constexpr const char* kStoreFormat = "psi-store-2";
-  const PolakHeOptions& ph = s.options.phi3.polak_he;
-  problem.precision(17);
-  problem << kStoreFormat << "\nfleetrhc " << FLEETRHC_VERSION << "\nconfig " << s.config_hash
-          << "\nseparation " << ToString(s.config.problem.safety.separation) << "\nstarts "
-          << args.starts << "\ncandidates " << s.options.phi3.max_candidates << "\nconfirm "
-          << s.options.confirm_starts << "\naccept " << s.options.phi3.accept_optimality
-          << "\nfeasibility " << s.options.phi3.feasibility_tolerance << "\npolak-he " << ph.delta
-          << " " << ph.gamma << " " << ph.alpha << " " << ph.beta << " " << ph.epsilon << " "
-          << ph.constraint_epsilon << " " << ph.optimality_tolerance << " " << ph.max_iterations
-          << " " << ph.max_evaluations << " " << ph.max_step_reductions << "\n";
-  s.fingerprint = SqliteEvaluationStore::Fingerprint(problem.str());
+  // The store is valid for one problem (StoreFingerprint: the config's contents, the
+  // separation in force and the phi3 settings).
+  s.config_text = config_text != nullptr ? *config_text : ReadFile(args.config);
+  s.config_hash = SqliteEvaluationStore::Fingerprint(s.config_text);
+  s.fingerprint = StoreFingerprint(s.config_hash, s.config.problem, s.options);
   if (worker) {
     s.store = std::make_unique<MemoryEvaluationStore>();
     return s;
@@ -231,37 +233,10 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
   return s;
 }
 
-// The worst case re-solved, lowest candidates first until one holds, by verifiers of
-// increasing cost: Polak-He from 128 distinct candidate manoeuvres (~0.2 s), from every
-// candidate manoeuvre (all 2 x 6561 ranked for the paper's fleet, up to 1000 distinct local
-// solves, ~2 s), then the IPOPT backend's own multi-start (~15 s). Ours must be no lower than
-// any one's value by more than 1e-3 relative. Most underestimates fall to the cheap ones.
-void VerifyWithIpopt(const Search& s, PsiResult* result) {
-  Phi3Options quick = s.options.phi3;
-  quick.local_solves = 128;
-  Phi3Options wide = s.options.phi3;
-  wide.max_candidates = 20000;
-  wide.local_solves = 1000;
-  Phi3Options ipopt = s.options.phi3;
-  ipopt.backend = Phi3Backend::kIpopt;
-  ipopt.local_solves = 8;
-  VerifyWorstCases(*s.config.fleet, s.config.grid, s.config.problem, {quick, wide, ipopt}, 64,
-                   1e-3, result);
-}
-
-nlohmann::json VerificationToJson(const PsiVerification& v) {
-  nlohmann::json doc = {{"performed", v.performed}};
-  if (!v.performed) return doc;
-  doc["verifiers"] = {"polak-he, 128 local solves",
-                      "polak-he, every candidate manoeuvre (up to 1000 local solves)",
-                      "ipopt, 8 local solves"};
-  doc["verified"] = v.verified;
-  doc["checked"] = v.checked;
-  doc["corrected"] = v.corrected;
-  doc["verifier_phi3"] = v.verifier_phi3;
-  doc["relative_excess"] = v.relative_excess;
-  doc["message"] = v.message;
-  return doc;
+// The re-verification of a result's worst case (psi_verification.h).
+void Verify(const Search& s, PsiResult* result) {
+  VerifyWorstCases(*s.config.fleet, s.config.grid, s.config.problem, DefaultVerifiers(s.options),
+                   64, 1e-3, result);
 }
 
 void WriteWorstFigure(const Search& s, const PsiResult& result, const std::string& out) {
@@ -325,7 +300,13 @@ nlohmann::json RunHeader(const Search& s, const SearchArgs& args) {
                         {"samples", s.options.samples},
                         {"seed", s.options.seed},
                         {"starts", s.options.phi3.local_solves},
+                        {"pair_evaluations", s.options.PairBudget()},
                         {"edge_starts", s.options.edge_starts},
+                        {"method_stages", s.options.method == PsiMethod::kCombined
+                                              ? nlohmann::json({"pairs", "clusters", "edges",
+                                                                "random", "descent",
+                                                                "hooke-jeeves"})
+                                              : nlohmann::json(ToString(s.options.method))},
                         {"early_stop", s.options.stop_when_refuted},
                         {"seeds", args.seeds},
                         {"software", std::string("fleetrhc ") + FLEETRHC_VERSION}};
@@ -373,9 +354,13 @@ void PrintTable(const std::vector<PsiResult>& results, const Config& config) {
                   r.evaluations, r.time_s, "-", r.message.c_str());
       continue;
     }
-    std::printf("%8g  %10.4f  %10.4f  %10.4f  %9s  %11d  %8.1f  %8s\n", r.r, r.psi_distance,
+    std::printf("%8g  %10.4f  %10.4f  %10.4f  %9s  %11d  %8.1f  %8s  %s\n", r.r, r.psi_distance,
                 r.worst.min_distance_grid, r.worst.min_distance_continuous,
-                r.certified ? "yes" : "no", r.evaluations, r.time_s, ipopt.c_str());
+                r.certified ? "yes" : "no", r.evaluations, r.time_s, ipopt.c_str(),
+                r.refuted ? ("refuted: psi <= " +
+                             std::to_string(std::sqrt(std::max(0.0, r.psi_upper_bound))) + " m")
+                                .c_str()
+                          : "");
   }
   const DisturbanceBound& b = config.problem.safety.disturbance;
   if (b.active()) {
@@ -430,15 +415,13 @@ Runner RegisterPsi(CLI::App& app) {
           std::fprintf(stderr, "psi r = %g m: re-verifying the worst case (lowest candidates "
                        "first, up to 64)...\n", result.r);
         }
-        VerifyWithIpopt(s, &result);
+        Verify(s, &result);
         if (!args->quiet) {
           std::fprintf(stderr, "psi r = %g m: %s\n", result.r,
                        result.verification.message.c_str());
         }
       }
-      nlohmann::json entry = PsiResultToJson(*s.config.fleet, s.config.grid.steps(), result);
-      entry["verification"] = VerificationToJson(result.verification);
-      doc["results"].push_back(entry);
+      doc["results"].push_back(PsiResultToJson(*s.config.fleet, s.config.grid.steps(), result));
       // Written after every r, before the figures: a long multi-r run keeps what it finished.
       doc["run"] = RunInfo(s, search, results);
       if (!args->json.empty()) WriteJsonFile(args->json, doc);
@@ -466,19 +449,22 @@ Runner RegisterCertify(CLI::App& app) {
     const bool worker = GetRanks().worker();
     Search s = PrepareSearch(*args, worker);
     const double rho = s.config.problem.safety.rho_min;
-    const double r_min = std::isnan(range->r_min) ? rho : range->r_min;
-    const double r_max = std::isnan(range->r_max) ? 2.0 * s.config.problem.safety.r : range->r_max;
-    CheckR(r_min, s.config, "--r-min");
-    CheckR(r_max, s.config, "--r-max");
-    if (r_max < r_min) {
-      throw InputError("--r-max: found " + std::to_string(r_max) + " m: expected >= --r-min = " +
-                       std::to_string(r_min) + " m");
+    CertifyOptions options;
+    options.r_min = std::isnan(range->r_min) ? rho : range->r_min;
+    options.r_max = std::isnan(range->r_max) ? 2.0 * s.config.problem.safety.r : range->r_max;
+    options.resolution = range->resolution;
+    options.verify = !args->no_verify;
+    CheckR(options.r_min, s.config, "--r-min");
+    CheckR(options.r_max, s.config, "--r-max");
+    if (options.r_max < options.r_min) {
+      throw InputError("--r-max: found " + std::to_string(options.r_max) +
+                       " m: expected >= --r-min = " + std::to_string(options.r_min) + " m");
     }
     if (!(std::isfinite(range->resolution) && range->resolution >= 1e-6)) {
       throw InputError("--resolution: found " + std::to_string(range->resolution) +
                        ": expected a distance >= 1e-6 m");
     }
-    CheckDomain(s, r_max);
+    CheckDomain(s, options.r_max);
     PsiSearch search(*s.config.fleet, s.config.grid, s.config.problem, s.options);
     if (worker) {
       ServeTasks([&](int) -> PsiSearch& { return search; }, search.threads());
@@ -487,61 +473,28 @@ Runner RegisterCertify(CLI::App& app) {
     const std::unique_ptr<Phi3TaskRunner> runner = MakeTaskRunner();
     search.SetTaskRunner(runner.get());
     ProgressReporter progress(!args->quiet);
-    CertifyResult c = CertifySeparation(
-        search, r_min, r_max, range->resolution, s.store.get(),
-        [&](const PsiProgress& p) { progress.Update(p); },
+    const CertifyResult c = CertifySeparation(
+        search, options, s.store.get(), [&](const PsiProgress& p) { progress.Update(p); },
         [&](double r) { return SeedsFor(s, r); });
     progress.Finish();
-    const int steps = s.config.grid.steps();
-    nlohmann::json doc = RunHeader(s, *args);
-    doc["r_min"] = r_min;
-    doc["r_max"] = r_max;
-    doc["resolution"] = range->resolution;
-    doc["found"] = c.found;
-    doc["message"] = c.message;
-    doc["assumption"] =
-        "bisection assumes psi(r) non-decreasing in r; r_star is certified by its own psi "
-        "whatever the assumption, and evaluated pairs contradicting it are listed";
-    doc["monotonicity_violations"] = c.monotonicity_violations;
-    nlohmann::json evaluated = nlohmann::json::array();
-    for (const PsiResult& r : c.evaluated) {
-      evaluated.push_back({{"r", r.r},
-                           {"psi", r.status == PsiStatus::kOk ? nlohmann::json(r.psi) : nullptr},
-                           {"psi_distance", r.status == PsiStatus::kOk
-                                                ? nlohmann::json(r.psi_distance)
-                                                : nullptr},
-                           {"certified", r.status == PsiStatus::kOk && r.certified},
-                           {"phi3_evaluations", r.evaluations},
-                           {"time_s", r.time_s}});
-    }
-    doc["evaluated"] = evaluated;
-    if (c.found) {
-      doc["r_star"] = c.r_star;
-      if (!args->no_verify) VerifyWithIpopt(s, &c.at_r_star);
-      doc["at_r_star"] = PsiResultToJson(*s.config.fleet, steps, c.at_r_star);
-      doc["at_r_star"]["verification"] = VerificationToJson(c.at_r_star.verification);
-      // (Verification only raises values, so r* stays certified.)
-      if (c.r_below > 0.0) {
-        doc["r_below"] = c.r_below;
-        // Verification can only raise psi: if it lifts psi(r_below) to rho_min^2, the smaller
-        // r is certified after all and the message says so.
-        if (!args->no_verify) VerifyWithIpopt(s, &c.below_r_star);
-        doc["below_r_star"] = PsiResultToJson(*s.config.fleet, steps, c.below_r_star);
-        doc["below_r_star"]["verification"] = VerificationToJson(c.below_r_star.verification);
-        if (c.below_r_star.certified) {
-          c.message += "; note: re-verification lifted psi(r_below) to rho_min^2, so r_below "
-                       "is certified too: rerun with a smaller --r-max";
-          doc["message"] = c.message;
-        }
-      }
-    }
+    nlohmann::json header = RunHeader(s, *args);
+    header["config_text"] = s.config_text;
+    header["r_min"] = options.r_min;
+    header["r_max"] = options.r_max;
+    header["resolution"] = options.resolution;
+    header["verified"] = options.verify;
+    nlohmann::json doc = CertificateToJson(*s.config.fleet, s.config.grid.steps(), c, header);
     doc["run"] = RunInfo(s, search, c.evaluated);
     if (!args->json.empty()) WriteJsonFile(args->json, doc);
     for (const PsiResult& r : c.evaluated) {
-      std::printf("r = %8.4f m: psi = %s m  %s  (%d evaluations, %.1f s)\n", r.r,
+      std::printf("r = %8.4f m: psi = %s m  %-13s (%d evaluations, %.1f s)%s\n", r.r,
                   r.status == PsiStatus::kOk ? std::to_string(r.psi_distance).c_str() : "-",
-                  r.status == PsiStatus::kOk && r.certified ? "certified" : "not certified",
-                  r.evaluations, r.time_s);
+                  ToString(VerdictOf(r)).c_str(), r.evaluations, r.time_s,
+                  r.refuted ? (" proven: phi3 <= " +
+                               std::to_string(std::sqrt(std::max(0.0, r.psi_upper_bound))) +
+                               " m at its worst case")
+                                  .c_str()
+                            : "");
     }
     std::printf("%s\n", c.message.c_str());
     for (const std::string& v : c.monotonicity_violations) {
@@ -645,12 +598,15 @@ Runner RegisterSweep(CLI::App& app) {
       Search& s = *searches[k];
       if (!args->quiet) std::fprintf(stderr, "sweep %zu/%zu: %s\n", k + 1, conditions.size(),
                                      conditions[k].label.c_str());
+      CertifyOptions options;
+      options.r_min = spec.r_min;
+      options.r_max = spec.r_max;
+      options.resolution = spec.resolution;
+      options.verify = !args->no_verify;
       CertifyResult c = CertifySeparation(
-          engine, spec.r_min, spec.r_max, spec.resolution, s.store.get(),
-          [&](const PsiProgress& p) { progress.Update(p); },
+          engine, options, s.store.get(), [&](const PsiProgress& p) { progress.Update(p); },
           [&](double r) { return SeedsFor(s, r); });
       progress.Finish();
-      if (c.found && !args->no_verify) VerifyWithIpopt(s, &c.at_r_star);
       long evaluations = 0;
       double time = 0.0;
       for (const PsiResult& r : c.evaluated) {

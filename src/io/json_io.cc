@@ -278,13 +278,26 @@ json Phi3ResultToJson(const Fleet& fleet, int steps, const Phi3Result& result,
   doc["controls"] = result.controls.size() == fleet.total_control_dim(steps)
                         ? ControlsToJson(fleet, steps, result.controls)["controls"]
                         : json::array();
-  doc["candidates_ranked"] = result.candidates_ranked;
+  // Never a non-finite number: null when nothing was proven.
+  doc["upper_bound"] = std::isfinite(result.upper_bound) ? json(result.upper_bound) : json(nullptr);
+  doc["gap"] = std::isfinite(result.gap) ? json(result.gap) : json(nullptr);
+  doc["bound"] = {{"method", result.bound.method},
+                  {"pair", result.bound.vehicle_i >= 0
+                               ? json::array({result.bound.vehicle_i, result.bound.vehicle_j})
+                               : json(nullptr)},
+                  {"steps", result.bound.steps},
+                  {"nodes", result.bound.nodes},
+                  {"time_s", result.bound.time_s}};
+  doc["combinations"] = result.combinations;
+  doc["distinct_maxima"] = result.distinct_maxima;
   doc["spread"] = result.spread;
   doc["iterations"] = result.iterations;
   doc["evaluations"] = result.evaluations;
   json starts = json::array();
   for (const Phi3Start& s : result.starts) {
-    starts.push_back({{"candidate_separation", s.candidate_separation},
+    starts.push_back({{"origin", s.origin},
+                      {"repaired", s.repaired},
+                      {"candidate_separation", s.candidate_separation},
                       {"candidate_violation", s.candidate_violation},
                       {"feasible", s.feasible},
                       {"value", s.feasible ? json(s.value) : json(nullptr)},
@@ -298,35 +311,128 @@ json Phi3ResultToJson(const Fleet& fleet, int steps, const Phi3Result& result,
   return doc;
 }
 
+namespace {
+// A number, or null when it is not finite (never an infinity in a result).
+json Finite(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+}  // namespace
+
+json VerificationToJson(const PsiVerification& v) {
+  json doc = {{"performed", v.performed}};
+  if (!v.performed) return doc;
+  doc["verifiers"] = v.verifiers;
+  doc["verified"] = v.verified;
+  doc["checked"] = v.checked;
+  doc["corrected"] = v.corrected;
+  doc["verifier_phi3"] = v.verifier_phi3;
+  doc["relative_excess"] = v.relative_excess;
+  doc["message"] = v.message;
+  return doc;
+}
+
 json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result) {
   json doc;
   doc["r"] = result.r;
   doc["status"] = ToString(result.status);
+  doc["verdict"] = ToString(VerdictOf(result));
   doc["message"] = result.message;
   const bool ok = result.status == PsiStatus::kOk;
   // Never a non-finite number reported as a result: null when psi is unknown.
   doc["psi"] = ok ? json(result.psi) : json(nullptr);
   doc["psi_distance"] = ok ? json(result.psi_distance) : json(nullptr);
   doc["certified"] = ok && result.certified;
+  doc["psi_upper_bound"] = ok ? Finite(result.psi_upper_bound) : json(nullptr);
+  doc["psi_upper_bound_distance"] =
+      ok && std::isfinite(result.psi_upper_bound)
+          ? json(std::sqrt(std::max(0.0, result.psi_upper_bound)))
+          : json(nullptr);
+  doc["refuted"] = ok && result.refuted;
   const Phi3Record& worst = result.worst;
   doc["worst_zeta"] = ok ? InitialStatesToJson(fleet, worst.zeta, result.r) : json(nullptr);
   doc["worst_controls"] = ok && worst.controls.size() == fleet.total_control_dim(steps)
                               ? ControlsToJson(fleet, steps, worst.controls)["controls"]
                               : json::array();
   doc["worst_status"] = ToString(worst.status);
+  doc["worst_upper_bound"] = ok ? Finite(worst.upper_bound) : json(nullptr);
   doc["worst_min_distance_grid"] = worst.min_distance_grid;
   doc["worst_min_distance_continuous"] = worst.min_distance_continuous;
   doc["phi3_evaluations"] = result.evaluations;
+  doc["pair_evaluations"] = result.pair_evaluations;
+  doc["confirmations"] = result.confirmations;
   doc["optimal"] = result.optimal;
+  doc["local"] = result.local;
   doc["infeasible"] = result.infeasible;
   doc["failed"] = result.failed;
   doc["unresolved"] = result.unresolved;
   doc["refuted_early"] = result.refuted_early;
   doc["restarts"] = result.restarts;
+  json stages = json::array();
+  for (const PsiStage& s : result.stages) {
+    stages.push_back({{"name", s.name},
+                      {"evaluations", s.evaluations},
+                      {"best", Finite(s.best)},
+                      {"best_distance", std::isfinite(s.best)
+                                            ? json(std::sqrt(std::max(0.0, s.best)))
+                                            : json(nullptr)}});
+  }
+  doc["stages"] = stages;
   json history = json::array();
   for (const auto& [evaluations, psi] : result.history) history.push_back({evaluations, psi});
   doc["history"] = history;
+  doc["verification"] = VerificationToJson(result.verification);
   doc["time_s"] = result.time_s;
+  return doc;
+}
+
+json CertificateToJson(const Fleet& fleet, int steps, const CertifyResult& c,
+                       const json& header) {
+  json doc = header;
+  doc["found"] = c.found;
+  doc["message"] = c.message;
+  doc["what_this_is"] =
+      "r_star is certified by its own psi: the least verified phi3 over the configurations of "
+      "I(r_star) that the listed search stages and verifiers evaluated, an upper estimate of "
+      "the true minimum that survived them, not a proof that no configuration is worse. A "
+      "refutation (verdict refuted) is proven: its worst configuration carries an upper bound "
+      "on phi3 below rho_min^2. Test a configuration of your own with fleetrhc challenge.";
+  doc["monotonicity_note"] =
+      "psi is not monotone in r at the scale of one step of closure, so bisection can step over "
+      "a certified r below a refuted one; every r evaluated is listed with its verdict";
+  doc["monotonicity_violations"] = c.monotonicity_violations;
+  json evaluated = json::array();
+  for (const PsiResult& r : c.evaluated) {
+    const bool ok = r.status == PsiStatus::kOk;
+    evaluated.push_back({{"r", r.r},
+                         {"verdict", ToString(VerdictOf(r))},
+                         {"psi", ok ? json(r.psi) : json(nullptr)},
+                         {"psi_distance", ok ? json(r.psi_distance) : json(nullptr)},
+                         {"psi_upper_bound", ok ? Finite(r.psi_upper_bound) : json(nullptr)},
+                         {"certified", ok && r.certified},
+                         {"refuted", ok && r.refuted},
+                         {"verified", r.verification.verified},
+                         {"phi3_evaluations", r.evaluations},
+                         {"time_s", r.time_s}});
+  }
+  doc["evaluated"] = evaluated;
+  if (c.found) {
+    doc["r_star"] = c.r_star;
+    doc["at_r_star"] = PsiResultToJson(fleet, steps, c.at_r_star);
+    if (c.r_below > 0.0) {
+      doc["r_below"] = c.r_below;
+      doc["below_refuted"] = c.below_refuted;
+      doc["below_r_star"] = PsiResultToJson(fleet, steps, c.below_r_star);
+    }
+  }
+  return doc;
+}
+
+json ChallengeToJson(const Fleet& fleet, int steps, double r, const ChallengeResult& c,
+                     SeparationKind separation) {
+  json doc = {{"r", r},
+              {"verdict", c.verdict},
+              {"message", c.message},
+              {"threshold", c.threshold},
+              {"refutes", c.verdict == "refuted"}};
+  doc["phi3"] = Phi3ResultToJson(fleet, steps, c.phi3, Phi3Backend::kPolakHe, separation);
   return doc;
 }
 

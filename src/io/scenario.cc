@@ -121,7 +121,7 @@ void ParseController(const YamlReader& c, ControllerOptions* o) {
   c.RequireOnlyKeys({"time_budget_s", "fallback_budget_s", "max_iterations",
                      "optimality_tolerance", "feasibility_tolerance", "separation_margin",
                      "polish_fallback", "scale_variables", "phi3_local_solves",
-                     "phi3_max_candidates"});
+                     "phi3_max_combinations"});
   o->fallback_budget_s = PositiveNumber(c, "fallback_budget_s", o->fallback_budget_s);
   o->scale_variables = c.Boolean("scale_variables", o->scale_variables);
   o->separation_margin = c.NonNegative("separation_margin", o->separation_margin);
@@ -146,11 +146,11 @@ void ParseController(const YamlReader& c, ControllerOptions* o) {
                                          ": expected 1 to 1000");
     }
   }
-  if (c.Has("phi3_max_candidates")) {
-    o->phi3.max_candidates = c.Integer("phi3_max_candidates");
-    if (o->phi3.max_candidates < 1 || o->phi3.max_candidates > 1000000) {
-      c.FailKey("phi3_max_candidates", "found " + std::to_string(o->phi3.max_candidates) +
-                                           ": expected 1 to 1000000");
+  if (c.Has("phi3_max_combinations")) {
+    o->phi3.max_combinations = c.Integer("phi3_max_combinations");
+    if (o->phi3.max_combinations < 1 || o->phi3.max_combinations > 100000000) {
+      c.FailKey("phi3_max_combinations", "found " + std::to_string(o->phi3.max_combinations) +
+                                             ": expected 1 to 100000000");
     }
   }
 }

@@ -1,11 +1,14 @@
 #include "fleetrhc/io/sqlite_store.h"
 
+#include "fleetrhc/common/hash.h"
+
 #include <sqlite3.h>
 
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <stdexcept>
 #include <vector>
@@ -14,7 +17,7 @@ namespace fleetrhc {
 
 namespace {
 
-constexpr char kSchemaVersion[] = "1";
+constexpr char kSchemaVersion[] = "2";  // 2: upper_bound; status "local"
 constexpr char kCreatedBy[] = "fleetrhc";
 constexpr int kBusyTimeoutMs = 5000;  // another process writing the same --db
 constexpr char kAdvice[] = "expected a fleetrhc result store; delete it or pass another --db";
@@ -29,6 +32,7 @@ const std::vector<std::string> kEvaluationColumns = {"key",
                                                      "min_distance_continuous",
                                                      "controls",
                                                      "zeta_gradient",
+                                                     "upper_bound",
                                                      "time_s",
                                                      "saved_at"};
 
@@ -36,14 +40,15 @@ constexpr char kCreateSchema[] =
     "CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT);"
     "CREATE TABLE evaluations(key TEXT PRIMARY KEY, r REAL, zeta BLOB, value REAL, status TEXT,"
     " min_distance_grid REAL, min_distance_continuous REAL, controls BLOB, zeta_gradient BLOB,"
-    " time_s REAL, saved_at TEXT);";
+    " upper_bound REAL, time_s REAL, saved_at TEXT);";
 constexpr char kFindSql[] =
     "SELECT r, zeta, value, status, min_distance_grid, min_distance_continuous, controls,"
-    " zeta_gradient, time_s FROM evaluations WHERE key = ?1";
+    " zeta_gradient, upper_bound, time_s FROM evaluations WHERE key = ?1";
 constexpr char kSaveSql[] =
     "INSERT OR REPLACE INTO evaluations(key, r, zeta, value, status, min_distance_grid,"
-    " min_distance_continuous, controls, zeta_gradient, time_s, saved_at)"
-    " VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))";
+    " min_distance_continuous, controls, zeta_gradient, upper_bound, time_s, saved_at)"
+    " VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11,"
+    " strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))";
 constexpr char kCountSql[] = "SELECT count(*) FROM evaluations";
 
 std::string Join(const std::vector<std::string>& items) {
@@ -184,13 +189,8 @@ bool ColumnVector(sqlite3_stmt* stmt, int index, Eigen::VectorXd* v, std::string
 bool ColumnStatus(sqlite3_stmt* stmt, int index, Phi3Status* status, std::string* problem) {
   const unsigned char* text = sqlite3_column_text(stmt, index);
   const std::string name = text == nullptr ? "" : reinterpret_cast<const char*>(text);
-  for (Phi3Status s : {Phi3Status::kOptimal, Phi3Status::kInfeasible, Phi3Status::kFailed}) {
-    if (name == ToString(s)) {
-      *status = s;
-      return true;
-    }
-  }
-  *problem = "is '" + name + "', expected optimal, infeasible or failed";
+  if (FromString(name, status)) return true;
+  *problem = "is '" + name + "', expected optimal, local, infeasible or failed";
   return false;
 }
 
@@ -367,6 +367,15 @@ bool SqliteEvaluationStore::Find(const std::string& key, Phi3Record* record) {
     column = name;
     return ColumnVector(find_, index, v, &problem);
   };
+  // No proven bound is stored as NULL (a REAL cannot hold infinity portably).
+  const auto read_bound = [&](int index, const char* name, double* x) {
+    column = name;
+    if (sqlite3_column_type(find_, index) == SQLITE_NULL) {
+      *x = std::numeric_limits<double>::infinity();
+      return true;
+    }
+    return ColumnReal(find_, index, x, &problem);
+  };
   const auto read_status = [&](int index, const char* name, Phi3Status* s) {
     column = name;
     return ColumnStatus(find_, index, s, &problem);
@@ -377,7 +386,8 @@ bool SqliteEvaluationStore::Find(const std::string& key, Phi3Record* record) {
                   read_real(5, "min_distance_continuous", &out.min_distance_continuous) &&
                   read_vector(6, "controls", &out.controls) &&
                   read_vector(7, "zeta_gradient", &out.zeta_gradient) &&
-                  read_real(8, "time_s", &out.time_s);
+                  read_bound(8, "upper_bound", &out.upper_bound) &&
+                  read_real(9, "time_s", &out.time_s);
   if (!ok) {
     throw InputError("database " + path_ + ": evaluation '" + key + "' is corrupt (column " +
                      column + " " + problem + "): delete the database or pass another --db");
@@ -399,7 +409,12 @@ void SqliteEvaluationStore::Save(const std::string& key, const Phi3Record& recor
   BindReal(save_, 7, record.min_distance_continuous);
   BindVector(save_, 8, record.controls);
   BindVector(save_, 9, record.zeta_gradient);
-  BindReal(save_, 10, record.time_s);
+  if (std::isfinite(record.upper_bound)) {
+    BindReal(save_, 10, record.upper_bound);
+  } else {
+    sqlite3_bind_null(save_, 10);
+  }
+  BindReal(save_, 11, record.time_s);
   // Autocommit: the row is committed when step returns SQLITE_DONE.
   if (sqlite3_step(save_) != SQLITE_DONE) {
     throw std::runtime_error("database " + path_ + ": saving evaluation '" + key +
@@ -417,16 +432,6 @@ size_t SqliteEvaluationStore::Count() const {
   return static_cast<size_t>(sqlite3_column_int64(count_, 0));
 }
 
-std::string SqliteEvaluationStore::Fingerprint(const std::string& text) {
-  uint64_t hash = 14695981039346656037ull;  // FNV-1a 64-bit offset basis
-  for (unsigned char c : text) {
-    hash ^= c;
-    hash *= 1099511628211ull;  // FNV prime
-  }
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out(16, '0');
-  for (int i = 15; i >= 0; --i, hash >>= 4) out[static_cast<size_t>(i)] = kHex[hash & 0xf];
-  return out;
-}
+std::string SqliteEvaluationStore::Fingerprint(const std::string& text) { return HashHex(text); }
 
 }  // namespace fleetrhc

@@ -88,6 +88,22 @@ std::vector<std::pair<int, int>> DoubleIntegratorModel<D>::StateJacobianPattern(
 }
 
 template <int D>
+bool DoubleIntegratorModel<D>::SpeedRange(double* lower, double* upper) const {
+  *lower = params_.v_min;
+  *upper = params_.v_max;
+  return true;
+}
+
+template <int D>
+bool DoubleIntegratorModel<D>::StateWithVelocity(const Eigen::VectorXd& position,
+                                                 const Eigen::VectorXd& velocity,
+                                                 VectorRef x) const {
+  x.template head<D>() = position.template head<D>();
+  x.template tail<D>() = velocity.template head<D>();
+  return true;
+}
+
+template <int D>
 void DoubleIntegratorModel<D>::SampleState(const Eigen::VectorXd& position,
                                            const std::function<double()>& uniform,
                                            VectorRef x) const {

@@ -66,4 +66,19 @@ void FixedWingModel::SampleState(const Eigen::VectorXd& position,
   x(4) = M_PI * (2.0 * uniform() - 1.0);
 }
 
+bool FixedWingModel::SpeedRange(double* lower, double* upper) const {
+  *lower = params_.v_min;
+  *upper = params_.v_max;
+  return true;
+}
+
+bool FixedWingModel::StateWithVelocity(const Eigen::VectorXd& position,
+                                       const Eigen::VectorXd& velocity, VectorRef x) const {
+  // The horizontal speed and heading; a vertical velocity is an input (the climb rate).
+  x.head<3>() = position.head<3>();
+  x(3) = velocity.head<2>().norm();
+  x(4) = std::atan2(velocity(1), velocity(0));
+  return true;
+}
+
 }  // namespace fleetrhc

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 
 #include "fleetrhc/models/builtin_models.h"
@@ -56,6 +57,22 @@ void KinematicBicycleModel::SampleState(const Eigen::VectorXd& position,
   x(1) = position(1);
   x(2) = M_PI * (2.0 * uniform() - 1.0);
   x(3) = params_.v_min + (params_.v_max - params_.v_min) * uniform();
+}
+
+bool KinematicBicycleModel::SpeedRange(double* lower, double* upper) const {
+  *lower = std::max(0.0, params_.v_min);  // forward motion; reversing is left to the search
+  *upper = params_.v_max;
+  return true;
+}
+
+bool KinematicBicycleModel::StateWithVelocity(const Eigen::VectorXd& position,
+                                              const Eigen::VectorXd& velocity,
+                                              VectorRef x) const {
+  x(0) = position(0);
+  x(1) = position(1);
+  x(2) = std::atan2(velocity(1), velocity(0));
+  x(3) = velocity.head<2>().norm();
+  return true;
 }
 
 }  // namespace fleetrhc

@@ -69,4 +69,19 @@ void UnicycleModel::SampleState(const Eigen::VectorXd& position,
   x(3) = M_PI * (2.0 * uniform() - 1.0);
 }
 
+bool UnicycleModel::SpeedRange(double* lower, double* upper) const {
+  *lower = params_.v_min;
+  *upper = params_.v_max;
+  return true;
+}
+
+bool UnicycleModel::StateWithVelocity(const Eigen::VectorXd& position,
+                                      const Eigen::VectorXd& velocity, VectorRef x) const {
+  x(0) = position(0);
+  x(1) = position(1);
+  x(2) = velocity.head<2>().norm();
+  x(3) = std::atan2(velocity(1), velocity(0));
+  return true;
+}
+
 }  // namespace fleetrhc

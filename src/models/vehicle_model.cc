@@ -23,6 +23,13 @@ std::vector<std::pair<int, int>> VehicleModel::StateJacobianPattern() const {
   return pattern;
 }
 
+bool VehicleModel::SpeedRange(double* /*lower*/, double* /*upper*/) const { return false; }
+
+bool VehicleModel::StateWithVelocity(const Eigen::VectorXd& /*position*/,
+                                     const Eigen::VectorXd& /*velocity*/, VectorRef /*x*/) const {
+  return false;
+}
+
 bool VehicleModel::EncloseDynamics(const Interval* /*x*/, const Interval* /*u*/,
                                    Interval* /*xdot*/, Interval* /*dfdx*/,
                                    Interval* /*dfdu*/) const {

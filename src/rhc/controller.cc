@@ -170,8 +170,11 @@ Eigen::VectorXd RhcController::SafestPlan(Problems& problems, const Eigen::Vecto
       for (int i : commanded) models.push_back(fleet_->model_ptr(i));
       auto sub = std::make_unique<Fleet>(std::move(models));
       // Its local solves (the warm start's and local_solves more) share the fallback budget.
+      // A plan, not a proof: no relaxation bound, and the whole multi-start in the budget.
       Phi3Options phi3 = options_.phi3;
-      phi3.polak_he.max_time_s = options_.fallback_budget_s / (phi3.local_solves + 2);
+      phi3.prove = false;
+      phi3.max_time_s = options_.fallback_budget_s;
+      phi3.polak_he.max_time_s = options_.fallback_budget_s / 4.0;
       auto solver = std::make_unique<Phi3Solver>(*sub, grid_, spec_, phi3);
       it = phi3_.emplace(commanded, std::make_pair(std::move(sub), std::move(solver))).first;
     }

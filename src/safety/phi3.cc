@@ -1,5 +1,9 @@
 #include "fleetrhc/safety/phi3.h"
 
+#include "fleetrhc/problem/separation.h"
+#include "safety/phi3_starts.h"
+#include "safety/split_mix.h"
+
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -25,13 +29,29 @@ bool FromString(const std::string& name, Phi3Backend* backend) {
   return true;
 }
 
+std::string ToString(Phi3Starts starts) {
+  return starts == Phi3Starts::kRandom ? "random" : "structured";
+}
+
 std::string ToString(Phi3Status status) {
   switch (status) {
     case Phi3Status::kOptimal: return "optimal";
+    case Phi3Status::kLocal: return "local";
     case Phi3Status::kInfeasible: return "infeasible";
     case Phi3Status::kFailed: return "failed";
   }
   return "failed";
+}
+
+bool FromString(const std::string& name, Phi3Status* status) {
+  for (Phi3Status s : {Phi3Status::kOptimal, Phi3Status::kLocal, Phi3Status::kInfeasible,
+                       Phi3Status::kFailed}) {
+    if (name == ToString(s)) {
+      *status = s;
+      return true;
+    }
+  }
+  return false;
 }
 
 bool Phi3Options::Validate(std::string* error) const {
@@ -39,21 +59,31 @@ bool Phi3Options::Validate(std::string* error) const {
     if (error != nullptr) *error = m;
     return false;
   };
-  if (max_candidates < 1) {
-    return fail("max_candidates = " + std::to_string(max_candidates) + ": expected >= 1");
-  }
   if (local_solves < 1) {
     return fail("local_solves = " + std::to_string(local_solves) + ": expected >= 1");
   }
-  if (!(accept_optimality >= 0.0) || !std::isfinite(accept_optimality)) {
-    return fail("accept_optimality: expected a finite number >= 0");
+  if (min_local_solves < 1) {
+    return fail("min_local_solves = " + std::to_string(min_local_solves) + ": expected >= 1");
+  }
+  if (max_combinations < 1) {
+    return fail("max_combinations = " + std::to_string(max_combinations) + ": expected >= 1");
+  }
+  if (!(agreement >= 0.0) || !std::isfinite(agreement)) {
+    return fail("agreement: expected a finite number >= 0");
   }
   if (!(feasibility_tolerance >= 0.0) || !std::isfinite(feasibility_tolerance)) {
     return fail("feasibility_tolerance: expected a finite number >= 0");
   }
+  if (!(max_time_s >= 0.0) || !std::isfinite(max_time_s)) {
+    return fail("max_time_s: expected a finite number >= 0 (0: no limit)");
+  }
+  if (!(optimality_gap >= 0.0) || !std::isfinite(optimality_gap)) {
+    return fail("optimality_gap: expected a finite number >= 0");
+  }
   std::string sub;
   if (!polak_he.Validate(&sub)) return fail("polak_he." + sub);
   if (!ipopt.Validate(&sub)) return fail("ipopt." + sub);
+  if (!bound.Validate(&sub)) return fail("bound." + sub);
   return true;
 }
 
@@ -121,7 +151,10 @@ Phi3Solver::Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSp
     throw std::invalid_argument("phi3: the fleet has " + std::to_string(fleet.size()) +
                                 " vehicle: expected at least 2");
   }
+  starts_ = std::make_unique<internal::StartLibrary>(fleet, grid);
 }
+
+Phi3Solver::~Phi3Solver() = default;
 
 Phi3Problem& Phi3Solver::ProblemFor(double r) {
   auto it = problems_.find(r);
@@ -133,48 +166,105 @@ Phi3Problem& Phi3Solver::ProblemFor(double r) {
   return *it->second;
 }
 
+Phi3BoundSolver& Phi3Solver::BoundFor(double r) {
+  auto it = bounds_.find(r);
+  if (it == bounds_.end()) {
+    ProblemSpec spec = spec_;
+    spec.safety.r = r;
+    it = bounds_.emplace(r, std::make_unique<Phi3BoundSolver>(*fleet_, grid_, spec,
+                                                              options_.bound)).first;
+  }
+  return *it->second;
+}
+
 MinimaxResult Phi3Solver::SolveLocal(const Eigen::VectorXd& zeta, const Eigen::VectorXd& u0,
                                      double r) {
   Phi3Problem& problem = ProblemFor(r > 0.0 ? r : spec_.safety.r);
   problem.SetInitialState(zeta);
-  if (options_.backend == Phi3Backend::kIpopt) return SolveWithIpopt(problem, u0, options_.ipopt);
-  return SolvePolakHe(problem, u0, options_.polak_he);
+  return LocalSolve(problem, u0);
 }
 
-namespace {
+MinimaxResult Phi3Solver::LocalSolve(Phi3Problem& problem, const Eigen::VectorXd& u0) {
+  if (options_.backend == Phi3Backend::kIpopt) return SolveWithIpopt(problem, u0, options_.ipopt);
+  PolakHeOptions ph = options_.polak_he;
+  if (deadline_s_ > 0.0) {
+    const double left = std::max(1e-3, deadline_s_ - Seconds());
+    ph.max_time_s = ph.max_time_s > 0.0 ? std::min(ph.max_time_s, left) : left;
+  }
+  return SolvePolakHe(problem, u0, ph);
+}
 
-// Constant input levels per vehicle: each input at its lower bound, 0 (clamped into the box)
-// or its upper bound; duplicates removed.
-std::vector<std::vector<Eigen::VectorXd>> InputLevels(const Fleet& fleet) {
-  std::vector<std::vector<Eigen::VectorXd>> levels(fleet.size());
-  for (int i = 0; i < fleet.size(); ++i) {
-    const Eigen::VectorXd& lo = fleet.model(i).InputLower();
-    const Eigen::VectorXd& hi = fleet.model(i).InputUpper();
-    const int m = fleet.input_dim(i);
-    int combos = 1;
-    for (int c = 0; c < m; ++c) combos *= 3;
-    for (int code = 0; code < combos; ++code) {
-      Eigen::VectorXd u(m);
-      int rest = code;
+double Phi3Solver::Seconds() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start_).count();
+}
+
+Phi3Bound Phi3Solver::Bound(const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls,
+                            double r, double target) {
+  return BoundFor(r > 0.0 ? r : spec_.safety.r).Prove(zeta, controls, target);
+}
+
+void Phi3Solver::RandomControls(int index, Eigen::VectorXd* u) const {
+  // Each vehicle: one to three segments, each a constant input level (every input at 0 or a
+  // bound) or a uniform random input, from (seed, index) alone.
+  std::mt19937_64 rng(internal::SplitMix64(options_.seed * 0x9e3779b97f4a7c15ULL +
+                                           static_cast<uint64_t>(index)));
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const int N = grid_.steps();
+  u->resize(fleet_->total_control_dim(N));
+  for (int i = 0; i < fleet_->size(); ++i) {
+    const Eigen::VectorXd& lo = fleet_->model(i).InputLower();
+    const Eigen::VectorXd& hi = fleet_->model(i).InputUpper();
+    const int m = fleet_->input_dim(i), offset = fleet_->control_offset(i, N);
+    const int segments = 1 + static_cast<int>(unit(rng) * 3.0);
+    int k = 0;
+    for (int segment = 0; segment < segments; ++segment) {
+      const int end = segment + 1 == segments ? N : k + static_cast<int>(unit(rng) * (N - k));
+      Eigen::VectorXd level(m);
+      const bool corner = unit(rng) < 0.7;
       for (int c = 0; c < m; ++c) {
-        const int level = rest % 3;
-        rest /= 3;
-        u(c) = level == 0 ? std::clamp(0.0, lo(c), hi(c)) : (level == 1 ? lo(c) : hi(c));
+        if (corner) {
+          const int which = static_cast<int>(unit(rng) * 3.0);
+          level(c) = which == 0 ? std::clamp(0.0, lo(c), hi(c)) : (which == 1 ? lo(c) : hi(c));
+        } else {
+          level(c) = lo(c) + unit(rng) * (hi(c) - lo(c));
+        }
       }
-      bool duplicate = false;
-      for (const auto& existing : levels[i]) duplicate = duplicate || existing == u;
-      if (!duplicate) levels[i].push_back(u);
+      for (; k < end; ++k) u->segment(offset + k * m, m) = level;
     }
   }
-  return levels;
 }
 
-}  // namespace
+bool Phi3Solver::Repair(Phi3Problem& problem, const std::vector<int>& pinned,
+                        Eigen::VectorXd* u) {
+  const int N = grid_.steps();
+  Eigen::VectorXd lower, upper;
+  fleet_->ControlBounds(N, &lower, &upper);
+  bool any = false;
+  for (int i = 0; i < fleet_->size(); ++i) {
+    const int m = fleet_->input_dim(i), offset = fleet_->control_offset(i, N);
+    for (int k = 0; k < std::min(pinned[i], N); ++k) {
+      lower.segment(offset + k * m, m) = u->segment(offset + k * m, m);
+      upper.segment(offset + k * m, m) = u->segment(offset + k * m, m);
+      any = true;
+    }
+  }
+  if (!any) return false;
+  problem.SetControlBox(lower, upper);
+  const MinimaxResult local = LocalSolve(problem, *u);
+  problem.ResetControlBox();
+  if (local.x.size() != u->size() || !(local.max_violation <= options_.feasibility_tolerance)) {
+    return false;
+  }
+  *u = local.x;
+  return true;
+}
 
 Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
                              const Eigen::VectorXd* warm_start) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
+  solve_start_ = start;
+  deadline_s_ = options_.max_time_s;
   Phi3Result result;
   result.r = r_override > 0.0 ? r_override : spec_.safety.r;
   std::string error, note;
@@ -185,128 +275,72 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
   }
   Phi3Problem& problem = ProblemFor(result.r);
   problem.SetInitialState(zeta);
-  const int N = grid_.steps();
-  const int nv = fleet_->size();
   const int J = problem.NumObjectives(), K = problem.NumConstraints();
+  const double tol = options_.feasibility_tolerance;
   Eigen::VectorXd f(J), g(K), lower, upper;
   problem.Bounds(&lower, &upper);
 
-  // 1. Rank candidate manoeuvres by one rollout each: every vehicle holds an input level
-  // either for the whole horizon or for its first quarter (an evasive manoeuvre, then straight
-  // on: full-horizon turns often leave S or end too close).
-  const auto levels = InputLevels(*fleet_);
-  const int short_hold = std::max(1, N / 4);
-  const std::array<int, 2> holds = {N, short_hold};
-  double total = 2.0;
-  for (const auto& l : levels) total *= static_cast<double>(l.size());
-  const bool enumerate = total <= options_.max_candidates;
-  const int count = enumerate ? static_cast<int>(total) : options_.max_candidates;
-  std::mt19937_64 rng(options_.seed);
-  std::vector<int> choice(nv, 0);
-  struct Candidate {
-    std::vector<int> choice;
-    int hold;
-    double separation, violation;
-  };
-  std::vector<Candidate> candidates;
-  candidates.reserve(count);
-  Eigen::VectorXd u(problem.NumVariables());
-  auto fill = [&](const Candidate& candidate) {
-    for (int i = 0; i < nv; ++i) {
-      const int m = fleet_->input_dim(i);
-      const Eigen::VectorXd& level = levels[i][candidate.choice[i]];
-      const Eigen::VectorXd& rest = levels[i][0];  // zero, clamped into the box
-      for (int k = 0; k < N; ++k) {
-        u.segment(fleet_->control_offset(i, N) + k * m, m) = k < candidate.hold ? level : rest;
-      }
-    }
-  };
-  for (int c = 0; c < count; ++c) {
-    if (enumerate) {
-      int rest = c / 2;
-      for (int i = 0; i < nv; ++i) {
-        choice[i] = rest % static_cast<int>(levels[i].size());
-        rest /= static_cast<int>(levels[i].size());
-      }
-    } else {
-      for (int i = 0; i < nv; ++i) {
-        choice[i] = static_cast<int>(rng() % levels[i].size());
-      }
-    }
-    Candidate candidate{choice, holds[c % 2], 0.0, 0.0};
-    fill(candidate);
-    if (!problem.Evaluate(u, false, &f, &g)) continue;
-    candidate.separation = -f.maxCoeff();
-    candidate.violation = K > 0 ? g.maxCoeff() : -INFINITY;
-    candidates.push_back(std::move(candidate));
+  // 1. The a-priori bound, then the starts: the best distinct combinations of evasive
+  // manoeuvres (phi3_starts.h).
+  Phi3BoundSolver& bounds = BoundFor(result.r);
+  const Phi3Bound apriori = bounds.Apriori(zeta);
+  result.upper_bound = apriori.upper_bound;
+  result.bound = apriori;
+  std::vector<internal::Combination> combinations;
+  if (options_.starts == Phi3Starts::kStructured) {
+    starts_->Build(zeta, problem.spec(), apriori.upper_bound, tol);
+    combinations =
+        starts_->Best(options_.local_solves, options_.max_combinations, &result.combinations);
   }
-  result.candidates_ranked = static_cast<int>(candidates.size());
-  const double tol = options_.feasibility_tolerance;
-  // Two orders, interleaved: feasible candidates first (largest separation first, then the
-  // least infeasible), and by separation alone. The second matters where the best manoeuvre
-  // held constant would leave S or end too close: the local solve repairs that late in the
-  // horizon, while the separation, won early, stays.
-  std::vector<int> feasible_first(candidates.size()), by_separation(candidates.size());
-  std::iota(feasible_first.begin(), feasible_first.end(), 0);
-  std::iota(by_separation.begin(), by_separation.end(), 0);
-  std::stable_sort(feasible_first.begin(), feasible_first.end(), [&](int ia, int ib) {
-    const Candidate& a = candidates[ia];
-    const Candidate& b = candidates[ib];
-    const bool fa = a.violation <= tol, fb = b.violation <= tol;
-    if (fa != fb) return fa;
-    if (fa) return a.separation > b.separation;
-    return a.violation < b.violation;
-  });
-  std::stable_sort(by_separation.begin(), by_separation.end(), [&](int ia, int ib) {
-    return candidates[ia].separation > candidates[ib].separation;
-  });
 
-  // 2. Local solves: the warm start first, then from the best few candidates. Distinct starts
-  // only: candidates that differ just in vehicles far from the binding pair rank with the
-  // same separation and would all lead to the same local solution.
-  std::vector<int> chosen;
-  size_t next_a = 0, next_b = 0;
-  auto distinct = [&](int c) {
-    for (int k : chosen) {
-      if (k == c) return false;
-      if (std::abs(candidates[k].separation - candidates[c].separation) <=
-              1e-9 * (1.0 + std::abs(candidates[c].separation)) &&
-          std::abs(candidates[k].violation - candidates[c].violation) <=
-              1e-9 * (1.0 + std::abs(candidates[c].violation))) {
-        return false;
-      }
-    }
-    return true;
-  };
-  for (int turn = 0; static_cast<int>(chosen.size()) < options_.local_solves &&
-                     (next_a < candidates.size() || next_b < candidates.size());
-       ++turn) {
-    std::vector<int>& order = turn % 2 == 0 ? feasible_first : by_separation;
-    size_t& next = turn % 2 == 0 ? next_a : next_b;
-    while (next < order.size() && !distinct(order[next])) ++next;
-    if (next < order.size()) chosen.push_back(order[next++]);
-  }
-  const bool warm = warm_start != nullptr && warm_start->size() == u.size();
-  const int solves = static_cast<int>(chosen.size()) + (warm ? 1 : 0);
+  // 2. Local solves: the warm start first, then the combinations in order, each repaired with
+  // its evasive part pinned when it violates a constraint later in the horizon.
+  const bool warm = warm_start != nullptr && warm_start->size() == lower.size();
   double best = -INFINITY, worst = INFINITY;
   int best_start = -1;
   MinimaxResult best_local;
-  for (int s = 0; s < solves; ++s) {
+  std::vector<double> maxima;  // distinct local maxima (values)
+  int agreeing = 0;            // starts that reached the best value
+  bool proven = false, tried_bound = false;
+  auto same_value = [&](double a, double b) {
+    return std::abs(a - b) <= options_.agreement * (1.0 + std::abs(b));
+  };
+  auto try_bound = [&] {
+    tried_bound = true;
+    const Phi3Bound b = bounds.Prove(zeta, result.controls, best * (1.0 + options_.optimality_gap));
+    if (b.upper_bound < result.upper_bound) {
+      result.upper_bound = b.upper_bound;
+      result.bound = b;
+    }
+    proven = result.upper_bound <= best * (1.0 + options_.optimality_gap);
+  };
+  const int random_starts = options_.starts == Phi3Starts::kRandom ? options_.local_solves : 0;
+  const int total = static_cast<int>(combinations.size()) + random_starts + (warm ? 1 : 0);
+  Eigen::VectorXd u;
+  std::vector<int> pinned;
+  for (int s = 0; s < total; ++s) {
     Phi3Start entry;
     if (warm && s == 0) {
       u = warm_start->cwiseMax(lower).cwiseMin(upper);
-      if (problem.Evaluate(u, false, &f, &g)) {
-        entry.candidate_separation = -f.maxCoeff();
-        entry.candidate_violation = K > 0 ? g.maxCoeff() : -INFINITY;
-      }
+      entry.origin = "warm start";
+    } else if (random_starts > 0) {
+      RandomControls(s - (warm ? 1 : 0), &u);
+      pinned.assign(fleet_->size(), 0);
+      entry.origin = "random " + std::to_string(s - (warm ? 1 : 0));
     } else {
-      const Candidate& candidate = candidates[chosen[s - (warm ? 1 : 0)]];
-      fill(candidate);
-      entry.candidate_separation = candidate.separation;
-      entry.candidate_violation = candidate.violation;
+      const internal::Combination& c = combinations[s - (warm ? 1 : 0)];
+      starts_->Controls(c, &u, &pinned);
+      entry.origin = starts_->Describe(c);
+    }
+    if (problem.Evaluate(u, false, &f, &g)) {
+      entry.candidate_separation = -f.maxCoeff();
+      entry.candidate_violation = K > 0 ? g.maxCoeff() : -INFINITY;
     }
     const auto local_start = Clock::now();
-    MinimaxResult local = SolveLocal(zeta, u, result.r);
+    if (!(warm && s == 0) && entry.candidate_violation > tol) {
+      entry.repaired = Repair(problem, pinned, &u);
+    }
+    MinimaxResult local = LocalSolve(problem, u);
     entry.solver_status = local.status;
     entry.optimality = local.optimality;
     entry.iterations = local.iterations;
@@ -318,46 +352,71 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
     if (entry.feasible) {
       entry.value = -local.objective;
       worst = std::min(worst, entry.value);
+      if (std::none_of(maxima.begin(), maxima.end(),
+                       [&](double v) { return same_value(v, entry.value); })) {
+        maxima.push_back(entry.value);
+      }
+      if (entry.value > best && !same_value(entry.value, best)) {
+        agreeing = 1;
+      } else if (same_value(entry.value, best) || entry.value > best) {
+        ++agreeing;
+      }
       if (entry.value > best) {
         best = entry.value;
         best_start = s;
         result.controls = local.x;
         best_local = std::move(local);
+        tried_bound = false;
       }
     }
     result.starts.push_back(entry);
+    if (deadline_s_ > 0.0 && Seconds() >= deadline_s_) break;  // the budget is spent
+    if (best_start < 0) continue;
+    // 3. Adaptive stop: the a-priori bound is met, or (after min_local_solves) two distinct
+    // starts agree on the best value, proven by the relaxation when `prove`.
+    if (best >= apriori.upper_bound * (1.0 - 1e-12)) {
+      proven = true;
+      break;
+    }
+    const int done = s + 1;
+    if (options_.adaptive && done >= options_.min_local_solves && agreeing >= 2) {
+      if (!options_.prove) break;
+      if (!tried_bound) try_bound();
+      if (proven) break;
+    }
   }
+  result.distinct_maxima = static_cast<int>(maxima.size());
   if (best_start >= 0) result.spread = best - worst;
 
-  // 3. Verify independently and report. Infeasible only on evidence: every local solve ran
-  // to a stationary point of the constraint violation.
-  bool all_infeasible = solves > 0;
+  // 4. Verify independently and report what is known.
+  int at_minimum = 0;  // local solves that ended at a minimum of the violation
   for (const Phi3Start& local : result.starts) {
-    all_infeasible = all_infeasible && local.solver_status == SolverStatus::kInfeasible;
+    at_minimum += local.solver_status == SolverStatus::kInfeasible ? 1 : 0;
   }
-  if (best_start < 0 && all_infeasible) {
+  std::ostringstream m;
+  if (best_start < 0 && at_minimum > 0) {
     result.status = Phi3Status::kInfeasible;
     result.phi3 = 0.0;  // convention (42)
-    result.message = "no feasible control: all " + std::to_string(solves) +
-                     " local solves converged to a minimum of the constraint violation";
+    m << "no feasible control found: " << at_minimum << " of " << total
+      << " local solves converged to a minimum of the constraint violation (evidence, not a "
+         "proof)";
   } else if (best_start < 0) {
     result.status = Phi3Status::kFailed;
     result.phi3 = 0.0;
-    result.message = "no feasible control found, but not every local solve proved "
-                     "infeasibility (limits or failures); phi3 is unknown";
+    m << "no feasible control found, but not every local solve proved infeasibility (limits "
+         "or failures); phi3 is unknown";
   } else {
     FleetTrajectory t(*fleet_, grid_, RolloutOptions{false, false, -1});
     t.Compute(zeta, result.controls);
-    ProblemSpec spec = problem.spec();
     bool feasible = true;
-    for (const Violation& v : CheckTrajectory(t, spec, tol)) {
+    for (const Violation& v : CheckTrajectory(t, problem.spec(), tol)) {
       if (v.kind != "min_separation") feasible = false;  // rho_min is not a constraint of (42)
     }
     const int nd = grid_.sample_steps();
     const SeparationSummary grid_sep = SummarizeSeparation(t, nd, SeparationKind::kGrid);
     const SeparationSummary cont_sep =
         nd >= 1 ? SummarizeSeparation(t, nd, SeparationKind::kContinuous) : grid_sep;
-    const double in_force = spec.safety.separation == SeparationKind::kGrid
+    const double in_force = problem.spec().safety.separation == SeparationKind::kGrid
                                 ? grid_sep.distance_squared
                                 : cont_sep.distance_squared;
     result.phi3 = best;
@@ -365,34 +424,38 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
     result.min_distance_grid = std::sqrt(grid_sep.distance_squared);
     result.min_distance_continuous = std::sqrt(cont_sep.distance_squared);
     result.verified = feasible && std::abs(in_force - best) <= 1e-9 * (1.0 + std::abs(best));
-    const Phi3Start& best_entry = result.starts[best_start];
-    const SolverStatus best_status = best_entry.solver_status;
-    const bool stalled_near_stationary =
-        (best_status == SolverStatus::kStepFailure ||
-         best_status == SolverStatus::kIterationLimit) &&
-        best_entry.optimality <= options_.accept_optimality * (1.0 + std::abs(best));
+    if (!proven && options_.prove && !tried_bound) try_bound();
+    proven = result.upper_bound <= best * (1.0 + options_.optimality_gap);
     if (!result.verified) {
       result.status = Phi3Status::kFailed;
-      result.message = "the checker disagrees with the solver's solution";
-    } else if (best_status == SolverStatus::kConverged || stalled_near_stationary) {
-      result.status = Phi3Status::kOptimal;
-      std::ostringstream m;
-      m << "best of " << solves << " local solves, ";
-      if (best_status == SolverStatus::kConverged) {
-        m << "converged";
-      } else {
-        m << "stopped by " << ToString(best_status) << " at stationarity " << best_entry.optimality
-          << " (accepted: <= " << options_.accept_optimality << " (1 + |phi3|))";
+      m << "the checker disagrees with the solver's solution";
+    } else {
+      result.status = proven ? Phi3Status::kOptimal : Phi3Status::kLocal;
+      m << "best of " << result.starts.size() << " local solves (" << result.distinct_maxima
+        << " distinct local maxima)";
+      if (proven) {
+        m << ", proven within " << (result.upper_bound / best - 1.0) << " by the "
+          << result.bound.method << " bound";
+      } else if (std::isfinite(result.upper_bound)) {
+        m << "; the best upper bound proven (" << result.bound.method << ") is "
+          << result.upper_bound << " m^2";
       }
-      result.message = m.str();
+    }
+    result.gap = std::isfinite(result.upper_bound) && best > 0.0
+                     ? std::max(0.0, result.upper_bound / best - 1.0)
+                     : (result.upper_bound <= 0.0 ? 0.0 : INFINITY);
+    // d phi3 / d zeta from the multipliers where the best solve ended stationary.
+    const SolverStatus st = best_local.status;
+    const bool stationary = st == SolverStatus::kConverged ||
+                            ((st == SolverStatus::kStepFailure ||
+                              st == SolverStatus::kIterationLimit) &&
+                             best_local.optimality <= 1e-4 * (1.0 + std::abs(best)));
+    if (result.verified && stationary) {
       result.zeta_gradient = problem.InitialStateGradient(
           result.controls, best_local.objective_multipliers, best_local.constraint_multipliers);
-    } else {
-      result.status = Phi3Status::kFailed;
-      result.message = "best feasible value from a local solve that ended with " +
-                       ToString(best_status) + " (a lower bound on phi3)";
     }
   }
+  result.message = m.str();
   if (!note.empty()) result.message += "; note: " + note;
   result.time_s = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

@@ -39,7 +39,21 @@ void Phi3Problem::SetInitialState(const Eigen::VectorXd& zeta) {
   zeta_ = zeta;
 }
 
+void Phi3Problem::SetControlBox(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper) {
+  if (lower.size() != num_variables_ || upper.size() != num_variables_) {
+    throw std::invalid_argument("Phi3Problem: control box of " + std::to_string(lower.size()) +
+                                " entries, expected " + std::to_string(num_variables_));
+  }
+  box_lower_ = lower;
+  box_upper_ = upper;
+}
+
 void Phi3Problem::Bounds(Eigen::VectorXd* lower, Eigen::VectorXd* upper) const {
+  if (box_lower_.size() == num_variables_) {
+    *lower = box_lower_;
+    *upper = box_upper_;
+    return;
+  }
   fleet_->ControlBounds(grid_.steps(), lower, upper);
 }
 

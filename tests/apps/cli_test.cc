@@ -313,8 +313,8 @@ TEST_F(CliTest, PsiWritesTheContractTableAndFigures) {
   EXPECT_NE(r.out.find("evaluations"), std::string::npos) << r.out;
 }
 
-// Verification on (the default): the worst case is re-solved by Polak-He from every
-// candidate manoeuvre and by IPOPT; the result says what they found.
+// Verification on (the default): the worst case is re-solved by Polak-He from random starts
+// (independent of the structured ones) and by IPOPT; the result says what they found.
 TEST_F(CliTest, PsiReverifiesItsWorstCase) {
   const std::string config = Write("small.yaml", SmallPsiConfig());
   const std::string out = (dir_ / "psi.json").string();
@@ -324,7 +324,9 @@ TEST_F(CliTest, PsiReverifiesItsWorstCase) {
   const nlohmann::json& v = res["verification"];
   ASSERT_TRUE(v["performed"].get<bool>()) << v.dump();
   EXPECT_GE(v["checked"].get<int>(), 1);
-  EXPECT_EQ(v["verifiers"].size(), 3u);
+  ASSERT_EQ(v["verifiers"].size(), 2u);
+  EXPECT_NE(v["verifiers"][0].get<std::string>().find("random"), std::string::npos);
+  EXPECT_NE(v["verifiers"][1].get<std::string>().find("ipopt"), std::string::npos);
   if (v["verified"].get<bool>()) {
     EXPECT_LE(v["verifier_phi3"].get<double>(), res["psi"].get<double>() * (1.0 + 1e-3) + 1e-9);
     EXPECT_GE(v["verifier_phi3"].get<double>(), res["psi"].get<double>() * (1.0 - 1e-6) - 1e-9)
@@ -422,10 +424,21 @@ TEST_F(CliTest, CertifyWritesACertificate) {
     EXPECT_LE(r_star - doc["r_below"].get<double>(), 4.0);
     EXPECT_FALSE(doc["below_r_star"]["certified"].get<bool>());
   }
-  for (const char* key : {"config", "config_hash", "samples", "seed", "software", "assumption",
-                          "evaluated", "monotonicity_violations"}) {
+  for (const char* key : {"config", "config_hash", "config_text", "samples", "seed", "software",
+                          "what_this_is", "monotonicity_note", "evaluated",
+                          "monotonicity_violations"}) {
     EXPECT_TRUE(doc.contains(key)) << key;
   }
+  // Every r evaluated with its verdict; r* among them, certified.
+  bool listed = false;
+  for (const auto& e : doc["evaluated"]) {
+    const std::string verdict = e["verdict"].get<std::string>();
+    EXPECT_TRUE(verdict == "certified" || verdict == "refuted" || verdict == "not certified")
+        << verdict;
+    EXPECT_EQ(verdict == "certified", e["certified"].get<bool>());
+    if (e["r"].get<double>() == r_star) listed = verdict == "certified";
+  }
+  EXPECT_TRUE(listed);
   const CliRun bad = Cli("certify " + config + " --r-min 30 --r-max 20 --no-db");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--r-max: found 20"), std::string::npos) << bad.err;

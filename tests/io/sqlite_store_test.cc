@@ -216,9 +216,9 @@ TEST_F(SqliteStoreTest, DatabaseOfAnotherToolIsRejectedAndLeftUnchanged) {
 TEST_F(SqliteStoreTest, OtherSchemaVersionIsRejected) {
   const std::string path = PathOf("store.db");
   { SqliteEvaluationStore store(path, "a", "d"); }
-  ExecSql(path, "UPDATE meta SET value = '2' WHERE key = 'schema_version';");
+  ExecSql(path, "UPDATE meta SET value = '1' WHERE key = 'schema_version';");
   const std::string message = InputErrorOf([&] { SqliteEvaluationStore store(path, "a", "d"); });
-  EXPECT_NE(message.find("database " + path + ": schema version '2'"), std::string::npos)
+  EXPECT_NE(message.find("database " + path + ": schema version '1'"), std::string::npos)
       << message;
 }
 

@@ -170,6 +170,40 @@ TEST_P(BuiltinModelTest, EvaluateStateBoundRejectsUnknownIndex) {
   EXPECT_THROW(m.EvaluateStateBound(-1, x, nullptr), std::out_of_range);
 }
 
+// A state built with a velocity moves with that velocity at zero input, keeps the state
+// bounds, and sits at the given position (the psi search's structured configurations rely
+// on all three).
+TEST_P(BuiltinModelTest, StateWithVelocityMovesWithIt) {
+  const VehicleModel& m = *model_;
+  double lo = 0.0, hi = 0.0;
+  ASSERT_TRUE(m.SpeedRange(&lo, &hi));
+  ASSERT_LE(lo, hi);
+  const int d = m.PositionDim();
+  std::mt19937 rng(31);
+  for (int trial = 0; trial < kRandomPoints; ++trial) {
+    Eigen::VectorXd position(d), velocity = Eigen::VectorXd::Zero(d);
+    for (int a = 0; a < d; ++a) position(a) = test::Uniform(-50.0, 50.0, &rng);
+    const double speed = trial == 0 ? lo : (trial == 1 ? hi : test::Uniform(lo, hi, &rng));
+    const double angle = test::Uniform(-M_PI, M_PI, &rng);
+    velocity(0) = speed * std::cos(angle);  // horizontal: a climb is an input
+    velocity(1) = speed * std::sin(angle);
+    Eigen::VectorXd x(m.StateDim());
+    ASSERT_TRUE(m.StateWithVelocity(position, velocity, x));
+    const std::vector<int> p = m.PositionIndices();
+    for (int a = 0; a < d; ++a) EXPECT_DOUBLE_EQ(x(p[a]), position(a));
+    Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.InputDim()), xdot(m.StateDim());
+    m.Dynamics(x, zero, xdot);
+    for (int a = 0; a < d; ++a) EXPECT_NEAR(xdot(p[a]), velocity(a), 1e-12) << a;
+    const std::vector<StateBound> bounds = m.StateBounds();
+    for (int b = 0; b < static_cast<int>(bounds.size()); ++b) {
+      if (bounds[b].name == "altitude") continue;
+      const double s = m.EvaluateStateBound(b, x, nullptr);
+      EXPECT_GE(s, bounds[b].lower - 1e-9) << bounds[b].name;
+      EXPECT_LE(s, bounds[b].upper + 1e-9) << bounds[b].name;
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllBuiltins, BuiltinModelTest, ::testing::ValuesIn(BuiltinModelNames()),
                          [](const ::testing::TestParamInfo<std::string>& param_info) {
                            return param_info.param;

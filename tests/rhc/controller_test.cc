@@ -107,7 +107,7 @@ TEST(ControllerTest, LastResortsWhenNoPlanIsFeasible) {
   spec.safety.terminal_set.radius = 20.0;  // diameter 40 m < r = 45 m: (17)-(18) infeasible
   spec.safety.r = 45.0;
   ControllerOptions options;
-  options.phi3.max_candidates = 81;
+  options.phi3.max_combinations = 2000;
   const Eigen::VectorXd straight = Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()));
   {  // Parallel, 10 m apart: the previous plan (straight on) keeps 10 m: fallback (b).
     RhcController controller(fleet, grid, spec, options);

@@ -75,9 +75,12 @@ TEST(Phi3Test, NoFeasibleControlGivesZeroAndInfeasible) {
   EXPECT_EQ(r.status, Phi3Status::kInfeasible);
   EXPECT_EQ(r.phi3, 0.0);
   ASSERT_FALSE(r.starts.empty());
+  int stationary = 0;  // the evidence: local solves at minima of the violation
   for (const Phi3Start& start : r.starts) {
-    EXPECT_EQ(start.solver_status, SolverStatus::kInfeasible);  // the evidence
+    EXPECT_FALSE(start.feasible);
+    stationary += start.solver_status == SolverStatus::kInfeasible;
   }
+  EXPECT_GE(stationary, 1);
 }
 
 TEST(Phi3Test, SolvesStoppedByLimitsAreFailedNotInfeasible) {

@@ -1,5 +1,8 @@
 #include "fleetrhc/safety/psi_search.h"
 
+#include "fleetrhc/safety/certification.h"
+#include "fleetrhc/safety/psi_verification.h"
+
 #include <algorithm>
 #include <cmath>
 #include <mutex>
@@ -109,6 +112,9 @@ PsiOptions SmallSearch(PsiMethod method, int samples, int threads) {
   o.seed = 7;
   o.descents = 4;
   o.confirm_starts = 8;
+  o.edge_starts = 0;
+  o.pair_evaluations = 80;
+  o.pair_cases = 2;
   return o;
 }
 
@@ -124,7 +130,10 @@ TEST_P(PsiSearchTest, PsiIsTheLeastConfirmedPhi3OverPointsOfIr) {
   const PsiResult result = search.Run(r, &store);
   ASSERT_EQ(result.status, PsiStatus::kOk) << result.message;
   EXPECT_EQ(result.evaluations, 60);
-  EXPECT_EQ(result.optimal + result.infeasible + result.failed, 60);
+  EXPECT_EQ(result.optimal + result.local + result.infeasible + result.failed, 60);
+  int staged = 0;
+  for (const PsiStage& stage : result.stages) staged += stage.evaluations;
+  EXPECT_EQ(staged, 60) << "every evaluation belongs to a stage";
   EXPECT_GE(result.restarts, 1);
   InitialStateDomain domain(p.fleet, p.spec, r);
   double least_confirmed = INFINITY;
@@ -151,7 +160,7 @@ TEST_P(PsiSearchTest, PsiIsTheLeastConfirmedPhi3OverPointsOfIr) {
   wide.local_solves = 16;
   Phi3Solver check(p.fleet, p.grid, p.spec, wide);
   const Phi3Result again = check.Solve(result.worst.zeta, r);
-  ASSERT_EQ(again.status, Phi3Status::kOptimal)
+  ASSERT_TRUE(again.status == Phi3Status::kOptimal || again.status == Phi3Status::kLocal)
       << again.message << "; psi " << result.psi << " " << ToString(result.worst.status);
   EXPECT_GT(result.psi, 0.0) << "a degenerate (infeasible) worst case would test little";
   EXPECT_LE(again.phi3, result.psi * (1.0 + 1e-3) + 1e-9);
@@ -181,6 +190,13 @@ TEST_P(PsiSearchTest, DeterministicAcrossThreadCountsAndResumable) {
     EXPECT_EQ(x->history, a.history);
     EXPECT_EQ(x->optimal, a.optimal);
     EXPECT_EQ(x->restarts, a.restarts);
+    EXPECT_EQ(x->pair_evaluations, a.pair_evaluations);
+    ASSERT_EQ(x->stages.size(), a.stages.size());
+    for (size_t s = 0; s < a.stages.size(); ++s) {
+      EXPECT_EQ(x->stages[s].name, a.stages[s].name);
+      EXPECT_EQ(x->stages[s].evaluations, a.stages[s].evaluations);
+      EXPECT_EQ(x->stages[s].best, a.stages[s].best);
+    }
   }
   EXPECT_LT(b.reused, b.evaluations);  // only repeats within the run itself
   EXPECT_EQ(c.reused, 40) << "the second run must not redo finished evaluations";
@@ -200,9 +216,12 @@ TEST(PsiSearchTest, HookeJeevesWithMoreBudgetNeverFindsLess) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, PsiSearchTest,
-                         ::testing::Values(PsiMethod::kDescent, PsiMethod::kHookeJeeves),
+                         ::testing::Values(PsiMethod::kCombined, PsiMethod::kDescent,
+                                           PsiMethod::kHookeJeeves),
                          [](const auto& param_info) {
-                           return param_info.param == PsiMethod::kDescent ? "Descent" : "HookeJeeves";
+                           std::string name = ToString(param_info.param);
+                           name.erase(std::remove(name.begin(), name.end(), '-'), name.end());
+                           return name;
                          });
 
 // Both searches beat plain random sampling on the same budget on the paper's fleet.
@@ -226,7 +245,7 @@ TEST(PsiSearchTest, SeedsAreEvaluatedFirst) {
   const double r = 20.0;
   // A head-on pair exactly r apart, the third vehicle far away.
   const Eigen::VectorXd seed = States({{0, 0, 15, 0}, {20, 0, 15, 3.14159}, {0, 100, 14, 1}});
-  for (PsiMethod method : {PsiMethod::kDescent, PsiMethod::kHookeJeeves}) {
+  for (PsiMethod method : {PsiMethod::kCombined, PsiMethod::kDescent, PsiMethod::kHookeJeeves}) {
     PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(method, 12, 2));
     RecordingStore store;
     const PsiResult result = search.Run(r, &store, {}, {seed});
@@ -301,9 +320,9 @@ TEST(VerifyWorstCasesTest, RaisesUnderestimatesAndMovesOnToTheNextCandidate) {
     Phi3Record record;
     ASSERT_TRUE(sampler.Sample(s, &record.zeta));
     const Phi3Result phi3 = solver.Solve(record.zeta, r);
-    ASSERT_EQ(phi3.status, Phi3Status::kOptimal);
+    ASSERT_TRUE(phi3.status == Phi3Status::kOptimal || phi3.status == Phi3Status::kLocal);
     record.r = r;
-    record.status = Phi3Status::kOptimal;
+    record.status = phi3.status;
     record.value = phi3.phi3;
     record.controls = phi3.controls;
     truth.push_back(phi3.phi3);
@@ -316,9 +335,10 @@ TEST(VerifyWorstCasesTest, RaisesUnderestimatesAndMovesOnToTheNextCandidate) {
   result.candidates[other].value = 0.5 * truth[least];
   result.worst = result.candidates[least];
   result.psi = result.worst.value;
-  Phi3Options verifier;
-  verifier.local_solves = 16;
-  VerifyWorstCases(p.fleet, p.grid, p.spec, {verifier}, 8, 1e-3, &result);
+  Phi3Options options;
+  options.local_solves = 16;
+  const std::vector<Phi3Verifier> verifier = {{"polak-he, 16 starts", options}};
+  VerifyWorstCases(p.fleet, p.grid, p.spec, verifier, 8, 1e-3, &result);
   EXPECT_TRUE(result.verification.verified) << result.verification.message;
   EXPECT_EQ(result.verification.corrected, 2);
   // Both raised; the raised least is then the verifier's own value: no third solve.
@@ -329,7 +349,7 @@ TEST(VerifyWorstCasesTest, RaisesUnderestimatesAndMovesOnToTheNextCandidate) {
   // With a budget of one check it cannot vouch for the result.
   result.candidates[least].value = 0.1 * truth[least];
   result.candidates[other].value = 0.5 * truth[least];
-  VerifyWorstCases(p.fleet, p.grid, p.spec, {verifier}, 1, 1e-3, &result);
+  VerifyWorstCases(p.fleet, p.grid, p.spec, verifier, 1, 1e-3, &result);
   EXPECT_FALSE(result.verification.verified);
 }
 
@@ -338,7 +358,12 @@ TEST(CertifyTest, BisectionBracketsTheSmallestCertifiedR) {
   DroneProblem p(2, 20);
   PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kDescent, 24, 2));
   MemoryEvaluationStore store;
-  const CertifyResult c = CertifySeparation(search, 4.0, 40.0, 1.0, &store);
+  CertifyOptions options;
+  options.r_min = 4.0;
+  options.r_max = 40.0;
+  options.resolution = 1.0;
+  options.verify = false;
+  const CertifyResult c = CertifySeparation(search, options, &store);
   ASSERT_TRUE(c.found) << c.message;
   EXPECT_TRUE(c.at_r_star.certified);
   EXPECT_GE(c.at_r_star.psi, 16.0);
@@ -378,9 +403,7 @@ TEST(PsiSearchTest, WindThatPushesAVehicleOutOfSIsNotCertified) {
 // unknown there, possibly 0: the same search that certifies without it must not with it.
 TEST(PsiSearchTest, UnknownPhi3WhereNoFeasibleControlWasFoundBlocksCertification) {
   DroneProblem p(3, 35, 27.0);
-  PsiOptions options;
-  options.samples = 3;
-  options.threads = 1;
+  PsiOptions options = SmallSearch(PsiMethod::kDescent, 3, 1);
   PsiSearch search(p.fleet, p.grid, p.spec, options);
   const Eigen::VectorXd seed = States({{0.0, 0.0, 14.0, 0.0}, {60.0, 0.0, 14.0, 2.0},
                                        {0.0, 70.0, 14.0, -2.0}});
@@ -394,6 +417,8 @@ TEST(PsiSearchTest, UnknownPhi3WhereNoFeasibleControlWasFoundBlocksCertification
   failed.zeta = seed;
   failed.status = Phi3Status::kFailed;  // no feasible control found, none proved absent
   planted.Save(EvaluationKey(27.0, seed, nullptr), failed);
+  // Its confirmation (the wider multi-start) found nothing either.
+  planted.Save("confirm:" + EvaluationKey(27.0, seed, nullptr), failed);
   const PsiResult blocked = search.Run(27.0, &planted, {}, {seed});
   EXPECT_EQ(blocked.unresolved, 1);
   EXPECT_FALSE(blocked.certified);

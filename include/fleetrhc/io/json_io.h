@@ -13,6 +13,7 @@
 #include "fleetrhc/io/input_error.h"
 #include "fleetrhc/problem/fleet_problem.h"
 #include "fleetrhc/safety/phi3.h"
+#include "fleetrhc/safety/certification.h"
 #include "fleetrhc/safety/psi_search.h"
 
 namespace fleetrhc {
@@ -55,9 +56,22 @@ nlohmann::json Phi3ResultToJson(const Fleet& fleet, int steps, const Phi3Result&
                                 Phi3Backend backend, SeparationKind separation);
 
 // One entry of the psi document's "results" (DESIGN.md): r, psi (m^2), psi_distance (m),
-// certified, worst_zeta (as ZETA.json), worst_controls, phi3_evaluations, time_s, and the
-// worst case's distances at grid points and between samples, status counts and history.
+// certified, worst_zeta (as ZETA.json), worst_controls, phi3_evaluations, time_s, and what
+// stands behind them: the verdict, the proven upper bound and refutation, the worst case's
+// distances at grid points and between samples, each stage's count and best, status counts,
+// history and the verification.
 nlohmann::json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result);
+nlohmann::json VerificationToJson(const PsiVerification& verification);
+
+// The certificate of `certify` (DESIGN.md): found, r_star, at_r_star and, when a smaller r was
+// evaluated, r_below and below_r_star; every r evaluated with its verdict; what the
+// certificate is. `header` (the run's inputs: config, its hash and text, separation, ...) is
+// merged in first.
+nlohmann::json CertificateToJson(const Fleet& fleet, int steps, const CertifyResult& result,
+                                 const nlohmann::json& header);
+
+nlohmann::json ChallengeToJson(const Fleet& fleet, int steps, double r, const ChallengeResult& c,
+                               SeparationKind separation);
 
 }  // namespace fleetrhc
 

@@ -43,7 +43,7 @@ class SqliteEvaluationStore : public EvaluationStore {
   size_t Count() const;
   const std::string& path() const { return path_; }
 
-  // 64-bit FNV-1a hash of `text` as 16 lowercase hex digits (fingerprints a config).
+  // HashHex (common/hash.h) of `text`: fingerprints a config.
   static std::string Fingerprint(const std::string& text);
 
  private:

@@ -46,6 +46,9 @@ class UnicycleModel : public AutoDiffModel<UnicycleModel, 4, 2> {
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
   void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                    VectorRef x) const override;
+  bool SpeedRange(double* lower, double* upper) const override;
+  bool StateWithVelocity(const Eigen::VectorXd& position, const Eigen::VectorXd& velocity,
+                         VectorRef x) const override;
 
   template <typename T>
   void EvaluateDynamics(const Eigen::Matrix<T, 4, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
@@ -98,6 +101,9 @@ class DoubleIntegratorModel : public AutoDiffModel<DoubleIntegratorModel<D>, 2 *
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
   void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                    VectorRef x) const override;
+  bool SpeedRange(double* lower, double* upper) const override;
+  bool StateWithVelocity(const Eigen::VectorXd& position, const Eigen::VectorXd& velocity,
+                         VectorRef x) const override;
 
   template <typename T>
   void EvaluateDynamics(const Eigen::Matrix<T, 2 * D, 1>& x, const Eigen::Matrix<T, D, 1>& u,
@@ -146,6 +152,9 @@ class KinematicBicycleModel : public AutoDiffModel<KinematicBicycleModel, 4, 2> 
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
   void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                    VectorRef x) const override;
+  bool SpeedRange(double* lower, double* upper) const override;
+  bool StateWithVelocity(const Eigen::VectorXd& position, const Eigen::VectorXd& velocity,
+                         VectorRef x) const override;
 
   template <typename T>
   void EvaluateDynamics(const Eigen::Matrix<T, 4, 1>& x, const Eigen::Matrix<T, 2, 1>& u,
@@ -200,6 +209,9 @@ class FixedWingModel : public AutoDiffModel<FixedWingModel, 5, 3> {
   std::vector<std::pair<int, int>> StateJacobianPattern() const override;
   void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                    VectorRef x) const override;
+  bool SpeedRange(double* lower, double* upper) const override;
+  bool StateWithVelocity(const Eigen::VectorXd& position, const Eigen::VectorXd& velocity,
+                         VectorRef x) const override;
 
   template <typename T>
   void EvaluateDynamics(const Eigen::Matrix<T, 5, 1>& x, const Eigen::Matrix<T, 3, 1>& u,

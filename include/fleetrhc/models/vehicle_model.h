@@ -67,6 +67,16 @@ class VehicleModel {
   virtual void SampleState(const Eigen::VectorXd& position, const std::function<double()>& uniform,
                            VectorRef x) const;
 
+  // The speeds relative to the ambient air or water the model can hold (its speed bounds), and
+  // a state at `position` (d entries) moving with `velocity` (d entries, relative to the
+  // ambient medium; its speed within SpeedRange), every rate at rest. The psi search builds
+  // its structured worst cases with them (head-on, crossing and converging encounters at the
+  // speed bounds); a model that cannot say returns false and is searched by the other stages
+  // only. Defaults: false.
+  virtual bool SpeedRange(double* lower, double* upper) const;
+  virtual bool StateWithVelocity(const Eigen::VectorXd& position, const Eigen::VectorXd& velocity,
+                                 VectorRef x) const;
+
   // Entries (row, col) of dh/dx that can be nonzero anywhere; the rollout propagates
   // sensitivities through these only. Default: dense.
   virtual std::vector<std::pair<int, int>> StateJacobianPattern() const;

@@ -5,6 +5,7 @@
 #define FLEETRHC_SAFETY_EVALUATION_STORE_H_
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <string>
@@ -19,9 +20,11 @@ namespace fleetrhc {
 struct Phi3Record {
   double r = 0.0;                  // m
   Eigen::VectorXd zeta;            // stacked initial states
-  // m^2: phi3 (0 when infeasible (42)); for kFailed, the best feasible value found (a lower
-  // bound; 0 when none) that is never used as phi3.
+  // m^2: the best verified feasible value (a lower bound on phi3; exact when kOptimal), 0 when
+  // infeasible (42) or when no feasible control was found (kFailed: never used as phi3).
   double value = 0.0;
+  // m^2: proven phi3 <= upper_bound (infinity: nothing proven; phi3_bound.h).
+  double upper_bound = std::numeric_limits<double>::infinity();
   Phi3Status status = Phi3Status::kFailed;
   double min_distance_grid = 0.0, min_distance_continuous = 0.0;  // m, of the solution
   Eigen::VectorXd controls;        // the solution (empty when none was found)

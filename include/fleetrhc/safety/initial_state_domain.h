@@ -30,7 +30,10 @@ class InitialStateDomain {
   // of the coordinate over I(r) (estimated from seeded samples) for the others.
   const Eigen::VectorXd& scales() const { return scales_; }
 
+  // The separation its pairs keep (r, or r - 2 eta for measured states) and the region its
+  // positions lie in (S, or S grown by eta).
   double r() const { return r_; }
+  const TerminalSet& region() const { return spec_.safety.terminal_set; }
   const Fleet& fleet() const { return *fleet_; }
 
  private:

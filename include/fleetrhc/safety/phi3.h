@@ -1,14 +1,28 @@
 // phi3(r, zeta) (42): the best minimum pairwise squared distance the fleet can keep over
 // [0, Delta] from zeta, subject to the terminal separation r (17), the terminal set S (18)
-// and the state bounds (53)-(54); 0 with status kInfeasible where no feasible control was
-// found. The inner max is non-convex (each pair may pass on either side), so the solver
-// ranks cheap candidate manoeuvres (every vehicle holding each input at its lower bound,
-// zero or upper bound) by a quick evaluation and runs local solves from the best few.
-// Every answer is re-verified by the independent checker (CheckTrajectory).
+// and the state bounds (53)-(54); 0 (42) where no feasible control exists.
+//
+// The inner max is non-convex: at every close encounter each vehicle may evade to either side
+// (or not at all), and a first-order method started on a symmetric line cannot break the tie.
+// So the solver starts from the problem's structure (phi3_starts.h): a library of evasive
+// manoeuvres per vehicle (each input level held for an encounter's duration, then a return
+// into S), pairwise tables of their separations (a fleet's phi3 is at most each pair's), and a
+// branch and bound over the combinations for the best *distinct* ones (distinct evasive sides).
+// Local solves run from those, the early (evasive) part pinned while a late violation is
+// repaired; it stops when the a-priori bound is met, or when two distinct starts agree on the
+// best value, or after local_solves. Every answer is re-verified by the independent checker
+// (CheckTrajectory).
+//
+// What the result knows (Phi3Status): a feasible control proves phi3 >= its value; `optimal`
+// only when a proven upper bound (phi3_bound.h) meets it within optimality_gap; `local` the
+// best of the multi-start otherwise, with the distinct local maxima it saw and the bound if one
+// was computed.
 #ifndef FLEETRHC_SAFETY_PHI3_H_
 #define FLEETRHC_SAFETY_PHI3_H_
 
+#include <chrono>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -16,6 +30,7 @@
 
 #include "fleetrhc/optimization/ipopt_backend.h"
 #include "fleetrhc/optimization/polak_he.h"
+#include "fleetrhc/safety/phi3_bound.h"
 #include "fleetrhc/safety/phi3_problem.h"
 
 namespace fleetrhc {
@@ -24,29 +39,58 @@ enum class Phi3Backend { kPolakHe, kIpopt };
 std::string ToString(Phi3Backend backend);
 bool FromString(const std::string& name, Phi3Backend* backend);  // "polak-he" | "ipopt"
 
-enum class Phi3Status { kOptimal, kInfeasible, kFailed };
-std::string ToString(Phi3Status status);  // "optimal" | "infeasible" | "failed"
+// Where the local solves start: the structured combinations of evasive manoeuvres (the
+// default), or seeded random piecewise-constant controls, a start family independent of the
+// structured one (the verifiers use it: a search drawn to where one family misses the best
+// manoeuvre is checked by another).
+enum class Phi3Starts { kStructured, kRandom };
+std::string ToString(Phi3Starts starts);  // "structured" | "random"
+
+enum class Phi3Status {
+  kOptimal,     // a proven upper bound meets the value (upper_bound, gap)
+  kLocal,       // the best local maximum of the multi-start: phi3 >= value, not proven optimal
+  kInfeasible,  // no feasible control found, and local solves ended at minima of the violation
+                // (phi3 = 0 by (42); evidence, not a proof)
+  kFailed,      // nothing known: no feasible control and no such evidence, or an invalid zeta
+};
+std::string ToString(Phi3Status status);  // "optimal" | "local" | "infeasible" | "failed"
+bool FromString(const std::string& name, Phi3Status* status);
 
 struct Phi3Options {
   Phi3Backend backend = Phi3Backend::kPolakHe;
   PolakHeOptions polak_he;  // the paper's parameters by default
   IpoptOptions ipopt;
-  int max_candidates = 729;  // candidate manoeuvres ranked (all of them when fewer exist)
-  int local_solves = 4;      // local solves from the best-ranked candidates
-  uint64_t seed = 1;         // picks the candidates when there are more than max_candidates
+  // Local solves: at most local_solves, from the best distinct combinations of evasive
+  // manoeuvres. With `adaptive` the multi-start stops early once the a-priori upper bound is
+  // met or, after min_local_solves, when two distinct starts reached the best value within
+  // `agreement` (relative); otherwise all local_solves run (when that many distinct
+  // combinations exist).
+  int local_solves = 6;
+  int min_local_solves = 3;
+  bool adaptive = true;
+  double agreement = 1e-6;
+  int max_combinations = 200000;  // combination-search nodes visited (start selection)
+  Phi3Starts starts = Phi3Starts::kStructured;
+  uint64_t seed = 1;  // of the random starts
   double feasibility_tolerance = 1e-6;  // a solution is feasible when every g <= this
-  // A local solve stopped early (step failure, iteration limit) still counts as converged when
-  // its stationarity measure -theta <= accept_optimality * (1 + |phi3|): Polak-He's Armijo
-  // step can stall within ~1e-5 relative of a stationary point (IPOPT then finds at most a
-  // few 1e-4 m^2 more), far below what psi is reported to.
-  double accept_optimality = 1e-4;
+  // s, wall-clock budget of one Solve (0: none): no local solve starts after it, and each one
+  // is limited to what is left of it (a controller's fallback budget).
+  double max_time_s = 0.0;
+  // Prove optimality: after the multi-start, the pair relaxation's branch and bound
+  // (phi3_bound.h) tries to bound phi3 within optimality_gap of the value; `optimal` needs it.
+  // (The a-priori bound is always tried: it costs a few microseconds.)
+  bool prove = true;
+  double optimality_gap = 1e-3;  // relative: upper_bound <= phi3 (1 + gap) is optimal
+  Phi3BoundOptions bound;
   bool Validate(std::string* error) const;
 };
 
 // One local solve of the multi-start.
 struct Phi3Start {
+  std::string origin;                 // "warm start" | the combination's evasive levels
   double candidate_separation = 0.0;  // m^2, phi2 of the starting manoeuvre
   double candidate_violation = 0.0;   // its largest constraint value (<= 0 when feasible)
+  bool repaired = false;              // a late violation was repaired with the start pinned
   double value = 0.0;                 // m^2, phi2 at the local solution (if feasible)
   bool feasible = false;
   SolverStatus solver_status = SolverStatus::kNumericalFailure;
@@ -59,15 +103,21 @@ struct Phi3Result {
   Phi3Status status = Phi3Status::kFailed;
   std::string message;
   double r = 0.0;
-  double phi3 = 0.0;  // m^2 (0 when infeasible (42))
+  double phi3 = 0.0;  // m^2: the best verified feasible value (0 when infeasible (42))
+  // m^2: proven phi3 <= upper_bound (infinity when nothing was proven), and how: the bound's
+  // method, pair and K. gap = upper_bound / phi3 - 1 (infinity without a bound).
+  double upper_bound = std::numeric_limits<double>::infinity();
+  double gap = std::numeric_limits<double>::infinity();
+  Phi3Bound bound;
   double min_distance = 0.0, min_distance_grid = 0.0, min_distance_continuous = 0.0;  // m
   Eigen::VectorXd controls;  // stacked (fleet.h); the best feasible solution, if any
-  // d phi3 / d zeta at the best solution (Phi3Problem::InitialStateGradient); set when the
-  // status is kOptimal.
+  // d phi3 / d zeta at the best solution (Phi3Problem::InitialStateGradient), when its local
+  // solve converged (or stalled at stationarity): a search direction for psi.
   Eigen::VectorXd zeta_gradient;
   std::vector<Phi3Start> starts;
-  int candidates_ranked = 0;
-  double spread = 0.0;  // m^2, max - min of the feasible local values
+  int combinations = 0;     // combination-search nodes visited
+  int distinct_maxima = 0;  // distinct local maxima among the feasible local solves
+  double spread = 0.0;      // m^2, max - min of the feasible local values
   int iterations = 0, evaluations = 0;
   bool verified = false;  // the checker agrees: feasible and the same min distance
   double time_s = 0.0;
@@ -82,26 +132,48 @@ bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen:
 
 // Per-thread solver (it owns the problem workspaces). `fleet` must outlive it; it needs at
 // least two vehicles (throws std::invalid_argument otherwise).
+namespace internal {
+class StartLibrary;
+}
+
 class Phi3Solver {
  public:
   Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
              const Phi3Options& options = {});
+  ~Phi3Solver();
   // phi3(r, zeta); r > 0 overrides spec.safety.r. A warm start (controls, e.g. the solution
-  // at a nearby zeta) is one more local solve, run before the candidates'.
+  // at a nearby zeta) is one more local solve, run before the combinations'.
   Phi3Result Solve(const Eigen::VectorXd& zeta, double r = 0.0,
                    const Eigen::VectorXd* warm_start = nullptr);
   // A local solve of (45) from given controls (no multi-start).
   MinimaxResult SolveLocal(const Eigen::VectorXd& zeta, const Eigen::VectorXd& u0, double r = 0.0);
+  // Tries to prove phi3(r, zeta) <= target with the a-priori bound and the relaxations of the
+  // pairs closest at `controls` (a feasible solution).
+  Phi3Bound Bound(const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls, double r,
+                  double target);
   const Phi3Options& options() const { return options_; }
 
  private:
   Phi3Problem& ProblemFor(double r);
+  Phi3BoundSolver& BoundFor(double r);
+  // A local solve from u (in place), the first `pinned[i]` steps of vehicle i held fixed while
+  // the rest repairs a violation; true when it ended feasible.
+  bool Repair(Phi3Problem& problem, const std::vector<int>& pinned, Eigen::VectorXd* u);
+  // Random start `index` (Phi3Starts::kRandom).
+  void RandomControls(int index, Eigen::VectorXd* u) const;
+  // One local solve of `problem` within what is left of the Solve's time budget.
+  MinimaxResult LocalSolve(Phi3Problem& problem, const Eigen::VectorXd& u0);
+  double Seconds() const;  // since the current Solve started
 
   const Fleet* fleet_;
   TimeGrid grid_;
   ProblemSpec spec_;
   Phi3Options options_;
   std::map<double, std::unique_ptr<Phi3Problem>> problems_;
+  std::map<double, std::unique_ptr<Phi3BoundSolver>> bounds_;
+  std::unique_ptr<internal::StartLibrary> starts_;
+  std::chrono::steady_clock::time_point solve_start_;
+  double deadline_s_ = 0.0;  // s after solve_start_; 0: none
 };
 
 }  // namespace fleetrhc

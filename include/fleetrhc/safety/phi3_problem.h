@@ -26,6 +26,12 @@ class Phi3Problem : public MinimaxProblem {
   void SetInitialState(const Eigen::VectorXd& zeta);
   const Eigen::VectorXd& initial_state() const { return zeta_; }
 
+  // Replaces the control box of the next solves, e.g. with lower = upper on controls that must
+  // stay as they are (a repair of late controls that keeps an evasive manoeuvre); the empty
+  // call restores the fleet's input box.
+  void SetControlBox(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper);
+  void ResetControlBox() { box_lower_.resize(0); box_upper_.resize(0); }
+
   int NumVariables() const override { return num_variables_; }
   int NumObjectives() const override { return static_cast<int>(functions_.separations.size()); }
   int NumConstraints() const override { return static_cast<int>(functions_.constraints.size()); }
@@ -64,6 +70,7 @@ class Phi3Problem : public MinimaxProblem {
   ProblemFunctions functions_;
   int num_variables_;
   Eigen::VectorXd zeta_;
+  Eigen::VectorXd box_lower_, box_upper_;  // empty: the fleet's input box
   FleetTrajectory values_, sensitivities_;
   std::unique_ptr<FleetTrajectory> zeta_sensitivities_;  // built on first use
   Partials partials_;

@@ -1,21 +1,39 @@
 // psi(r) (43): the minimum of phi3(r, zeta) over zeta in I(r) (25), by a global search over
-// initial configurations, and the smallest separation r it certifies (Proposition 3.2:
-// psi(r) >= rho_min^2 keeps the fleet collision-free for ever).
+// initial configurations (Proposition 3.2: psi(r) >= rho_min^2 keeps the fleet collision-free
+// for ever).
 //
-// psi is estimated from the phi3 values at the vectors of I(r) the search evaluates, so it
-// is an upper estimate of the true minimum over I(r) (a search can miss the worst case), and
-// each phi3 is the best of a multi-start (a lower estimate of the true max over controls).
-// This is the paper's protocol; every value entering psi is a verified phi3 (Phi3Result).
+// What a result means. Every value entering psi is a verified phi3 from below (a feasible
+// control proves phi3(zeta) >= value), and psi is the least of them over the configurations
+// the search evaluated: an upper estimate of the true minimum over I(r) that survived the
+// search's stages, not a proof that no configuration is worse. The other direction is proven:
+// psi(r) <= phi3(zeta_worst) <= upper_bound(zeta_worst) (phi3_bound.h), so a worst case whose
+// upper bound is below rho_min^2 *refutes* r.
+//
+// The worst cases sit on structured sets of measure zero (a pair exactly r apart on a
+// collision course at its speed bounds, the crossing falling on a grid point; clusters
+// converging on one point; vehicles on the edge of S), which random vectors and local descent
+// essentially never reach. The default search (kCombined) therefore covers them first:
+//   1. the pair stage: the two-vehicle problem in reduced coordinates (encounters.h), a grid
+//      over speeds at their bounds, encounter angles and distances r to r + one step of
+//      closure (the aliasing phase), refined by a pattern search; its worst pairs embedded
+//      into the fleet (the others out of reach; at the centre and at the edge of S);
+//   2. converging clusters of 3 and 4 vehicles on polygons of side r;
+//   3. edge starts: a vehicle on the edge of S moving straight out;
+//   4. random vectors of I(r) (half with their closest pair moved to exactly r);
+//   5. descents along -d phi3/d zeta, then Hooke-Jeeves polls, from the worst points so far.
+// Each stage's count and best are in the result.
 //
 // Determinism: the search is a sequence of batches whose contents depend only on the options
 // and on earlier results, never on the thread count; the threads only share out a batch.
-// Every evaluation goes through an EvaluationStore first, so a restarted run replays the
+// Every fleet evaluation goes through an EvaluationStore first, so a restarted run replays the
 // finished ones and ends identically.
 #ifndef FLEETRHC_SAFETY_PSI_SEARCH_H_
 #define FLEETRHC_SAFETY_PSI_SEARCH_H_
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -27,48 +45,64 @@
 namespace fleetrhc {
 
 enum class PsiMethod {
-  kDescent,      // screening, then descents along -d phi3/d zeta (the default: stronger)
+  kCombined,     // the structured stages, then screening, descents and Hooke-Jeeves (default)
+  kDescent,      // screening, then descents along -d phi3/d zeta
   kHookeJeeves,  // the paper's: coordinate polls with a random general step
 };
-std::string ToString(PsiMethod method);  // "descent" | "hooke-jeeves"
+std::string ToString(PsiMethod method);  // "combined" | "descent" | "hooke-jeeves"
 bool FromString(const std::string& name, PsiMethod* method);
 
 struct PsiOptions {
-  PsiMethod method = PsiMethod::kDescent;
-  int samples = 5000;  // phi3 evaluations per r: the vectors of I(r) the search evaluates
+  PsiMethod method = PsiMethod::kCombined;
+  int samples = 5000;  // fleet phi3 evaluations per r (every stage's, confirmations aside)
   uint64_t seed = 1;   // of the random vectors of I(r)
   int threads = 0;     // 0: every hardware thread
-  // Start each phi3 also from the controls of the point the move leaves (one more local
-  // solve): neighbouring configurations have neighbouring optimal manoeuvres.
+  // Start each phi3 also from the controls of the point a move leaves (one more local solve):
+  // neighbouring configurations have neighbouring optimal manoeuvres.
   bool warm_start = true;
-  // Hooke-Jeeves: from a random vector of I(r) (the general step), poll +-step*scale along
-  // every coordinate; move to the best improving probe (or the combination of the improving
-  // coordinate moves), then try the pattern move; halve the step when nothing improves, and
-  // take a new general step once it falls below min_step.
+  // Hooke-Jeeves: from a vector of I(r), poll +-step*scale along every coordinate; move to the
+  // best improving probe (or the combination of the improving moves), then try the pattern
+  // move; halve the step when nothing improves, and take a new start once it falls below
+  // min_step. Descent: step along the scaled negative gradient of phi3, kept inside I(r);
+  // a descent ends when its step falls below min_step.
   double min_step = 1.0 / 32.0;
-  // Descent: spend screen_fraction of the budget on random vectors of I(r) (half of them
-  // with their closest pair moved to exactly r apart), then run `descents` descents at a
-  // time from the best screened points, along the scaled negative gradient of phi3 with a
-  // backtracking step kept inside I(r); a descent ends when its step falls below min_step.
-  double screen_fraction = 0.4;
-  int descents = 8;
+  double screen_fraction = 0.4;  // of the budget after the structured stages: random vectors
+  int descents = 8;              // descents run side by side
+  // kCombined: the share of the budget left after screening that goes to Hooke-Jeeves polls
+  // (the rest to descents).
+  double hooke_jeeves_fraction = 0.3;
   int sampler_attempts = 100000;  // rejections allowed per random vector of I(r)
+  // The pair stage (kCombined): two-vehicle phi3 evaluations (not counted in `samples`; -1:
+  // samples / 4, within [120, 1200]), and the worst distinct pairs embedded into the fleet,
+  // each at the centre of S and at its edge.
+  int pair_evaluations = -1;
+  int PairBudget() const {
+    return pair_evaluations >= 0 ? pair_evaluations : std::clamp(samples / 4, 120, 1200);
+  }
+  int pair_cases = 8;
+  int clusters = 1;  // converging-cluster families per cluster size (kCombined; 0: none)
+  // The first `edge_starts` screened vectors (after seeds and the structured stages) each put
+  // one vehicle on the boundary of S moving straight out (InitialStateSampler::EdgeSample).
+  int edge_starts = 64;
   // The search minimises phi3 and so seeks out configurations where a multi-start misses the
-  // best manoeuvre. Every value that would become the new worst case is therefore first
-  // re-solved with confirm_starts distinct starts (and the first solution as a warm start);
-  // only confirmed values enter psi. These solves do not count against `samples`.
-  int confirm_starts = 128;
-  // The first `edge_starts` screened vectors (after any seeds) each put one vehicle on the
-  // boundary of S moving straight out (InitialStateSampler::EdgeSample, repaired into I(r)):
-  // the configurations a wind or current pushes out of S, which random vectors seldom hit.
-  int edge_starts = 0;
+  // best manoeuvre. Every value that would become the new worst case is therefore re-solved
+  // with confirm_starts distinct starts and the upper bound (the first solution as a warm
+  // start); only confirmed values drive the search. These solves do not count in `samples`.
+  int confirm_starts = 32;
   // Stop at the first confirmed value below rho_min^2, or the first unresolved evaluation:
-  // psi(r) is then not certified whatever the rest of the budget would find, which is all a
-  // bisection needs. The psi reported is an upper estimate, and `refuted_early` keeps the
-  // result uncertified even if verification raises that value.
+  // psi(r) is then not certified whatever the rest of the budget would find. The psi reported
+  // is an upper estimate, and `refuted_early` keeps the result uncertified.
   bool stop_when_refuted = false;
-  Phi3Options phi3;
+  // The screening multi-start (the default without the relaxation bound: the bound is run on
+  // confirmations) and the confirming one (derived: confirm_starts, bound on).
+  Phi3Options phi3 = ScreeningPhi3Options();
   bool Validate(std::string* error) const;
+
+  static Phi3Options ScreeningPhi3Options() {
+    Phi3Options o;
+    o.prove = false;
+    return o;
+  }
 };
 
 struct PsiProgress {
@@ -76,6 +110,7 @@ struct PsiProgress {
   int done = 0, budget = 0, reused = 0;
   double best = 0.0;  // m^2 (infinity until a verified value exists)
   double elapsed_s = 0.0;
+  std::string stage;
 };
 using PsiProgressCallback = std::function<void(const PsiProgress&)>;
 
@@ -86,40 +121,53 @@ enum class PsiStatus {
 };
 std::string ToString(PsiStatus status);
 
-// The re-verification of a psi result's worst case by an independent solver (IPOPT's
-// multi-start): see VerifyWorstCases.
+// The re-verification of a psi result's worst case by independent solvers: VerifyWorstCases.
 struct PsiVerification {
   bool performed = false;
   // Every verifier solved phi3 at the final worst case and none found more than
   // (1 + tolerance) psi there.
   bool verified = false;
   int checked = 0;           // candidate configurations re-solved
-  int corrected = 0;         // of which the verifier raised (our phi3 there was too low)
+  int corrected = 0;         // of which a verifier raised (our phi3 there was too low)
   double verifier_phi3 = 0;  // m^2, the verifiers' best phi3 at the final worst case
   double relative_excess = 0;  // (verifier_phi3 - psi) / psi there
+  std::vector<std::string> verifiers;  // what each verifier was
   std::string message;
+};
+
+// One stage of the search: how many fleet evaluations it made and the least value it found.
+struct PsiStage {
+  std::string name;  // "seeds" | "pairs" | "clusters" | "edges" | "random" | "descent" | ...
+  int evaluations = 0;
+  double best = std::numeric_limits<double>::infinity();  // m^2
 };
 
 struct PsiResult {
   PsiStatus status = PsiStatus::kNoVerifiedValue;
   std::string message;
   double r = 0.0;
-  double psi = 0.0;           // m^2: the smallest verified phi3 found (finite when kOk)
+  double psi = 0.0;           // m^2: the least verified phi3 found (finite when kOk)
   double psi_distance = 0.0;  // m
-  bool certified = false;     // psi >= rho_min^2
+  bool certified = false;     // psi >= rho_min^2 (the planning problem's), nothing unresolved
+  // m^2: proven psi(r) <= psi_upper_bound (the worst case's phi3 upper bound; infinity when
+  // none), and refuted = psi_upper_bound < rho_min^2: no control keeps rho_min from
+  // worst.zeta, so r is not a safe separation.
+  double psi_upper_bound = std::numeric_limits<double>::infinity();
+  bool refuted = false;
   Phi3Record worst;           // the configuration attaining psi, with its manoeuvre
-  int evaluations = 0;        // phi3 evaluations requested (the budget used)
+  int evaluations = 0;        // fleet phi3 evaluations requested (the budget used)
   int reused = 0;             // of which found in the store (finished by an earlier run)
+  int pair_evaluations = 0;   // two-vehicle evaluations of the pair stage
   int confirmations = 0;      // candidate worst cases re-solved with confirm_starts starts
   int corrected = 0;          // of which the wider multi-start raised by > 1e-6 relative
-  int optimal = 0, infeasible = 0, failed = 0;  // their statuses
-  // Failed evaluations whose best feasible value (0 when no feasible control was found) is
-  // below rho_min^2: phi3 is unknown there and may be 0 (42), so psi is not certified while
-  // any remain (e.g. a wind that pushes a vehicle at the edge of S out of it).
+  int optimal = 0, local = 0, infeasible = 0, failed = 0;  // their statuses
+  // Failed evaluations (no feasible control found, phi3 unknown and possibly 0 (42)): psi is
+  // not certified while any remain (e.g. a wind that pushes a vehicle at the edge of S out).
   int unresolved = 0;
-  int restarts = 0;           // general steps (Hooke-Jeeves) / descents started
+  int restarts = 0;            // general steps (Hooke-Jeeves) / descents started
   bool refuted_early = false;  // PsiOptions::stop_when_refuted ended the search
   std::vector<std::pair<int, double>> history;  // (evaluations, best psi) at each improvement
+  std::vector<PsiStage> stages;
   // The worst-case candidates: every configuration evaluated with a feasible manoeuvre (or
   // proven infeasible), once each with its best estimate of phi3, lowest first.
   std::vector<Phi3Record> candidates;
@@ -127,19 +175,8 @@ struct PsiResult {
   double time_s = 0.0;
 };
 
-// Re-solves the worst-case candidates of `result`, lowest first, with each of `verifiers` in
-// turn (e.g. Polak-He from every candidate manoeuvre, then the IPOPT backend's multi-start)
-// until one holds: no verifier finds more than (1 + tolerance) times our phi3 there. Where a
-// verifier finds more, its value (and manoeuvre) replaces ours and the next candidate is
-// checked; psi, the worst case and `certified` are updated (values only rise). At most
-// max_checks candidates; verification.verified says whether one held. `spec` is the search's
-// spec() (a disturbance bound makes phi3 the robust one, as in PsiSearch).
-void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
-                      const std::vector<Phi3Options>& verifiers, int max_checks,
-                      double tolerance, PsiResult* result);
-
 // One phi3 evaluation of a search: at r, from zeta, started also from warm (empty: none),
-// with the search's normal or its confirming (wider) multi-start.
+// with the search's normal or its confirming (wider, bounded) multi-start.
 struct Phi3Task {
   double r = 0.0;
   Eigen::VectorXd zeta, warm;
@@ -168,15 +205,17 @@ class PsiSearch {
             const PsiOptions& options);
   ~PsiSearch();
 
-  // psi(r). `store` (may be null: nothing is kept) is consulted before every evaluation and
-  // receives every finished one. `progress` is called from this thread after each batch.
-  // `seeds` (configurations of I(r), e.g. worst cases found by another run) are the search's
-  // first starting points, before the random vectors; they count against the budget.
-  // Throws std::invalid_argument when r <= 0 or a seed is not in I(r).
+  // psi(r). `store` (may be null: nothing is kept) is consulted before every fleet evaluation
+  // and receives every finished one. `progress` is called from this thread after each batch.
+  // `seeds` (configurations of I(r), e.g. worst cases found by another run) are evaluated
+  // first; they count against the budget. Throws std::invalid_argument when r <= 0 or a seed
+  // is not in I(r).
   PsiResult Run(double r, EvaluationStore* store, const PsiProgressCallback& progress = {},
                 const std::vector<Eigen::VectorXd>& seeds = {});
 
   const PsiOptions& options() const { return options_; }
+  const Fleet& fleet() const { return *fleet_; }
+  const TimeGrid& grid() const { return grid_; }
   const ProblemSpec& spec() const { return spec_; }
   // The problem phi3 solves: spec() itself, or with a disturbance bound its PlanningSpec
   // (rho_min + 2e, S shrunk by e); certified means psi >= its rho_min^2.
@@ -187,17 +226,23 @@ class PsiSearch {
   }
   int threads() const { return threads_; }
 
-  // Hands every batch's evaluations to `runner` (not owned; null: this process's threads).
+  // Hands every batch's fleet evaluations to `runner` (not owned; null: this process's
+  // threads). The pair stage's small two-vehicle problems always run on this process.
   void SetTaskRunner(Phi3TaskRunner* runner, int problem = 0) {
     runner_ = runner;
     problem_ = problem;
   }
+  Phi3TaskRunner* task_runner() const { return runner_; }
+  int task_problem() const { return problem_; }
   // One evaluation with the solvers of thread slot `thread` (0 <= thread < threads()); slots
   // may be used concurrently, one caller each.
   Phi3Record EvaluateTask(const Phi3Task& task, int thread);
 
+  // The two-vehicle problem of vehicles a and b (their models, the search's grid and planning
+  // spec), for the pair stage: one solver per thread slot, built on first use.
+  Phi3Solver& PairSolver(int a, int b, int thread);
+
  private:
-  class Engine;
   const Fleet* fleet_;
   TimeGrid grid_;
   ProblemSpec spec_;
@@ -206,32 +251,31 @@ class PsiSearch {
   int threads_;
   std::vector<std::unique_ptr<Phi3Solver>> solvers_;          // one per thread
   std::vector<std::unique_ptr<Phi3Solver>> confirm_solvers_;  // one per thread
+  struct PairProblem {
+    const VehicleModel* a;
+    const VehicleModel* b;
+    std::unique_ptr<Fleet> fleet;
+    std::vector<std::unique_ptr<Phi3Solver>> solvers;  // one per thread
+  };
+  std::vector<std::unique_ptr<PairProblem>> pair_problems_;
   Phi3TaskRunner* runner_ = nullptr;
   int problem_ = 0;
 };
 
+// The confirming multi-start for a search's phi3 options: confirm_starts distinct starts,
+// adaptive from 8 on, with the relaxation bound.
+Phi3Options ConfirmingPhi3Options(const PsiOptions& options);
+
+// What a stored evaluation means, as a text whose HashHex binds a result store to one problem:
+// the config's contents (its hash), the separation in force, and every phi3 and confirmation
+// setting. The seed, method and budget are not in it: they choose which points are evaluated,
+// and the keys name the points. `format` changes whenever what a record means changes.
+std::string StoreFingerprint(const std::string& config_hash, const ProblemSpec& spec,
+                             const PsiOptions& options);
+
 // The store key of phi3(r, zeta) started also from `warm_start` (null: none): 32 hex digits
 // hashing the bits of all three.
 std::string EvaluationKey(double r, const Eigen::VectorXd& zeta, const Eigen::VectorXd* warm_start);
-
-// The smallest r in [r_min, r_max] with psi(r) >= rho_min^2, to `resolution`, by bisection.
-// Bisection assumes psi non-decreasing in r (I(r) shrinks as r grows, while the terminal
-// separation (17) tightens); every psi computed is kept, and pairs that contradict the
-// assumption are reported. r* itself is certified by its own psi, whatever the assumption.
-struct CertifyResult {
-  bool found = false;       // some r in [r_min, r_max] is certified
-  std::string message;
-  double r_star = 0.0;      // m, the smallest certified r found
-  double r_below = 0.0;     // m, the largest uncertified r below r_star (0: r_star = r_min)
-  PsiResult at_r_star, below_r_star;
-  std::vector<PsiResult> evaluated;  // in the order computed
-  std::vector<std::string> monotonicity_violations;
-};
-// Seeds for the search at each r (see PsiSearch::Run); they must lie in I(r).
-using SeedsForR = std::function<std::vector<Eigen::VectorXd>(double r)>;
-CertifyResult CertifySeparation(PsiSearch& search, double r_min, double r_max, double resolution,
-                                EvaluationStore* store, const PsiProgressCallback& progress = {},
-                                const SeedsForR& seeds_for = {});
 
 }  // namespace fleetrhc
 

@@ -1,0 +1,150 @@
+#include "fleetrhc/safety/encounters.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace fleetrhc {
+
+namespace {
+
+Eigen::VectorXd Planar(int d, double x, double y) {
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(d);
+  v(0) = x;
+  v(1) = y;
+  return v;
+}
+
+double MidSpeed(const VehicleModel& model) {
+  double lo = 0.0, hi = 0.0;
+  if (!model.SpeedRange(&lo, &hi)) return 0.0;
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+void PairGeometry(const PairEncounter& e, const Eigen::VectorXd& centre, double heading,
+                  Eigen::VectorXd* position_a, Eigen::VectorXd* velocity_a,
+                  Eigen::VectorXd* position_b, Eigen::VectorXd* velocity_b) {
+  const int d = static_cast<int>(centre.size());
+  // In A's frame: A at the origin moving along +x.
+  const Eigen::Vector2d va(e.speed_a, 0.0);
+  const Eigen::Vector2d vb(e.speed_b * std::cos(e.angle), e.speed_b * std::sin(e.angle));
+  const Eigen::Vector2d w = vb - va;
+  Eigen::Vector2d pb;
+  const double speed = w.norm();
+  const double miss = std::clamp(e.miss, -e.distance, e.distance);
+  if (speed > 1e-9 * (1.0 + e.speed_a + e.speed_b)) {
+    const Eigen::Vector2d along = w / speed;
+    const Eigen::Vector2d across(-along(1), along(0));
+    pb = -along * std::sqrt(std::max(0.0, e.distance * e.distance - miss * miss)) + across * miss;
+  } else {
+    pb = Eigen::Vector2d(0.0, e.distance);  // no relative motion: abreast
+  }
+  // Rotate by the heading and put the midpoint at the centre.
+  const double c = std::cos(heading), s = std::sin(heading);
+  auto rotate = [&](const Eigen::Vector2d& v) {
+    return Eigen::Vector2d(c * v(0) - s * v(1), s * v(0) + c * v(1));
+  };
+  const Eigen::Vector2d mid = 0.5 * rotate(pb);
+  const Eigen::Vector2d a = -mid, b = rotate(pb) - mid;
+  *position_a = centre;
+  *position_b = centre;
+  position_a->head<2>() += a;
+  position_b->head<2>() += b;
+  const Eigen::Vector2d ra = rotate(va), rb = rotate(vb);
+  *velocity_a = Planar(d, ra(0), ra(1));
+  *velocity_b = Planar(d, rb(0), rb(1));
+}
+
+bool PlaceFleet(const InitialStateDomain& domain, const std::vector<Placement>& placed,
+                Eigen::VectorXd* zeta) {
+  const Fleet& fleet = domain.fleet();
+  const int nv = fleet.size(), d = fleet.position_dim();
+  const TerminalSet& region = domain.region();
+  zeta->setZero(fleet.total_state_dim());
+  std::vector<bool> done(nv, false);
+  std::vector<Eigen::VectorXd> taken;
+  for (const Placement& p : placed) {
+    if (p.vehicle < 0 || p.vehicle >= nv || done[p.vehicle]) return false;
+    auto x = zeta->segment(fleet.state_offset(p.vehicle), fleet.state_dim(p.vehicle));
+    if (!fleet.model(p.vehicle).StateWithVelocity(p.position, p.velocity, x)) return false;
+    done[p.vehicle] = true;
+    taken.push_back(p.position);
+  }
+  // Candidate spots on rings of the region's disk (in its first two axes), the farthest from
+  // everything placed first, each taken by the next vehicle.
+  std::vector<Eigen::VectorXd> spots;
+  for (double ring : {0.92, 0.7, 0.48, 0.26}) {
+    for (int k = 0; k < 36; ++k) {
+      const double angle = 2.0 * M_PI * k / 36.0;
+      Eigen::VectorXd p = region.center;
+      p(0) += ring * region.radius * std::cos(angle);
+      p(1) += ring * region.radius * std::sin(angle);
+      spots.push_back(p);
+    }
+  }
+  spots.push_back(region.center);
+  for (int i = 0; i < nv; ++i) {
+    if (done[i]) continue;
+    double best = -1.0;
+    int pick = -1;
+    for (size_t s = 0; s < spots.size(); ++s) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const Eigen::VectorXd& q : taken) nearest = std::min(nearest, (spots[s] - q).norm());
+      if (nearest > best) {
+        best = nearest;
+        pick = static_cast<int>(s);
+      }
+    }
+    if (pick < 0) return false;
+    const Eigen::VectorXd p = spots[pick];
+    // Round the centre, counterclockwise: vehicles on a ring keep their spacing.
+    const Eigen::VectorXd out = p - region.center;
+    Eigen::VectorXd v = out.norm() > 0.0 ? Planar(d, -out(1), out(0)) : Planar(d, 1.0, 0.0);
+    if (v.norm() > 0.0) v *= MidSpeed(fleet.model(i)) / v.norm();
+    auto x = zeta->segment(fleet.state_offset(i), fleet.state_dim(i));
+    if (!fleet.model(i).StateWithVelocity(p, v, x)) return false;
+    taken.push_back(p);
+    done[i] = true;
+  }
+  return domain.Contains(*zeta);
+}
+
+bool EmbedPair(const InitialStateDomain& domain, int a, int b, const PairEncounter& e,
+               const Eigen::VectorXd& centre, double heading, Eigen::VectorXd* zeta) {
+  Placement pa, pb;
+  pa.vehicle = a;
+  pb.vehicle = b;
+  PairGeometry(e, centre, heading, &pa.position, &pa.velocity, &pb.position, &pb.velocity);
+  return PlaceFleet(domain, {pa, pb}, zeta);
+}
+
+bool ConvergingCluster(const InitialStateDomain& domain, const std::vector<int>& members,
+                       double side, double speed, double twist, const Eigen::VectorXd& centre,
+                       double rotation, Eigen::VectorXd* zeta) {
+  const Fleet& fleet = domain.fleet();
+  const int k = static_cast<int>(members.size());
+  if (k < 2) return false;
+  const double radius = side / (2.0 * std::sin(M_PI / k));
+  std::vector<Placement> placed;
+  for (int m = 0; m < k; ++m) {
+    const int i = members[m];
+    if (i < 0 || i >= fleet.size()) return false;
+    double lo = 0.0, hi = 0.0;
+    if (!fleet.model(i).SpeedRange(&lo, &hi)) return false;
+    const double angle = rotation + 2.0 * M_PI * m / k;
+    Placement p;
+    p.vehicle = i;
+    p.position = centre;
+    p.position(0) += radius * std::cos(angle);
+    p.position(1) += radius * std::sin(angle);
+    const double toward = angle + M_PI + twist;
+    const double v = lo + std::clamp(speed, 0.0, 1.0) * (hi - lo);
+    p.velocity = Planar(fleet.position_dim(), v * std::cos(toward), v * std::sin(toward));
+    placed.push_back(p);
+  }
+  return PlaceFleet(domain, placed, zeta);
+}
+
+}  // namespace fleetrhc
