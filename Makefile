@@ -74,7 +74,7 @@ bench: build
 	  --benchmark_report_aggregates_only=true
 	@$(BUILD_DIR)/bench/qp_benchmark --benchmark_repetitions=3 \
 	  --benchmark_report_aggregates_only=true
-	@$(BUILD_DIR)/bench/phi3_benchmark --count 100 --ipopt-count 20
+	@$(BUILD_DIR)/bench/phi3_benchmark --count 20 --ipopt 4
 	@$(BUILD_DIR)/bench/rhc_benchmark --steps 40
 
 clean:

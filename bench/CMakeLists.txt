@@ -6,7 +6,7 @@ add_executable(core_benchmark core_benchmark.cc)
 target_link_libraries(core_benchmark PRIVATE fleetrhc_core benchmark::benchmark fleetrhc_warnings)
 
 # phi3 on the paper's fleet, both backends (a dedicated CLI: medians and p95 over fixed zeta):
-#   ./build/bench/phi3_benchmark [--count 100] [--ipopt-count 20]
+#   ./build/bench/phi3_benchmark [--count 20] [--r 25] [--ipopt 4]
 add_executable(phi3_benchmark phi3_benchmark.cc)
 target_compile_definitions(phi3_benchmark PRIVATE FLEETRHC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(phi3_benchmark PRIVATE fleetrhc_io fleetrhc_safety fleetrhc_warnings)

@@ -1,123 +1,169 @@
-// phi3 on the paper's fleet (Sect. 5, r = 23 m): a fixed set of random zeta in I(23) plus the
-// head-on pair of Fig. 2, solved by both backends. Reports the median and 95th percentile
-// time per local solve and per full multi-start phi3, with the objective values.
+// phi3 on the paper's fleet (Sect. 5): families of configurations where the inner max is hard
+// (exact head-on pairs at the speed bounds over one step of closure, at the centre of S and
+// at its edge; crossing pairs; converging clusters of three and four; a vehicle on the edge
+// of S moving out) and random vectors of I(r) (InitialStateSampler). Each is solved by
+//   default   the default multi-start (adaptive, with the relaxation bound),
+//   search    the psi search's screening (adaptive, structured starts only, the a-priori
+//             bound only),
+//   16        16 structured starts, all run (the old default's budget and beyond),
+// against a reference: the best of 128 structured and 128 random starts, all run. Reports per
+// family the median and 95th percentile time, how many results are within 1 % of the
+// reference, how many are `optimal`, and whether every `optimal` holds (its value is at least
+// the reference within the gap: a bound that proves too much would show here).
 //
-//   ./build/bench/phi3_benchmark [--count 100] [--ipopt-count 20] [--seed 1]
+//   ./build/bench/phi3_benchmark [--count 20] [--r 25] [--ipopt 4]
 //
-// Not run by `make test`. IPOPT is ~60x slower, so by default it runs on the first 20 zeta
-// (the same ones) only.
+// Not run by `make test`. --ipopt N adds the IPOPT backend on the first N of each family.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "fleetrhc/io/config.h"
+#include "fleetrhc/safety/encounters.h"
+#include "fleetrhc/safety/initial_state_domain.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
 #include "fleetrhc/safety/phi3.h"
+#include "fleetrhc/safety/psi_search.h"
 
 namespace {
 
-using fleetrhc::Config;
+using namespace fleetrhc;
 
-struct Stats {
-  double median, p95;
-};
-Stats Summarize(std::vector<double> v) {
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
-  auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))]; };
-  return {at(0.5), at(0.95)};
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))];
 }
 
-double Seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+struct Family {
+  std::string name;
+  std::vector<Eigen::VectorXd> zetas;
+};
+
+std::vector<Family> Families(const Config& c, double r, int count) {
+  const Fleet& fleet = *c.fleet;
+  const InitialStateDomain domain(fleet, c.problem, r);
+  const InitialStateSampler sampler(fleet, c.problem, r, 1);
+  const double closure = 2.0 * 16.0 * c.grid.step();
+  const double R = c.problem.safety.terminal_set.radius;
+  std::vector<Family> out = {{"random", {}}, {"head-on", {}}, {"head-on, edge", {}},
+                             {"crossing", {}}, {"converging", {}}, {"edge of S", {}}};
+  Eigen::VectorXd zeta;
+  for (int k = 0; k < count; ++k) {
+    if (sampler.Sample(static_cast<uint64_t>(k), &zeta)) out[0].zetas.push_back(zeta);
+    const double phase = closure * k / std::max(1, count - 1);
+    const double va = k % 2 == 0 ? 16.0 : 13.0, vb = k % 3 == 0 ? 13.0 : 16.0;
+    const PairEncounter head{r + phase, M_PI, 0.0, va, vb};
+    Eigen::VectorXd centre = c.problem.safety.terminal_set.center;
+    if (EmbedPair(domain, 0, 1, head, centre, 0.7 * k, &zeta)) out[1].zetas.push_back(zeta);
+    // At the edge: the midpoint as far out as the pair fits, A moving out, along or in.
+    const double heading = (k % 3) * M_PI / 2.0;
+    for (double inset = 0.5 * head.distance + 1e-6; inset < R; inset += 0.5) {
+      Eigen::VectorXd at = centre;
+      at(0) += R - inset;
+      if (EmbedPair(domain, 0, 1, head, at, heading, &zeta)) {
+        out[2].zetas.push_back(zeta);
+        break;
+      }
+    }
+    const PairEncounter cross{r + phase, M_PI / 2.0 + 0.3 * (k % 3 - 1), 0.0, va, vb};
+    if (EmbedPair(domain, 0, 1, cross, centre, 0.3 * k, &zeta)) out[3].zetas.push_back(zeta);
+    std::vector<int> members = {0, 1, 2};
+    if (k % 2 == 1) members.push_back(3);
+    if (ConvergingCluster(domain, members, r + 0.1 * phase, (k % 4) / 3.0, 0.15 * (k % 3 - 1),
+                          centre, 0.4 * k, &zeta)) {
+      out[4].zetas.push_back(zeta);
+    }
+    if (sampler.EdgeSample(static_cast<uint64_t>(k), static_cast<uint64_t>(count), &zeta) &&
+        domain.Repair(&zeta)) {
+      out[5].zetas.push_back(zeta);
+    }
+  }
+  return out;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  int count = 100, ipopt_count = 20;
-  unsigned long long seed = 1;
+  int count = 20, ipopt = 0;
+  double r = 25.0;
   for (int a = 1; a + 1 < argc; a += 2) {
     if (!std::strcmp(argv[a], "--count")) count = std::atoi(argv[a + 1]);
-    if (!std::strcmp(argv[a], "--ipopt-count")) ipopt_count = std::atoi(argv[a + 1]);
-    if (!std::strcmp(argv[a], "--seed")) seed = std::strtoull(argv[a + 1], nullptr, 10);
+    if (!std::strcmp(argv[a], "--r")) r = std::atof(argv[a + 1]);
+    if (!std::strcmp(argv[a], "--ipopt")) ipopt = std::atoi(argv[a + 1]);
   }
-  const Config config = fleetrhc::LoadConfig(FLEETRHC_SOURCE_DIR "/examples/paper_drones.yaml");
-  const double r = 23.0;
-  const fleetrhc::InitialStateSampler sampler(*config.fleet, config.problem, r, seed);
-  std::vector<Eigen::VectorXd> zetas;
-  Eigen::VectorXd head_on(16);  // Fig. 2: two drones 23 m apart facing each other
-  head_on << 0, 11.5, 16, -M_PI / 2, 0, -11.5, 16, M_PI / 2, -60, 10, 14, 0, 60, -10, 14, M_PI;
-  zetas.push_back(head_on);
-  for (int i = 0; i < count; ++i) {
-    Eigen::VectorXd zeta;
-    if (!sampler.Sample(i, &zeta)) {
-      std::fprintf(stderr, "%s\n", sampler.Diagnose().c_str());
-      return 1;
+  const Config config = LoadConfig(FLEETRHC_SOURCE_DIR "/examples/paper_drones.yaml");
+  ProblemSpec spec = config.problem;
+  spec.safety.r = r;
+  const Fleet& fleet = *config.fleet;
+  struct Solver {
+    std::string name;
+    Phi3Options options;
+  };
+  const Phi3Options search = PsiOptions::ScreeningPhi3Options();
+  Phi3Options sixteen;
+  sixteen.local_solves = 16;
+  sixteen.adaptive = false;
+  sixteen.prove = false;
+  std::vector<Solver> solvers = {{"default", Phi3Options{}}, {"search", search}, {"16", sixteen}};
+  if (ipopt > 0) {
+    Phi3Options o;
+    o.backend = Phi3Backend::kIpopt;
+    solvers.push_back({"ipopt", o});
+  }
+  Phi3Options structured, random;
+  structured.local_solves = random.local_solves = 128;
+  structured.adaptive = random.adaptive = false;
+  structured.prove = random.prove = false;
+  random.starts = Phi3Starts::kRandom;
+  Phi3Solver reference_structured(fleet, config.grid, spec, structured);
+  Phi3Solver reference_random(fleet, config.grid, spec, random);
+  std::printf("phi3 benchmark: the paper's fleet, r = %g m, %d configurations per family; "
+              "reference: the best of 128 structured and 128 random starts\n\n", r, count);
+  std::printf("%-14s %-8s %4s  %10s %10s  %12s  %8s  %s\n", "family", "solver", "n", "median ms",
+              "p95 ms", "within 1 %", "optimal", "optimal holds");
+  std::map<std::string, std::vector<double>> all_times;
+  for (const Family& family : Families(config, r, count)) {
+    std::vector<double> reference;
+    for (const Eigen::VectorXd& zeta : family.zetas) {
+      reference.push_back(std::max(reference_structured.Solve(zeta, r).phi3,
+                                   reference_random.Solve(zeta, r).phi3));
     }
-    zetas.push_back(zeta);
-  }
-
-  std::vector<std::vector<double>> all_values;
-  std::printf("phi3 benchmark: paper fleet, r = %g m, %zu zeta (head-on pair + %d random in I(r))\n",
-              r, zetas.size(), count);
-  for (fleetrhc::Phi3Backend backend :
-       {fleetrhc::Phi3Backend::kPolakHe, fleetrhc::Phi3Backend::kIpopt}) {
-    fleetrhc::Phi3Options options;
-    options.backend = backend;
-    fleetrhc::Phi3Solver solver(*config.fleet, config.grid, config.problem, options);
-    const size_t n = backend == fleetrhc::Phi3Backend::kIpopt
-                         ? std::min(zetas.size(), static_cast<size_t>(ipopt_count + 1))
-                         : zetas.size();
-    std::vector<double> full, local, values, iterations;
-    int verified = 0, optimal = 0;
-    for (size_t z = 0; z < n; ++z) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const fleetrhc::Phi3Result result = solver.Solve(zetas[z], r);
-      full.push_back(Seconds(t0));
-      for (const auto& s : result.starts) {
-        local.push_back(s.time_s);
-        iterations.push_back(s.iterations);
+    for (const Solver& s : solvers) {
+      Phi3Solver solver(fleet, config.grid, spec, s.options);
+      const size_t n = s.name == "ipopt" ? std::min(family.zetas.size(), static_cast<size_t>(ipopt))
+                                         : family.zetas.size();
+      std::vector<double> times;
+      int within = 0, optimal = 0, holds = 0;
+      for (size_t z = 0; z < n; ++z) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const Phi3Result res = solver.Solve(family.zetas[z], r);
+        times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        const double ref = std::max(reference[z], res.phi3);
+        within += res.phi3 >= 0.99 * ref;
+        if (res.status == Phi3Status::kOptimal) {
+          ++optimal;
+          holds += res.phi3 >= ref * (1.0 - s.options.optimality_gap - 1e-9);
+        }
       }
-      values.push_back(result.phi3);
-      verified += result.verified;
-      optimal += result.status == fleetrhc::Phi3Status::kOptimal;
-    }
-    const Stats f = Summarize(full), l = Summarize(local), it = Summarize(iterations);
-    double sum = 0.0;
-    for (double v : values) sum += v;
-    std::printf("%-9s zeta %3zu | local solve: median %8.2f ms, p95 %8.2f ms, median %4.0f "
-                "iterations | full phi3: median %8.2f ms, p95 %8.2f ms | verified %d/%zu | "
-                "optimal %d/%zu | head-on phi3 %.6f m^2, mean phi3 %.4f m^2\n",
-                fleetrhc::ToString(backend).c_str(), n, 1e3 * l.median, 1e3 * l.p95, it.median,
-                1e3 * f.median, 1e3 * f.p95, verified, n, optimal, n, values[0], sum / n);
-    std::fflush(stdout);
-    all_values.push_back(values);
-  }
-  // Objective comparison on the zeta both backends solved.
-  const std::vector<double>& ph = all_values[0];
-  const std::vector<double>& ip = all_values[1];
-  int better = 0, equal = 0, worse = 0;
-  double sum_ph = 0.0, sum_ip = 0.0;
-  for (size_t z = 0; z < ip.size(); ++z) {
-    sum_ph += ph[z];
-    sum_ip += ip[z];
-    const double tol = 1e-3 * std::max(1.0, std::abs(ip[z]));
-    if (ph[z] > ip[z] + tol) {
-      ++better;
-    } else if (ph[z] >= ip[z] - tol) {
-      ++equal;
-    } else {
-      ++worse;
-      std::printf("  zeta %zu: polak-he %.6f < ipopt %.6f m^2\n", z, ph[z], ip[z]);
+      all_times[s.name].insert(all_times[s.name].end(), times.begin(), times.end());
+      std::printf("%-14s %-8s %4zu  %10.2f %10.2f  %8d/%-3zu  %8d  %d/%d\n", family.name.c_str(),
+                  s.name.c_str(), n, 1e3 * Quantile(times, 0.5), 1e3 * Quantile(times, 0.95),
+                  within, n, optimal, holds, optimal);
+      std::fflush(stdout);
     }
   }
-  std::printf("shared %zu zeta: polak-he phi3 higher on %d, equal (1e-3 rel) on %d, lower on %d; "
-              "mean %.4f vs %.4f m^2\n",
-              ip.size(), better, equal, worse, sum_ph / ip.size(), sum_ip / ip.size());
+  std::printf("\nall families:\n");
+  for (const Solver& s : solvers) {
+    std::printf("  %-8s median %8.2f ms, p95 %8.2f ms over %zu configurations\n", s.name.c_str(),
+                1e3 * Quantile(all_times[s.name], 0.5), 1e3 * Quantile(all_times[s.name], 0.95),
+                all_times[s.name].size());
+  }
   return 0;
 }

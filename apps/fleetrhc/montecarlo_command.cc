@@ -1,16 +1,15 @@
 // fleetrhc montecarlo: seeded closed-loop runs of a scenario from random initial states of
 // I(r) with random disturbances, to check a (robust) certificate (docs/robust.md).
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <thread>
 
 #include "commands.h"
+#include "fleetrhc/common/parallel_for.h"
 #include "fleetrhc/io/json_io.h"
 #include "fleetrhc/io/scenario.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
@@ -99,69 +98,53 @@ Runner RegisterMonteCarlo(CLI::App& app) {
     const InitialStateSampler sampler(*c.fleet, nominal, c.problem.safety.r,
                                       static_cast<uint64_t>(args->seed));
     const int runs = args->runs;
-    const int threads =
-        std::min(runs, args->threads > 0 ? args->threads
-                                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
+    const int threads = std::min(runs, args->threads > 0 ? args->threads : HardwareThreads());
     std::vector<RunOutcome> outcomes(runs);
     std::vector<bool> done(runs, false);
-    std::atomic<int> next{0};
     std::mutex mutex;
-    std::exception_ptr failure;
-    auto work = [&] {
-      for (int k = next++; k < runs; k = next++) {
-        try {
-          Scenario scenario = base;
-          Eigen::VectorXd zeta;
-          if (!sampler.Sample(static_cast<uint64_t>(k), &zeta)) {
-            throw InputError(c.source + ": no vector of I(r) for r = " +
-                             std::to_string(c.problem.safety.r) + " m could be drawn: " +
-                             sampler.Diagnose());
-          }
-          for (int i = 0; i < c.fleet->size(); ++i) {
-            scenario.vehicles[i].initial_state = zeta.segment(c.fleet->state_offset(i), c.fleet->state_dim(i));
-          }
-          RunOutcome o;
-          o.run = k;
-          o.initial_state = zeta;
-          // Run k's disturbances: seed x 10^6 + k (the plant hashes it). With its initial state
-          // (per_run in the JSON) a run replays alone through `simulate`.
-          o.disturbance_seed = static_cast<uint64_t>(args->seed) * 1000000ULL + static_cast<uint64_t>(k);
-          scenario.disturbances.seed = o.disturbance_seed;
-          const SimulationResult r = RunSimulation(*c.fleet, c.grid, c.problem, scenario);
-          o.min_distance = r.min_distance;
-          o.violations = static_cast<int>(r.violations.size());
-          o.solver_failures = r.solver_failures;
-          o.fallbacks = r.fallbacks;
-          o.steps = static_cast<int>(r.steps.size());
-          std::vector<double> solves;
-          for (const StepRecord& s : r.steps) {
-            solves.push_back(s.report.solve_time_s);
-            ++o.plan_sources[ToString(s.report.source)];
-          }
-          o.median_solve_s = Quantile(solves, 0.5);
-          std::lock_guard<std::mutex> lock(mutex);
-          outcomes[k] = o;
-          done[k] = true;
-          // Rows as runs finish (flushed: a killed job keeps them); `run` orders them.
-          csv << o.run << "," << o.disturbance_seed << "," << o.min_distance << ","
-              << o.violations << "," << o.solver_failures << "," << o.fallbacks << ","
-              << o.steps << "," << o.median_solve_s << "\n";
-          csv.flush();
-          if (!args->quiet) {
-            std::fprintf(stderr, "run %4d: min separation %.3f m, %d violations, %d fallbacks\n",
-                         k, o.min_distance, o.violations, o.fallbacks);
-          }
-        } catch (...) {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (!failure) failure = std::current_exception();
-          next = runs;
-        }
+    ParallelFor(runs, threads, [&](int k, int) {
+      Scenario scenario = base;
+      Eigen::VectorXd zeta;
+      if (!sampler.Sample(static_cast<uint64_t>(k), &zeta)) {
+        throw InputError(c.source + ": no vector of I(r) for r = " +
+                         std::to_string(c.problem.safety.r) + " m could be drawn: " +
+                         sampler.Diagnose());
       }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(work);
-    for (std::thread& t : pool) t.join();
-    if (failure) std::rethrow_exception(failure);
+      for (int i = 0; i < c.fleet->size(); ++i) {
+        scenario.vehicles[i].initial_state = zeta.segment(c.fleet->state_offset(i), c.fleet->state_dim(i));
+      }
+      RunOutcome o;
+      o.run = k;
+      o.initial_state = zeta;
+      // Run k's disturbances: seed x 10^6 + k (the plant hashes it). With its initial state
+      // (per_run in the JSON) a run replays alone through `simulate`.
+      o.disturbance_seed = static_cast<uint64_t>(args->seed) * 1000000ULL + static_cast<uint64_t>(k);
+      scenario.disturbances.seed = o.disturbance_seed;
+      const SimulationResult r = RunSimulation(*c.fleet, c.grid, c.problem, scenario);
+      o.min_distance = r.min_distance;
+      o.violations = static_cast<int>(r.violations.size());
+      o.solver_failures = r.solver_failures;
+      o.fallbacks = r.fallbacks;
+      o.steps = static_cast<int>(r.steps.size());
+      std::vector<double> solves;
+      for (const StepRecord& s : r.steps) {
+        solves.push_back(s.report.solve_time_s);
+        ++o.plan_sources[ToString(s.report.source)];
+      }
+      o.median_solve_s = Quantile(solves, 0.5);
+      std::lock_guard<std::mutex> lock(mutex);
+      outcomes[k] = o;
+      done[k] = true;
+      // Rows as runs finish (flushed: a killed job keeps them); `run` orders them.
+      csv << o.run << "," << o.disturbance_seed << "," << o.min_distance << ","
+          << o.violations << "," << o.solver_failures << "," << o.fallbacks << ","
+          << o.steps << "," << o.median_solve_s << "\n";
+      csv.flush();
+      if (!args->quiet) {
+        std::fprintf(stderr, "run %4d: min separation %.3f m, %d violations, %d fallbacks\n",
+                     k, o.min_distance, o.violations, o.fallbacks);
+      }
+    });
 
     int violations = 0, with_violation = 0, failures = 0, fallbacks = 0;
     std::map<std::string, int> sources;

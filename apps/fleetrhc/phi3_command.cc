@@ -13,7 +13,7 @@ Runner RegisterPhi3(CLI::App& app) {
     std::string config, zeta, json, separation, backend = "polak-he";
     double r = NAN;
     int starts = -1, random_starts = -1;  // -1: not given
-    int combinations = 200000;
+    int combinations = Phi3Options{}.max_combinations;
     bool no_bound = false;
   };
   auto args = std::make_shared<Args>();
@@ -37,7 +37,7 @@ Runner RegisterPhi3(CLI::App& app) {
                "Skip the relaxation's branch and bound (status optimal then needs the a-priori "
                "bound)");
   app.add_option("--combinations", args->combinations,
-                 "Nodes of the combination search that picks the starts (default 200000)");
+                 "Nodes of the combination search that picks the starts (default 30000)");
   app.add_option("--json", args->json, "Write the result here (JSON)");
   return [args, app_r]() {
     Config config = LoadConfig(args->config);

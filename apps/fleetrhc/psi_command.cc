@@ -39,7 +39,8 @@ struct SearchArgs {
   int threads = 0;
   int starts = -1;       // -1: not given (the default multi-start, adaptive)
   int edge_starts = -1;  // -1: not given (64, at most --samples)
-  int pair_evaluations = -1;  // -1: automatic (--samples / 4 within [120, 1200])
+  int pair_evaluations = -1;     // -1: automatic (--samples / 4 within [min(--samples, 300), 1500])
+  int cluster_evaluations = -1;  // -1: automatic (PsiOptions::ClusterBudget)
   bool no_db = false, quiet = false, no_verify = false, early_stop = false;
 };
 
@@ -61,7 +62,10 @@ void AddSearchOptions(CLI::App& app, SearchArgs* args) {
                  "manoeuvres (default 6, adaptive)");
   app.add_option("--pair-evaluations", args->pair_evaluations,
                  "Two-vehicle phi3 evaluations of the pair stage (combined; default --samples / "
-                 "4, within [120, 1200])");
+                 "4, within [min(--samples, 300), 1500])");
+  app.add_option("--cluster-evaluations", args->cluster_evaluations,
+                 "Three- and four-vehicle phi3 evaluations of the cluster stage (combined; "
+                 "default: half the pair stage's, at least min(--samples, 300))");
   app.add_option("--db", args->db,
                  "Result store (SQLite): every phi3 evaluation is recorded there and reused "
                  "when the run is restarted (default: DIR/fleetrhc-psi-<fingerprint>.sqlite, "
@@ -174,6 +178,11 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
     throw InputError("--pair-evaluations: found " + std::to_string(args.pair_evaluations) +
                      ": expected 0 to 10000000");
   }
+  if (args.cluster_evaluations != -1 &&
+      (args.cluster_evaluations < 0 || args.cluster_evaluations > 10000000)) {
+    throw InputError("--cluster-evaluations: found " + std::to_string(args.cluster_evaluations) +
+                     ": expected 0 to 10000000");
+  }
   if (args.no_db && !args.db.empty()) throw InputError("--db and --no-db: expected at most one");
   s.options.samples = args.samples;
   s.options.seed = static_cast<uint64_t>(args.seed);
@@ -182,6 +191,7 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
   s.options.edge_starts =
       args.edge_starts >= 0 ? args.edge_starts : std::min(s.options.edge_starts, args.samples);
   s.options.pair_evaluations = args.pair_evaluations;
+  s.options.cluster_evaluations = args.cluster_evaluations;
   s.options.stop_when_refuted = args.early_stop;
 
   // The store is valid for one problem (StoreFingerprint: the config's contents, the

@@ -356,7 +356,7 @@ json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result) {
   doc["worst_min_distance_grid"] = worst.min_distance_grid;
   doc["worst_min_distance_continuous"] = worst.min_distance_continuous;
   doc["phi3_evaluations"] = result.evaluations;
-  doc["pair_evaluations"] = result.pair_evaluations;
+  doc["subfleet_evaluations"] = result.subfleet_evaluations;
   doc["confirmations"] = result.confirmations;
   doc["optimal"] = result.optimal;
   doc["local"] = result.local;
@@ -369,6 +369,8 @@ json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result) {
   for (const PsiStage& s : result.stages) {
     stages.push_back({{"name", s.name},
                       {"evaluations", s.evaluations},
+                      {"subfleet_evaluations", s.subfleet_evaluations},
+                      {"time_s", s.time_s},
                       {"best", Finite(s.best)},
                       {"best_distance", std::isfinite(s.best)
                                             ? json(std::sqrt(std::max(0.0, s.best)))

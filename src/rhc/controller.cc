@@ -173,6 +173,7 @@ Eigen::VectorXd RhcController::SafestPlan(Problems& problems, const Eigen::Vecto
       // A plan, not a proof: no relaxation bound, and the whole multi-start in the budget.
       Phi3Options phi3 = options_.phi3;
       phi3.prove = false;
+      phi3.random_starts = 0;
       phi3.max_time_s = options_.fallback_budget_s;
       phi3.polak_he.max_time_s = options_.fallback_budget_s / 4.0;
       auto solver = std::make_unique<Phi3Solver>(*sub, grid_, spec_, phi3);

@@ -161,8 +161,10 @@ ChallengeResult Challenge(const Fleet& fleet, const TimeGrid& grid, const Proble
   const double phi3_r = r + (planning.safety.r - spec.safety.r);
   Phi3Options thorough = options;
   thorough.local_solves = std::max(64, options.local_solves);
+  thorough.random_starts = std::max(64, options.random_starts);
   thorough.adaptive = false;
   thorough.prove = true;
+  thorough.refutation_threshold = planning.safety.rho_min * planning.safety.rho_min;
   Phi3Solver solver(fleet, grid, planning, thorough);
   out.phi3 = solver.Solve(zeta, phi3_r);
   out.threshold = planning.safety.rho_min * planning.safety.rho_min;

@@ -33,13 +33,15 @@ void PairGeometry(const PairEncounter& e, const Eigen::VectorXd& centre, double 
   const Eigen::Vector2d w = vb - va;
   Eigen::Vector2d pb;
   const double speed = w.norm();
-  const double miss = std::clamp(e.miss, -e.distance, e.distance);
+  // A hair beyond D, so that rounding cannot put a pair meant to be exactly r apart below r.
+  const double distance = e.distance * (1.0 + 1e-12) + 1e-12;
+  const double miss = std::clamp(e.miss, -distance, distance);
   if (speed > 1e-9 * (1.0 + e.speed_a + e.speed_b)) {
     const Eigen::Vector2d along = w / speed;
     const Eigen::Vector2d across(-along(1), along(0));
-    pb = -along * std::sqrt(std::max(0.0, e.distance * e.distance - miss * miss)) + across * miss;
+    pb = -along * std::sqrt(std::max(0.0, distance * distance - miss * miss)) + across * miss;
   } else {
-    pb = Eigen::Vector2d(0.0, e.distance);  // no relative motion: abreast
+    pb = Eigen::Vector2d(0.0, distance);  // no relative motion: abreast
   }
   // Rotate by the heading and put the midpoint at the centre.
   const double c = std::cos(heading), s = std::sin(heading);
@@ -120,31 +122,54 @@ bool EmbedPair(const InitialStateDomain& domain, int a, int b, const PairEncount
   return PlaceFleet(domain, {pa, pb}, zeta);
 }
 
+void ClusterGeometry(const ClusterEncounter& e, const Eigen::VectorXd& centre, double rotation,
+                     std::vector<Eigen::VectorXd>* positions,
+                     std::vector<Eigen::VectorXd>* velocities) {
+  const int k = static_cast<int>(e.speeds.size());
+  const int d = static_cast<int>(centre.size());
+  // A hair beyond the side, as for pairs: rounding cannot put a neighbour below r.
+  const double side = e.side * (1.0 + 1e-12) + 1e-12;
+  const double radius = side / (2.0 * std::sin(M_PI / k));
+  positions->clear();
+  velocities->clear();
+  for (int m = 0; m < k; ++m) {
+    const double angle = rotation + 2.0 * M_PI * m / k;
+    Eigen::VectorXd p = centre;
+    p(0) += radius * std::cos(angle);
+    p(1) += radius * std::sin(angle);
+    const double toward = angle + M_PI + (m < static_cast<int>(e.twists.size()) ? e.twists[m] : 0.0);
+    positions->push_back(p);
+    velocities->push_back(Planar(d, e.speeds[m] * std::cos(toward), e.speeds[m] * std::sin(toward)));
+  }
+}
+
+bool EmbedCluster(const InitialStateDomain& domain, const std::vector<int>& members,
+                  const ClusterEncounter& e, const Eigen::VectorXd& centre, double rotation,
+                  Eigen::VectorXd* zeta) {
+  if (members.size() < 2 || members.size() != e.speeds.size()) return false;
+  std::vector<Eigen::VectorXd> positions, velocities;
+  ClusterGeometry(e, centre, rotation, &positions, &velocities);
+  std::vector<Placement> placed;
+  for (size_t m = 0; m < members.size(); ++m) {
+    placed.push_back({members[m], positions[m], velocities[m]});
+  }
+  return PlaceFleet(domain, placed, zeta);
+}
+
 bool ConvergingCluster(const InitialStateDomain& domain, const std::vector<int>& members,
                        double side, double speed, double twist, const Eigen::VectorXd& centre,
                        double rotation, Eigen::VectorXd* zeta) {
   const Fleet& fleet = domain.fleet();
-  const int k = static_cast<int>(members.size());
-  if (k < 2) return false;
-  const double radius = side / (2.0 * std::sin(M_PI / k));
-  std::vector<Placement> placed;
-  for (int m = 0; m < k; ++m) {
-    const int i = members[m];
+  ClusterEncounter e;
+  e.side = side;
+  for (int i : members) {
     if (i < 0 || i >= fleet.size()) return false;
     double lo = 0.0, hi = 0.0;
     if (!fleet.model(i).SpeedRange(&lo, &hi)) return false;
-    const double angle = rotation + 2.0 * M_PI * m / k;
-    Placement p;
-    p.vehicle = i;
-    p.position = centre;
-    p.position(0) += radius * std::cos(angle);
-    p.position(1) += radius * std::sin(angle);
-    const double toward = angle + M_PI + twist;
-    const double v = lo + std::clamp(speed, 0.0, 1.0) * (hi - lo);
-    p.velocity = Planar(fleet.position_dim(), v * std::cos(toward), v * std::sin(toward));
-    placed.push_back(p);
+    e.speeds.push_back(lo + std::clamp(speed, 0.0, 1.0) * (hi - lo));
+    e.twists.push_back(twist);
   }
-  return PlaceFleet(domain, placed, zeta);
+  return EmbedCluster(domain, members, e, centre, rotation, zeta);
 }
 
 }  // namespace fleetrhc

@@ -12,6 +12,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "fleetrhc/common/parallel_for.h"
+
 namespace fleetrhc {
 
 namespace {
@@ -35,7 +37,7 @@ Eigen::VectorXd Take(const std::vector<double>& in, size_t* at) {
 
 std::vector<double> EncodeTask(long id, int problem, const Phi3Task& t) {
   std::vector<double> m = {static_cast<double>(id), static_cast<double>(problem), t.r,
-                           t.confirm ? 1.0 : 0.0};
+                           t.confirm ? (t.refute ? 1.0 : 2.0) : 0.0};
   Append(&m, t.zeta);
   Append(&m, t.warm);
   return m;
@@ -149,8 +151,10 @@ void MpiTaskRunner::Run(PsiSearch& search, int problem, const std::vector<Phi3Ta
       next = n;
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < search.threads(); ++t) pool.emplace_back(work, t);
+  // The library's pool, one long job per thread slot, beside this thread's dispatch loop.
+  std::thread pool([&] {
+    ParallelFor(search.threads(), search.threads(), [&](int, int thread) { work(thread); });
+  });
 
   std::vector<int> outstanding(size_, 0);
   int completed = 0, in_flight = 0;
@@ -193,7 +197,7 @@ void MpiTaskRunner::Run(PsiSearch& search, int problem, const std::vector<Phi3Ta
     }
     if (!progress) Pause();
   }
-  for (auto& thread : pool) thread.join();
+  pool.join();
   if (failure) std::rethrow_exception(failure);
 }
 
@@ -234,8 +238,9 @@ void ServePhi3Tasks(const std::function<PsiSearch&(int problem)>& search, int th
       --busy;
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(work, t);
+  std::thread pool([&] {
+    ParallelFor(threads, threads, [&](int, int thread) { work(thread); });
+  });
   bool stop = false;
   for (;;) {
     bool progress = false;
@@ -253,6 +258,7 @@ void ServePhi3Tasks(const std::function<PsiSearch&(int problem)>& search, int th
         item.search = &search(static_cast<int>(m.at(1)));  // on this thread: may build it
         item.task.r = m.at(2);
         item.task.confirm = m.at(3) != 0.0;
+        item.task.refute = m.at(3) != 2.0;
         size_t at = 4;
         item.task.zeta = Take(m, &at);
         item.task.warm = Take(m, &at);
@@ -278,7 +284,7 @@ void ServePhi3Tasks(const std::function<PsiSearch&(int problem)>& search, int th
     stopping = true;
   }
   ready.notify_all();
-  for (auto& thread : pool) thread.join();
+  pool.join();
 }
 
 }  // namespace fleetrhc

@@ -62,6 +62,9 @@ bool Phi3Options::Validate(std::string* error) const {
   if (local_solves < 1) {
     return fail("local_solves = " + std::to_string(local_solves) + ": expected >= 1");
   }
+  if (random_starts < 0) {
+    return fail("random_starts = " + std::to_string(random_starts) + ": expected >= 0");
+  }
   if (min_local_solves < 1) {
     return fail("min_local_solves = " + std::to_string(min_local_solves) + ": expected >= 1");
   }
@@ -76,6 +79,15 @@ bool Phi3Options::Validate(std::string* error) const {
   }
   if (!(max_time_s >= 0.0) || !std::isfinite(max_time_s)) {
     return fail("max_time_s: expected a finite number >= 0 (0: no limit)");
+  }
+  if (!(refutation_threshold >= 0.0) || !std::isfinite(refutation_threshold)) {
+    return fail("refutation_threshold: expected a finite number >= 0 (0: none)");
+  }
+  if (first_bound_nodes < 0) {
+    return fail("first_bound_nodes = " + std::to_string(first_bound_nodes) + ": expected >= 0");
+  }
+  if (refutation_nodes < 1) {
+    return fail("refutation_nodes = " + std::to_string(refutation_nodes) + ": expected >= 1");
   }
   if (!(optimality_gap >= 0.0) || !std::isfinite(optimality_gap)) {
     return fail("optimality_gap: expected a finite number >= 0");
@@ -240,11 +252,16 @@ bool Phi3Solver::Repair(Phi3Problem& problem, const std::vector<int>& pinned,
   Eigen::VectorXd lower, upper;
   fleet_->ControlBounds(N, &lower, &upper);
   bool any = false;
+  // Pinned controls may move a quarter of their range: enough to repair (e.g. ease an
+  // acceleration), not to switch the evasive side.
   for (int i = 0; i < fleet_->size(); ++i) {
     const int m = fleet_->input_dim(i), offset = fleet_->control_offset(i, N);
+    const Eigen::VectorXd play =
+        0.25 * (fleet_->model(i).InputUpper() - fleet_->model(i).InputLower());
     for (int k = 0; k < std::min(pinned[i], N); ++k) {
-      lower.segment(offset + k * m, m) = u->segment(offset + k * m, m);
-      upper.segment(offset + k * m, m) = u->segment(offset + k * m, m);
+      const auto x = u->segment(offset + k * m, m);
+      lower.segment(offset + k * m, m) = (x - play).cwiseMax(lower.segment(offset + k * m, m));
+      upper.segment(offset + k * m, m) = (x + play).cwiseMin(upper.segment(offset + k * m, m));
       any = true;
     }
   }
@@ -252,11 +269,13 @@ bool Phi3Solver::Repair(Phi3Problem& problem, const std::vector<int>& pinned,
   problem.SetControlBox(lower, upper);
   const MinimaxResult local = LocalSolve(problem, *u);
   problem.ResetControlBox();
-  if (local.x.size() != u->size() || !(local.max_violation <= options_.feasibility_tolerance)) {
-    return false;
-  }
-  *u = local.x;
-  return true;
+  if (local.x.size() != u->size() || !std::isfinite(local.max_violation)) return false;
+  // Nearer to feasible is a better start for the full solve even when not there yet.
+  Eigen::VectorXd f(problem.NumObjectives()), g(problem.NumConstraints());
+  const double before =
+      problem.Evaluate(*u, false, &f, &g) && g.size() > 0 ? g.maxCoeff() : INFINITY;
+  if (local.max_violation < before) *u = local.x;
+  return local.max_violation <= options_.feasibility_tolerance;
 }
 
 Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
@@ -301,45 +320,35 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
   MinimaxResult best_local;
   std::vector<double> maxima;  // distinct local maxima (values)
   int agreeing = 0;            // starts that reached the best value
-  bool proven = false, tried_bound = false;
+  bool proven = false, tried_bound = false, tried_first = false;
   auto same_value = [&](double a, double b) {
     return std::abs(a - b) <= options_.agreement * (1.0 + std::abs(b));
   };
-  auto try_bound = [&] {
-    tried_bound = true;
-    const Phi3Bound b = bounds.Prove(zeta, result.controls, best * (1.0 + options_.optimality_gap));
+  auto try_bound = [&](int nodes) {
+    tried_bound = nodes == 0;  // a full attempt (a first, smaller one may be repeated)
+    const Phi3Bound b =
+        bounds.Prove(zeta, result.controls, best * (1.0 + options_.optimality_gap), nodes);
     if (b.upper_bound < result.upper_bound) {
       result.upper_bound = b.upper_bound;
       result.bound = b;
     }
     proven = result.upper_bound <= best * (1.0 + options_.optimality_gap);
   };
-  const int random_starts = options_.starts == Phi3Starts::kRandom ? options_.local_solves : 0;
-  const int total = static_cast<int>(combinations.size()) + random_starts + (warm ? 1 : 0);
   Eigen::VectorXd u;
   std::vector<int> pinned;
-  for (int s = 0; s < total; ++s) {
+  int total = 0;  // local solves run
+  // One local solve from u (repaired first, pinned, when it violates a constraint); true when
+  // the multi-start should stop (the a-priori bound met, or the time budget spent).
+  auto run = [&](const std::string& origin, bool repair) {
     Phi3Start entry;
-    if (warm && s == 0) {
-      u = warm_start->cwiseMax(lower).cwiseMin(upper);
-      entry.origin = "warm start";
-    } else if (random_starts > 0) {
-      RandomControls(s - (warm ? 1 : 0), &u);
-      pinned.assign(fleet_->size(), 0);
-      entry.origin = "random " + std::to_string(s - (warm ? 1 : 0));
-    } else {
-      const internal::Combination& c = combinations[s - (warm ? 1 : 0)];
-      starts_->Controls(c, &u, &pinned);
-      entry.origin = starts_->Describe(c);
-    }
+    entry.origin = origin;
+    ++total;
     if (problem.Evaluate(u, false, &f, &g)) {
       entry.candidate_separation = -f.maxCoeff();
       entry.candidate_violation = K > 0 ? g.maxCoeff() : -INFINITY;
     }
     const auto local_start = Clock::now();
-    if (!(warm && s == 0) && entry.candidate_violation > tol) {
-      entry.repaired = Repair(problem, pinned, &u);
-    }
+    if (repair && entry.candidate_violation > tol) entry.repaired = Repair(problem, pinned, &u);
     MinimaxResult local = LocalSolve(problem, u);
     entry.solver_status = local.status;
     entry.optimality = local.optimality;
@@ -356,33 +365,64 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
                        [&](double v) { return same_value(v, entry.value); })) {
         maxima.push_back(entry.value);
       }
-      if (entry.value > best && !same_value(entry.value, best)) {
+      if (best_start < 0 || (entry.value > best && !same_value(entry.value, best))) {
         agreeing = 1;
-      } else if (same_value(entry.value, best) || entry.value > best) {
+      } else if (same_value(entry.value, best)) {
         ++agreeing;
       }
       if (entry.value > best) {
         best = entry.value;
-        best_start = s;
+        best_start = total - 1;
         result.controls = local.x;
         best_local = std::move(local);
         tried_bound = false;
       }
     }
     result.starts.push_back(entry);
-    if (deadline_s_ > 0.0 && Seconds() >= deadline_s_) break;  // the budget is spent
-    if (best_start < 0) continue;
-    // 3. Adaptive stop: the a-priori bound is met, or (after min_local_solves) two distinct
-    // starts agree on the best value, proven by the relaxation when `prove`.
-    if (best >= apriori.upper_bound * (1.0 - 1e-12)) {
-      proven = true;
-      break;
+    if (deadline_s_ > 0.0 && Seconds() >= deadline_s_) return true;  // the budget is spent
+    if (best_start >= 0 && best >= apriori.upper_bound * (1.0 - 1e-12)) {
+      proven = true;  // the a-priori bound is met
+      return true;
     }
-    const int done = s + 1;
-    if (options_.adaptive && done >= options_.min_local_solves && agreeing >= 2) {
-      if (!options_.prove) break;
-      if (!tried_bound) try_bound();
-      if (proven) break;
+    return false;
+  };
+  bool stop = false;
+  if (warm) {
+    u = warm_start->cwiseMax(lower).cwiseMin(upper);
+    stop = run("warm start", false);
+  }
+  if (options_.starts == Phi3Starts::kRandom) {
+    for (int s = 0; s < options_.local_solves && !stop; ++s) {
+      RandomControls(s, &u);
+      stop = run("random " + std::to_string(s), false);
+    }
+  } else {
+    // The combinations in order; adaptive: after min_local_solves, two distinct starts that
+    // agree on the best value end it (when `prove`, only once the relaxation proves it).
+    for (size_t c = 0; c < combinations.size() && !stop; ++c) {
+      starts_->Controls(combinations[c], &u, &pinned);
+      stop = run(starts_->Describe(combinations[c]), true);
+      if (stop || best_start < 0) continue;
+      if (options_.adaptive && options_.prove && options_.first_bound_nodes > 0 && !tried_first) {
+        tried_first = true;
+        try_bound(options_.first_bound_nodes);
+        if (proven) break;
+      }
+      if (options_.adaptive && static_cast<int>(c) + 1 >= options_.min_local_solves &&
+          agreeing >= 2) {
+        if (!options_.prove) break;
+        if (!tried_bound) try_bound(0);
+        if (proven) break;
+      }
+    }
+    // Random starts, a family independent of the structured one, unless a bound already
+    // proved the value (they catch the multi-body encounters the combinations miss).
+    if (!stop && !proven && options_.random_starts > 0) {
+      if (options_.prove && best_start >= 0 && !tried_bound) try_bound(0);
+      for (int s = 0; s < options_.random_starts && !stop && !proven; ++s) {
+        RandomControls(s, &u);
+        stop = run("random " + std::to_string(s), false);
+      }
     }
   }
   result.distinct_maxima = static_cast<int>(maxima.size());
@@ -424,8 +464,19 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
     result.min_distance_grid = std::sqrt(grid_sep.distance_squared);
     result.min_distance_continuous = std::sqrt(cont_sep.distance_squared);
     result.verified = feasible && std::abs(in_force - best) <= 1e-9 * (1.0 + std::abs(best));
-    if (!proven && options_.prove && !tried_bound) try_bound();
+    if (!proven && options_.prove && !tried_bound) try_bound(0);
     proven = result.upper_bound <= best * (1.0 + options_.optimality_gap);
+    // Below the refutation threshold and not proven: is phi3 < threshold provable?
+    const double threshold = options_.refutation_threshold;
+    if (options_.prove && !proven && best < threshold && result.upper_bound >= threshold) {
+      const Phi3Bound b = bounds.Prove(zeta, result.controls, threshold * (1.0 - 1e-9),
+                                       options_.refutation_nodes);
+      if (b.upper_bound < result.upper_bound) {
+        result.upper_bound = b.upper_bound;
+        result.bound = b;
+      }
+      proven = result.upper_bound <= best * (1.0 + options_.optimality_gap);
+    }
     if (!result.verified) {
       result.status = Phi3Status::kFailed;
       m << "the checker disagrees with the solver's solution";

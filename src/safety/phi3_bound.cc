@@ -52,18 +52,27 @@ bool Phi3BoundOptions::Validate(std::string* error) const {
   }
   if (rounds < 1) return fail("rounds = " + std::to_string(rounds) + ": expected >= 1");
   if (max_pairs < 0) return fail("max_pairs = " + std::to_string(max_pairs) + ": expected >= 0");
+  if (max_triples < 0) {
+    return fail("max_triples = " + std::to_string(max_triples) + ": expected >= 0");
+  }
   return true;
 }
 
-// One pair's relaxation over steps 0..K: branch and bound over boxes of its controls.
+// The relaxation of a few vehicles (a pair, a triple) over steps 0..K: branch and bound over
+// boxes of their controls. Its pieces are every pair's separation pieces, pair-major.
 class Phi3BoundSolver::Relaxation {
  public:
-  Relaxation(const Fleet& fleet, const TimeGrid& grid, SeparationKind kind, int i, int j, int K,
-             SimplexQp* lp)
+  Relaxation(const Fleet& fleet, const TimeGrid& grid, SeparationKind kind,
+             const std::vector<int>& vehicles, int K, SimplexQp* lp)
       : kind_(kind), K_(K), d_(fleet.position_dim()), lp_(lp) {
-    const int vehicles[2] = {i, j};
+    const int count = static_cast<int>(vehicles.size());
+    side_.resize(count);
+    zeta_.assign(count, nullptr);
+    for (int a = 0; a < count; ++a) {
+      for (int b = a + 1; b < count; ++b) pairs_.push_back({a, b});
+    }
     int offset = 0;
-    for (int v = 0; v < 2; ++v) {
+    for (int v = 0; v < count; ++v) {
       Side& s = side_[v];
       s.model = &fleet.model(vehicles[v]);
       s.n = s.model->StateDim();
@@ -77,7 +86,8 @@ class Phi3BoundSolver::Relaxation {
       s.grad.resize(s.n);
     }
     P_ = offset;
-    pieces_ = kind == SeparationKind::kGrid ? K + 1 : K;
+    per_pair_ = kind == SeparationKind::kGrid ? K + 1 : K;
+    pieces_ = per_pair_ * static_cast<int>(pairs_.size());
     piece_value_.resize(pieces_);
     piece_centre_.resize(pieces_);
     piece_grad_.assign(static_cast<size_t>(pieces_) * P_, Interval(0.0));
@@ -91,13 +101,12 @@ class Phi3BoundSolver::Relaxation {
 
   int variables() const { return P_; }
 
-  // Branch and bound from the whole input box, with zeta_i / zeta_j the pair's initial states.
-  Phi3Bound Solve(const double* zeta_i, const double* zeta_j, double target, int max_nodes) {
-    zeta_[0] = zeta_i;
-    zeta_[1] = zeta_j;
+  // Branch and bound from the whole input box, with zetas[v] the initial state of vehicle v.
+  Phi3Bound Solve(const std::vector<const double*>& zetas, double target, int max_nodes) {
+    zeta_ = zetas;
     Phi3Bound out;
     std::vector<double> lo(P_), hi(P_);
-    for (int v = 0; v < 2; ++v) {
+    for (size_t v = 0; v < side_.size(); ++v) {
       const Side& s = side_[v];
       for (int k = 0; k < K_; ++k) {
         for (int c = 0; c < s.m; ++c) {
@@ -166,7 +175,7 @@ class Phi3BoundSolver::Relaxation {
     out.relaxation_value = best;
     if (!ok) return out;  // upper_bound stays infinite
     out.upper_bound = std::max(settled, queue.empty() ? 0.0 : queue.top().ub);
-    out.method = "pair relaxation";
+    out.method = side_.size() == 2 ? "pair relaxation" : "triple relaxation";
     out.steps = K_;
     return out;
   }
@@ -211,25 +220,31 @@ class Phi3BoundSolver::Relaxation {
   // monotonicity test) come from the enclosure S of s* over the box (piece_low_,
   // piece_slope_): the surrogate changes from box to box, the true piece does not.
   void Pieces() {
-    const IntervalRollout& ai = *side_[0].box;
-    const IntervalRollout& aj = *side_[1].box;
-    const IntervalRollout& ci = *side_[0].centre;
-    const IntervalRollout& cj = *side_[1].centre;
+    for (size_t pair = 0; pair < pairs_.size(); ++pair) PairPieces(static_cast<int>(pair));
+  }
+
+  void PairPieces(int pair) {
+    const int va = pairs_[pair].first, vb = pairs_[pair].second;
+    const IntervalRollout& ai = *side_[va].box;
+    const IntervalRollout& aj = *side_[vb].box;
+    const IntervalRollout& ci = *side_[va].centre;
+    const IntervalRollout& cj = *side_[vb].centre;
     auto q = [&](const IntervalRollout& a, const IntervalRollout& b, int k, int axis) {
-      return a.State(k, side_[0].position[axis]) - b.State(k, side_[1].position[axis]);
+      return a.State(k, side_[va].position[axis]) - b.State(k, side_[vb].position[axis]);
     };
-    for (int p = 0; p < pieces_; ++p) {
+    for (int k = 0; k < per_pair_; ++k) {
+      const int p = pair * per_pair_ + k;
       Interval* grad = &piece_grad_[static_cast<size_t>(p) * P_];
       std::fill(grad, grad + P_, Interval(0.0));
       Interval value(0.0), centre(0.0);
       if (kind_ == SeparationKind::kGrid) {
         for (int axis = 0; axis < d_; ++axis) {
-          const Interval qa = q(ai, aj, p, axis);
+          const Interval qa = q(ai, aj, k, axis);
           value += Square(qa);
-          centre += Square(q(ci, cj, p, axis));
+          centre += Square(q(ci, cj, k, axis));
           const Interval w = Interval(2.0) * qa;
-          AddPositionGradient(0, p, axis, w, grad);
-          AddPositionGradient(1, p, axis, -w, grad);
+          AddPositionGradient(va, k, axis, w, grad);
+          AddPositionGradient(vb, k, axis, -w, grad);
         }
         piece_value_[p] = value;
         piece_low_[p] = value.lo();
@@ -238,16 +253,16 @@ class Phi3BoundSolver::Relaxation {
       }
       double q0[3], q1[3];
       for (int axis = 0; axis < d_; ++axis) {
-        q0[axis] = q(ci, cj, p, axis).mid();
-        q1[axis] = q(ci, cj, p + 1, axis).mid();
+        q0[axis] = q(ci, cj, k, axis).mid();
+        q1[axis] = q(ci, cj, k + 1, axis).mid();
       }
       const double s = DyadicParameter(q0, q1, d_);
       const Interval a(1.0 - s), b(s);
       // S: s* = -(q0 . e) / |e|^2 clamped to [0, 1], e = q1 - q0, over the box.
       Interval dot(0.0), len2(0.0);
       for (int axis = 0; axis < d_; ++axis) {
-        const Interval e = q(ai, aj, p + 1, axis) - q(ai, aj, p, axis);
-        dot += q(ai, aj, p, axis) * e;
+        const Interval e = q(ai, aj, k + 1, axis) - q(ai, aj, k, axis);
+        dot += q(ai, aj, k, axis) * e;
         len2 += Square(e);
       }
       const Interval ratio = -dot / len2;
@@ -258,27 +273,27 @@ class Phi3BoundSolver::Relaxation {
       Interval* slope = &piece_slope_[static_cast<size_t>(p) * P_];
       std::fill(slope, slope + P_, Interval(0.0));
       for (int axis = 0; axis < d_; ++axis) {
-        const Interval q_lo = q(ai, aj, p, axis), q_hi = q(ai, aj, p + 1, axis);
+        const Interval q_lo = q(ai, aj, k, axis), q_hi = q(ai, aj, k + 1, axis);
         const Interval qs = a * q_lo + b * q_hi;
         value += Square(qs);
-        centre += Square(a * q(ci, cj, p, axis) + b * q(ci, cj, p + 1, axis));
+        centre += Square(a * q(ci, cj, k, axis) + b * q(ci, cj, k + 1, axis));
         const Interval w = Interval(2.0) * qs;
         if (s < 1.0) {
-          AddPositionGradient(0, p, axis, w * a, grad);
-          AddPositionGradient(1, p, axis, -(w * a), grad);
+          AddPositionGradient(va, k, axis, w * a, grad);
+          AddPositionGradient(vb, k, axis, -(w * a), grad);
         }
         if (s > 0.0) {
-          AddPositionGradient(0, p + 1, axis, w * b, grad);
-          AddPositionGradient(1, p + 1, axis, -(w * b), grad);
+          AddPositionGradient(va, k + 1, axis, w * b, grad);
+          AddPositionGradient(vb, k + 1, axis, -(w * b), grad);
         }
         // The point of the segment where the minimum is, for some s in S.
         const Interval q_star = q_lo + S * (q_hi - q_lo);
         low += Square(q_star);
         const Interval w_star = Interval(2.0) * q_star;
-        AddPositionGradient(0, p, axis, w_star * one_minus_S, slope);
-        AddPositionGradient(1, p, axis, -(w_star * one_minus_S), slope);
-        AddPositionGradient(0, p + 1, axis, w_star * S, slope);
-        AddPositionGradient(1, p + 1, axis, -(w_star * S), slope);
+        AddPositionGradient(va, k, axis, w_star * one_minus_S, slope);
+        AddPositionGradient(vb, k, axis, -(w_star * one_minus_S), slope);
+        AddPositionGradient(va, k + 1, axis, w_star * S, slope);
+        AddPositionGradient(vb, k + 1, axis, -(w_star * S), slope);
       }
       piece_value_[p] = value;
       piece_low_[p] = low.lo();
@@ -294,36 +309,43 @@ class Phi3BoundSolver::Relaxation {
 
   // The exact relaxation value at the centre (the segment's own minimum, not the piece's).
   double CentreValue() const {
-    const IntervalRollout& ci = *side_[0].centre;
-    const IntervalRollout& cj = *side_[1].centre;
     double best = kInf;
-    for (int k = 0; k <= K_; ++k) {
-      double q0[3];
-      for (int a = 0; a < d_; ++a) {
-        q0[a] = ci.State(k, side_[0].position[a]).mid() - cj.State(k, side_[1].position[a]).mid();
-      }
-      if (kind_ == SeparationKind::kGrid || k == K_) {
-        if (kind_ == SeparationKind::kGrid) {
+    for (const auto& [va, vb] : pairs_) {
+      const IntervalRollout& ci = *side_[va].centre;
+      const IntervalRollout& cj = *side_[vb].centre;
+      auto q = [&](int k, double* out) {
+        for (int a = 0; a < d_; ++a) {
+          out[a] = ci.State(k, side_[va].position[a]).mid() -
+                   cj.State(k, side_[vb].position[a]).mid();
+        }
+      };
+      double q0[3], q1[3];
+      q(0, q0);
+      if (kind_ == SeparationKind::kGrid) {
+        for (int k = 0; k <= K_; ++k) {
+          q(k, q0);
           double d2 = 0.0;
           for (int a = 0; a < d_; ++a) d2 += q0[a] * q0[a];
           best = std::min(best, d2);
         }
         continue;
       }
-      double q1[3], dot = 0.0, len2 = 0.0;
-      for (int a = 0; a < d_; ++a) {
-        q1[a] = ci.State(k + 1, side_[0].position[a]).mid() -
-                cj.State(k + 1, side_[1].position[a]).mid();
-        dot += q0[a] * (q1[a] - q0[a]);
-        len2 += (q1[a] - q0[a]) * (q1[a] - q0[a]);
+      for (int k = 0; k < K_; ++k) {
+        q(k, q0);
+        q(k + 1, q1);
+        double dot = 0.0, len2 = 0.0;
+        for (int a = 0; a < d_; ++a) {
+          dot += q0[a] * (q1[a] - q0[a]);
+          len2 += (q1[a] - q0[a]) * (q1[a] - q0[a]);
+        }
+        const double s = len2 > 0.0 ? std::clamp(-dot / len2, 0.0, 1.0) : 0.0;
+        double d2 = 0.0;
+        for (int a = 0; a < d_; ++a) {
+          const double x = q0[a] + s * (q1[a] - q0[a]);
+          d2 += x * x;
+        }
+        best = std::min(best, d2);
       }
-      const double s = len2 > 0.0 ? std::clamp(-dot / len2, 0.0, 1.0) : 0.0;
-      double d2 = 0.0;
-      for (int a = 0; a < d_; ++a) {
-        const double x = q0[a] + s * (q1[a] - q0[a]);
-        d2 += x * x;
-      }
-      best = std::min(best, d2);
     }
     return best;
   }
@@ -333,7 +355,7 @@ class Phi3BoundSolver::Relaxation {
   bool Constraints(bool* centre_feasible) {
     constraints_.clear();
     *centre_feasible = true;
-    for (int v = 0; v < 2; ++v) {
+    for (size_t v = 0; v < side_.size(); ++v) {
       Side& s = side_[v];
       for (int b = 0; b < static_cast<int>(s.bounds.size()); ++b) {
         for (int k = 1; k <= K_; ++k) {
@@ -377,7 +399,7 @@ class Phi3BoundSolver::Relaxation {
       centre_[l] = 0.5 * (lo[l] + hi[l]);
       radius_[l] = std::max(hi[l] - centre_[l], centre_[l] - lo[l]);
     }
-    for (int v = 0; v < 2; ++v) {
+    for (size_t v = 0; v < side_.size(); ++v) {
       Side& s = side_[v];
       if (!s.box->Compute(zeta_[v], lo.data() + s.offset, hi.data() + s.offset, true)) return false;
       if (!s.centre->Compute(zeta_[v], centre_.data() + s.offset, centre_.data() + s.offset,
@@ -557,10 +579,11 @@ class Phi3BoundSolver::Relaxation {
   }
 
   SeparationKind kind_;
-  int K_, d_, P_ = 0, pieces_ = 0;
+  int K_, d_, P_ = 0, pieces_ = 0, per_pair_ = 0;
   SimplexQp* lp_;
-  Side side_[2];
-  const double* zeta_[2] = {nullptr, nullptr};
+  std::vector<Side> side_;
+  std::vector<std::pair<int, int>> pairs_;  // (a, b) indices into side_, a < b
+  std::vector<const double*> zeta_;
   std::vector<Interval> piece_value_, piece_centre_, piece_grad_, piece_slope_;
   std::vector<double> piece_low_;
   std::vector<double> piece_ub_, radius_, centre_;
@@ -633,6 +656,7 @@ Phi3Bound Phi3BoundSolver::Apriori(const Eigen::VectorXd& zeta) {
         best = pair;
         out.vehicle_i = i;
         out.vehicle_j = j;
+        out.vehicles = {i, j};
       }
     }
   }
@@ -646,12 +670,7 @@ Phi3Bound Phi3BoundSolver::Apriori(const Eigen::VectorXd& zeta) {
 Phi3Bound Phi3BoundSolver::PairRelaxation(const Eigen::VectorXd& zeta, int i, int j, int K,
                                           double target) {
   const auto start = std::chrono::steady_clock::now();
-  Relaxation relaxation(*fleet_, grid_, spec_.safety.separation, i, j, K, lp_.get());
-  Phi3Bound out;
-  if (relaxation.variables() <= options_.max_variables) {
-    out = relaxation.Solve(zeta.data() + fleet_->state_offset(i),
-                           zeta.data() + fleet_->state_offset(j), target, options_.max_nodes);
-  }
+  Phi3Bound out = SubsetRelaxation(zeta, {i, j}, K, target);
   out.vehicle_i = i;
   out.vehicle_j = j;
   out.steps = K;
@@ -659,12 +678,33 @@ Phi3Bound Phi3BoundSolver::PairRelaxation(const Eigen::VectorXd& zeta, int i, in
   return out;
 }
 
-Phi3Bound Phi3BoundSolver::Prove(const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls,
-                                 double target) {
+Phi3Bound Phi3BoundSolver::SubsetRelaxation(const Eigen::VectorXd& zeta,
+                                            const std::vector<int>& vehicles, int K,
+                                            double target) {
   const auto start = std::chrono::steady_clock::now();
+  Relaxation relaxation(*fleet_, grid_, spec_.safety.separation, vehicles, K, lp_.get());
+  Phi3Bound out;
+  if (relaxation.variables() <= options_.max_variables) {
+    std::vector<const double*> zetas;
+    for (int v : vehicles) zetas.push_back(zeta.data() + fleet_->state_offset(v));
+    out = relaxation.Solve(zetas, target, budget_ > 0 ? budget_ : options_.max_nodes);
+  }
+  out.vehicles = vehicles;
+  out.vehicle_i = vehicles.empty() ? -1 : vehicles[0];
+  out.vehicle_j = vehicles.size() < 2 ? -1 : vehicles[1];
+  out.steps = K;
+  out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+Phi3Bound Phi3BoundSolver::Prove(const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls,
+                                 double target, int max_nodes) {
+  const auto start = std::chrono::steady_clock::now();
+  budget_ = max_nodes > 0 ? max_nodes : options_.max_nodes;
   Phi3Bound best = Apriori(zeta);
   auto finish = [&](Phi3Bound b) {
     b.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    budget_ = 0;
     return b;
   };
   if (best.upper_bound <= target || options_.max_pairs == 0) return finish(best);
@@ -711,6 +751,33 @@ Phi3Bound Phi3BoundSolver::Prove(const Eigen::VectorXd& zeta, const Eigen::Vecto
       K = next;
     }
     if (best.upper_bound <= target) break;
+  }
+  // Converging triples: the closest pair and the vehicle closest to either of it.
+  if (best.upper_bound > target && options_.max_triples > 0 && fleet_->size() >= 3 &&
+      !pairs.empty() && pairs[0].value <= target) {
+    const int i = pairs[0].i, j = pairs[0].j;
+    int third = -1, step = pairs[0].step;
+    double closest = kInf;
+    for (const Pair& q : pairs) {
+      const bool touches = (q.i == i || q.j == i || q.i == j || q.j == j) &&
+                           !(q.i == i && q.j == j);
+      if (!touches || !(q.value < closest)) continue;
+      closest = q.value;
+      third = q.i == i || q.i == j ? q.j : q.i;
+      step = std::max(step, q.step);
+    }
+    if (third >= 0 && closest <= 4.0 * target) {
+      // Shorter relaxations are tighter here (fewer free controls) as long as they hold the
+      // encounter: K from one step past it.
+      const int need = std::max(pairs[0].step, step) + (kind == SeparationKind::kContinuous ? 1 : 0);
+      for (int extra = 1; extra <= std::max(1, options_.extra_steps); ++extra) {
+        const int K = std::min(nd, std::max(1, need + extra));
+        Phi3Bound b = SubsetRelaxation(zeta, {i, j, third}, K, target);
+        nodes += b.nodes;
+        if (b.upper_bound < best.upper_bound) best = b;
+        if (best.upper_bound <= target || K >= nd) break;
+      }
+    }
   }
   best.nodes = nodes;
   return finish(best);

@@ -70,15 +70,78 @@ StartLibrary::StartLibrary(const Fleet& fleet, const TimeGrid& grid)
     v.trajectory =
         std::make_unique<FleetTrajectory>(*v.alone, grid_, RolloutOptions{false, false, -1});
     InputLevels(fleet.model(i), &v.levels, &v.level_codes);
+    // Whether the position rows of dh/du vanish (checked at a sampled state): then under Euler
+    // z(k)'s position does not depend on u(k - 1).
+    const VehicleModel& model = fleet.model(i);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(model.StateDim());
+    const Eigen::VectorXd where = Eigen::VectorXd::Zero(fleet.position_dim());
+    model.SampleState(where, [] { return 0.37; }, x);
+    Eigen::MatrixXd dfdx(model.StateDim(), model.StateDim()), dfdu(model.StateDim(),
+                                                                    model.InputDim());
+    model.Jacobians(x, v.levels[0], dfdx, dfdu);
+    bool ignores = grid_.integrator() == Integrator::kEuler;
+    for (int row : fleet.position_indices(i)) ignores = ignores && dfdu.row(row).isZero(0.0);
+    v.position_lags_input = ignores;
   }
 }
 
+namespace {
+
+// One step of the grid's integrator for a single vehicle (as the rollout does it).
+void StepOnce(const VehicleModel& model, const TimeGrid& grid, const Eigen::VectorXd& x,
+              const Eigen::VectorXd& u, Eigen::VectorXd* next) {
+  const double sigma = grid.step();
+  Eigen::VectorXd k1(x.size()), k2(x.size()), k3(x.size()), k4(x.size());
+  model.Dynamics(x, u, k1);
+  if (grid.integrator() == Integrator::kEuler) {
+    *next = x + sigma * k1;
+    return;
+  }
+  model.Dynamics(x + 0.5 * sigma * k1, u, k2);
+  model.Dynamics(x + 0.5 * sigma * k2, u, k3);
+  model.Dynamics(x + sigma * k3, u, k4);
+  *next = x + (sigma / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+
+bool WithinStateBounds(const VehicleModel& model, const std::vector<StateBound>& bounds,
+                       const Eigen::VectorXd& x) {
+  for (int b = 0; b < static_cast<int>(bounds.size()); ++b) {
+    const double s = model.EvaluateStateBound(b, x, nullptr);
+    if (s < bounds[b].lower || s > bounds[b].upper) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 double StartLibrary::Rollout(Vehicle& v, const Eigen::VectorXd& zeta_i, const Manoeuvre& m,
-                             double* positions) {
+                             double* positions, double* controls) {
   const int N = grid_.steps(), nd = grid_.sample_steps();
   const int dim = static_cast<int>(v.levels[0].size());
-  Eigen::VectorXd u(N * dim);
-  for (int k = 0; k < N; ++k) u.segment(k * dim, dim) = v.levels[k < m.hold ? m.level : m.rest];
+  const VehicleModel& model = v.alone->model(0);
+  const std::vector<StateBound> bounds = model.StateBounds();
+  const Eigen::VectorXd& zero = v.levels[0];
+  // A governor keeps the state bounds where it can: an input that would break one at the next
+  // step is blended toward the zero input (e.g. no more acceleration at v_max), so that a
+  // manoeuvre's evasive side is not spoilt by a violation the repair could not undo.
+  Eigen::VectorXd u(N * dim), x = zeta_i, next(x.size());
+  for (int k = 0; k < N; ++k) {
+    Eigen::VectorXd level = v.levels[k < m.hold ? m.level : m.rest];
+    StepOnce(model, grid_, x, level, &next);
+    if (!bounds.empty() && !WithinStateBounds(model, bounds, next)) {
+      double lo = 0.0, hi = 1.0;  // the blend that keeps the bounds, by bisection
+      for (int it = 0; it < 12; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        StepOnce(model, grid_, x, zero + mid * (level - zero), &next);
+        (WithinStateBounds(model, bounds, next) ? lo : hi) = mid;
+      }
+      level = zero + lo * (level - zero);
+      StepOnce(model, grid_, x, level, &next);
+    }
+    u.segment(k * dim, dim) = level;
+    x = next;
+  }
+  if (controls != nullptr) std::copy(u.data(), u.data() + u.size(), controls);
   v.trajectory->Compute(zeta_i, u);
   double violation = -kInf;
   for (const auto& g : v.functions.constraints) {
@@ -141,32 +204,43 @@ void StartLibrary::Build(const Eigen::VectorXd& zeta, const ProblemSpec& spec, d
     v.positions.clear();
     v.in_play = false;
     std::vector<int> holds = {std::max(1, nd / 4), std::max(1, nd / 2), N};
-    if (encounter[i] > 0) holds.insert(holds.begin(), std::min(encounter[i], N));
+    if (encounter[i] > 0) {
+      // Through the encounter, up to it, and half of it: the shorter the evasion, the freer the
+      // vehicle to return into S (near its edge the longer turns cannot).
+      for (int hold : {encounter[i], encounter[i] - 2, encounter[i] / 2}) {
+        holds.insert(holds.begin(), std::min(std::max(1, hold), N));
+      }
+    }
     std::sort(holds.begin(), holds.end());
     holds.erase(std::unique(holds.begin(), holds.end()), holds.end());
     const Eigen::VectorXd zi = zeta.segment(fleet.state_offset(i), fleet.state_dim(i));
     std::vector<double> buffer((nd + 1) * d);
+    const size_t control_size = static_cast<size_t>(N) * fleet.input_dim(i);
+    std::vector<double> used(control_size);
+    v.controls.clear();
     for (int level = 0; level < static_cast<int>(v.levels.size()); ++level) {
       for (int hold : holds) {
         if (level == 0 && hold != N) continue;  // the zero input is one manoeuvre
         Manoeuvre m{level, hold, 0, 0.0};
-        m.violation = Rollout(v, zi, m, buffer.data());
+        m.violation = Rollout(v, zi, m, buffer.data(), used.data());
         if (m.violation > tolerance && hold < N) {
           // Back into S: the rest level that ends least outside it.
           Manoeuvre best = m;
-          std::vector<double> trial((nd + 1) * d);
+          std::vector<double> trial((nd + 1) * d), trial_controls(control_size);
           for (int rest = 1; rest < static_cast<int>(v.levels.size()); ++rest) {
             Manoeuvre c{level, hold, rest, 0.0};
-            c.violation = Rollout(v, zi, c, trial.data());
+            c.violation = Rollout(v, zi, c, trial.data(), trial_controls.data());
             if (c.violation < best.violation) {
               best = c;
               buffer = trial;
+              used = trial_controls;
             }
           }
           m = best;
         }
         v.manoeuvres.push_back(m);
         v.positions.insert(v.positions.end(), buffer.begin(), buffer.end());
+        v.controls.insert(v.controls.end(), used.begin(), used.end());
         for (int k = 0; k <= nd; ++k) {
           double r2 = 0.0;
           for (int a = 0; a < d; ++a) {
@@ -176,6 +250,22 @@ void StartLibrary::Build(const Eigen::VectorXd& zeta, const ProblemSpec& spec, d
           reach[i] = std::max(reach[i], std::sqrt(r2));
         }
       }
+    }
+  }
+  // The evasive side of every manoeuvre, at the vehicle's encounter (or the end of its hold).
+  for (int i = 0; i < nv; ++i) {
+    Vehicle& v = vehicles_[i];
+    Eigen::Vector2d dir(velocity[i](0), velocity[i](1));
+    if (dir.norm() > 0.0) dir.normalize();
+    for (size_t x = 0; x < v.manoeuvres.size(); ++x) {
+      Manoeuvre& m = v.manoeuvres[x];
+      const int k = std::min(nd, std::max(1, encounter[i] > 0 ? encounter[i] : m.hold));
+      const double* p = &v.positions[(x * (nd + 1) + k) * d];
+      const double* p0 = &v.positions[static_cast<size_t>(k) * d];  // manoeuvre 0: zero input
+      const double lateral = dir(0) * (p[1] - p0[1]) - dir(1) * (p[0] - p0[0]);
+      const double threshold = 1e-6 * (1.0 + velocity[i].norm() * sigma * k);
+      auto sign = [&](double value) { return value > threshold ? 1 : (value < -threshold ? -1 : 0); };
+      m.side = 3 * sign(lateral) + (d == 3 ? sign(p[2] - p0[2]) : 0);
     }
   }
   // Pair tables for the pairs that can come within the bound.
@@ -340,12 +430,26 @@ void StartLibrary::Search(int depth, double separation, double committed, double
   placed_[i] = 0;
 }
 
-void StartLibrary::Offer(const Combination& c) {
-  // Distinct by the levels of the vehicles in play.
+void StartLibrary::Offer(const Combination& offered) {
+  // The combination's critical vehicles: those of the pairs within twice its least squared
+  // separation (full or committed). Two combinations are the same start when their critical
+  // vehicles evade to the same sides: variants that differ only in how hard or how long, or
+  // in vehicles far from every close encounter, lead a local solve to the same maximum.
+  Combination c = offered;
+  c.critical.assign(fleet_->size(), 0);
+  for (const PairTable& t : pairs_) {
+    if (!t.in_play) continue;
+    const size_t e = t.Entry(t.i, c.manoeuvre[t.i], c.manoeuvre[t.j]);
+    if (t.separation[e] <= 2.0 * c.separation + 1e-9 ||
+        t.committed[e] <= 2.0 * c.committed + 1e-9) {
+      c.critical[t.i] = c.critical[t.j] = 1;
+    }
+  }
   auto same_sides = [&](const Combination& o) {
     for (int i : order_) {
-      if (vehicles_[i].manoeuvres[o.manoeuvre[i]].level !=
-          vehicles_[i].manoeuvres[c.manoeuvre[i]].level) {
+      if (!c.critical[i] && !o.critical[i]) continue;
+      if (vehicles_[i].manoeuvres[o.manoeuvre[i]].side !=
+          vehicles_[i].manoeuvres[c.manoeuvre[i]].side) {
         return false;
       }
     }
@@ -539,21 +643,31 @@ void StartLibrary::Controls(const Combination& c, Eigen::VectorXd* u,
   pinned->assign(fleet.size(), 0);
   for (int i = 0; i < fleet.size(); ++i) {
     const Vehicle& v = vehicles_[i];
-    const Manoeuvre& m = v.manoeuvres[c.manoeuvre[i]];
-    const int dim = fleet.input_dim(i);
-    for (int k = 0; k < N; ++k) {
-      u->segment(fleet.control_offset(i, N) + k * dim, dim) = v.levels[k < m.hold ? m.level : m.rest];
-    }
+    const size_t size = static_cast<size_t>(N) * fleet.input_dim(i);
+    const double* governed = &v.controls[static_cast<size_t>(c.manoeuvre[i]) * size];
+    std::copy(governed, governed + size, u->data() + fleet.control_offset(i, N));
   }
-  // Hold each vehicle's evasive part until its committed encounters in play have passed.
+  // Hold the critical encounter's manoeuvres (the pair in play with the least committed
+  // separation) as far as that encounter depends on them: the positions at step k depend on
+  // the controls before k (a segment k's on those before k + 1; under explicit Euler, with
+  // positions that ignore the input, those before k - 1). Everything else is the repair's.
+  const PairTable* critical = nullptr;
+  size_t entry = 0;
   for (const PairTable& t : pairs_) {
     if (!t.in_play) continue;
     const size_t e = static_cast<size_t>(c.manoeuvre[t.i]) * t.columns + c.manoeuvre[t.j];
-    const int until = t.committed_step[e] + 2;
-    for (int i : {t.i, t.j}) {
-      const int hold = vehicles_[i].manoeuvres[c.manoeuvre[i]].hold;
-      (*pinned)[i] = std::max((*pinned)[i], std::min(hold, until));
+    if (critical == nullptr || t.committed[e] < critical->committed[entry]) {
+      critical = &t;
+      entry = e;
     }
+  }
+  if (critical == nullptr) return;
+  const int segment = kind_ == SeparationKind::kContinuous ? 1 : 0;
+  for (int i : {critical->i, critical->j}) {
+    const int lag = vehicles_[i].position_lags_input ? 1 : 0;
+    const int until = std::max(1, critical->committed_step[entry] + segment - lag);
+    const int hold = vehicles_[i].manoeuvres[c.manoeuvre[i]].hold;
+    (*pinned)[i] = std::min(hold, until);
   }
 }
 

@@ -32,6 +32,10 @@ namespace fleetrhc::internal {
 struct Manoeuvre {
   int level = 0, hold = 0, rest = 0;
   double violation = 0.0;  // the vehicle's own largest constraint value (S, state bounds, (38))
+  // Which way it evades: the sign of its lateral offset from the straight (zero-input) path
+  // at its encounter, and for 3-D fleets of the vertical one (3 lateral + vertical, each
+  // -1, 0 or 1). Combinations are distinct by the sides of their critical vehicles.
+  int side = 0;
 };
 
 struct Combination {
@@ -43,6 +47,7 @@ struct Combination {
   double violation = 0.0;      // largest own or terminal-separation violation (<= tol: feasible)
   int binding_step = 0;        // step where the least entry binds
   bool feasible = false;
+  std::vector<char> critical;  // per vehicle: in a pair near the least separation
 };
 
 class StartLibrary {
@@ -77,7 +82,9 @@ class StartLibrary {
     std::vector<std::vector<int>> level_codes;  // per level, per input: 0 zero, 1 lower, 2 upper
     std::vector<Manoeuvre> manoeuvres;
     std::vector<double> positions;           // per manoeuvre: (N_Delta + 1) x d
+    std::vector<double> controls;            // per manoeuvre: N x m, as governed
     bool in_play = false;
+    bool position_lags_input = false;  // Euler, and h's position rows ignore u
   };
   struct PairTable {
     int i = 0, j = 0;
@@ -99,7 +106,10 @@ class StartLibrary {
     double separation = 0.0, committed = 0.0, violation = 0.0;
     int step = 0;
   };
-  double Rollout(Vehicle& v, const Eigen::VectorXd& zeta_i, const Manoeuvre& m, double* positions);
+  // Rolls manoeuvre m out (its inputs governed to keep the state bounds); its positions over
+  // k = 0..N_Delta and controls (may be null); returns its own largest constraint value.
+  double Rollout(Vehicle& v, const Eigen::VectorXd& zeta_i, const Manoeuvre& m, double* positions,
+                 double* controls);
   void Search(int depth, double separation, double committed, double violation, int step);
   void Beam(int width);
   void Offer(const Combination& c);  // into the lists of the best

@@ -76,14 +76,30 @@ int PsiEngine::remaining() {
 }
 
 void PsiEngine::BeginStage(const std::string& name) {
+  EndStage();
+  stage_started_ = Clock::now();
   for (size_t s = 0; s < result_.stages.size(); ++s) {
     if (result_.stages[s].name == name) {
       stage_ = static_cast<int>(s);
       return;
     }
   }
-  result_.stages.push_back({name, 0, kInf});
+  PsiStage stage;
+  stage.name = name;
+  result_.stages.push_back(stage);
   stage_ = static_cast<int>(result_.stages.size()) - 1;
+}
+
+void PsiEngine::EndStage() {
+  if (stage_ < 0) return;
+  result_.stages[stage_].time_s +=
+      std::chrono::duration<double>(Clock::now() - stage_started_).count();
+  stage_ = -1;
+}
+
+void PsiEngine::CountSubfleetEvaluations(int count) {
+  result_.subfleet_evaluations += count;
+  if (stage_ >= 0) result_.stages[stage_].subfleet_evaluations += count;
 }
 
 bool PsiEngine::NextSample(Eigen::VectorXd* zeta) {
@@ -129,7 +145,8 @@ std::vector<Phi3Record> PsiEngine::Solve(std::vector<Request>& requests, bool co
   std::vector<Phi3Task> tasks(todo.size());
   for (size_t t = 0; t < todo.size(); ++t) {
     const Request& q = requests[todo[t]];
-    tasks[t] = {phi3_r_, q.zeta, q.warm != nullptr ? *q.warm : Eigen::VectorXd(), confirm};
+    tasks[t] = {phi3_r_, q.zeta, q.warm != nullptr ? *q.warm : Eigen::VectorXd(), confirm,
+                !refutation_proven_};
   }
   auto finish = [&](int t, Phi3Record record) {
     const int q = todo[t];
@@ -199,6 +216,8 @@ void PsiEngine::SortPool() {
 // A worst-case candidate per configuration: the best estimate of phi3 there (a higher
 // verified value is the better one; phi3 is a max) and the least upper bound.
 void PsiEngine::Keep(const Phi3Record& record) {
+  const double rho = search_.planning_spec().safety.rho_min;
+  if (record.upper_bound < rho * rho) refutation_proven_ = true;
   if (!Usable(record) && record.controls.size() == 0 && !std::isfinite(record.upper_bound)) return;
   const std::string key = EvaluationKey(r_, record.zeta, nullptr);
   auto [it, inserted] = candidate_index_.emplace(key, result_.candidates.size());
@@ -281,6 +300,7 @@ bool PsiEngine::MoveClosestPairToR(Eigen::VectorXd* zeta) const {
 }
 
 void PsiEngine::Finish() {
+  EndStage();
   std::stable_sort(result_.candidates.begin(), result_.candidates.end(),
                    [](const Phi3Record& a, const Phi3Record& b) { return a.value < b.value; });
   result_.time_s = std::chrono::duration<double>(Clock::now() - start_).count();
@@ -318,8 +338,8 @@ void PsiEngine::Finish() {
       << " infeasible, " << result_.failed << " failed; " << result_.confirmations
       << " candidate worst cases re-solved with " << options().confirm_starts << " starts, "
       << result_.corrected << " raised)";
-  if (result_.pair_evaluations > 0) {
-    out << ", " << result_.pair_evaluations << " two-vehicle evaluations";
+  if (result_.subfleet_evaluations > 0) {
+    out << ", " << result_.subfleet_evaluations << " sub-fleet evaluations";
   }
   if (sampling_stopped_) {
     out << "; stopped early: a vector of I(r) could not be drawn in " << options().sampler_attempts

@@ -63,7 +63,7 @@ class PsiEngine {
   // x + delta repaired into I(r); false when it cannot be, or lands back on x.
   bool Probe(const Eigen::VectorXd& x, const Eigen::VectorXd& delta, Eigen::VectorXd* y) const;
   PsiResult& result() { return result_; }
-  void CountPairEvaluations(int count) { result_.pair_evaluations += count; }
+  void CountSubfleetEvaluations(int count);
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -73,6 +73,7 @@ class PsiEngine {
   void Report();
   bool MoveClosestPairToR(Eigen::VectorXd* zeta) const;
   void Finish();
+  void EndStage();  // adds the current stage's time
 
   PsiSearch& search_;
   double r_;       // the separation of I(r) the true states keep at sampling times
@@ -87,9 +88,11 @@ class PsiEngine {
   uint64_t next_sample_ = 0;
   bool sampling_stopped_ = false;
   bool have_best_ = false;
+  bool refutation_proven_ = false;  // a record's upper bound is below rho_min^2
   std::map<std::string, size_t> candidate_index_;  // zeta's key -> result_.candidates
   std::vector<Point> pool_;
   int stage_ = -1;  // index into result_.stages
+  Clock::time_point stage_started_;
   PsiResult result_;
 };
 

@@ -61,7 +61,10 @@ bool PsiOptions::Validate(std::string* error) const {
   }
   if (pair_evaluations < -1) return fail("pair_evaluations: expected >= 0 (or -1: automatic)");
   if (pair_cases < 0) return fail("pair_cases: expected >= 0");
-  if (clusters < 0) return fail("clusters: expected >= 0");
+  if (cluster_evaluations < -1) {
+    return fail("cluster_evaluations: expected >= 0 (or -1: automatic)");
+  }
+  if (cluster_cases < 0) return fail("cluster_cases: expected >= 0");
   if (!(hooke_jeeves_fraction >= 0.0 && hooke_jeeves_fraction <= 1.0)) {
     return fail("hooke_jeeves_fraction: expected a number in [0, 1]");
   }
@@ -111,10 +114,11 @@ std::string StoreFingerprint(const std::string& config_hash, const ProblemSpec& 
   auto phi3 = [&](const char* name, const Phi3Options& o) {
     const PolakHeOptions& ph = o.polak_he;
     text << name << " " << ToString(o.backend) << " " << ToString(o.starts) << " " << o.seed
-         << " " << o.local_solves << " "
+         << " " << o.random_starts << " " << o.local_solves << " "
          << o.min_local_solves << " " << o.adaptive << " " << o.agreement << " "
          << o.max_combinations << " " << o.feasibility_tolerance << " " << o.prove << " "
-         << o.optimality_gap << " bound " << o.bound.max_nodes << " " << o.bound.max_variables
+         << o.optimality_gap << " " << o.refutation_nodes << " bound " << o.bound.max_nodes
+         << " " << o.bound.max_triples << " " << o.bound.max_variables
          << " " << o.bound.extra_steps << " " << o.bound.rounds << " " << o.bound.max_pairs
          << " polak-he " << ph.delta << " " << ph.gamma << " " << ph.alpha << " " << ph.beta
          << " " << ph.epsilon << " " << ph.constraint_epsilon << " " << ph.optimality_tolerance
@@ -134,6 +138,7 @@ Phi3Options ConfirmingPhi3Options(const PsiOptions& options) {
   confirm.min_local_solves = std::min(confirm.local_solves, 8);
   confirm.adaptive = true;
   confirm.prove = true;
+  confirm.random_starts = 16;
   return confirm;
 }
 
@@ -154,52 +159,68 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
     throw std::invalid_argument("psi: the disturbance bound's deviation leaves no terminal set");
   }
   threads_ = options_.threads > 0 ? options_.threads : HardwareThreads();
-  const Phi3Options confirm = ConfirmingPhi3Options(options_);
+  Phi3Options confirm = ConfirmingPhi3Options(options_);
+  const Phi3Options settled = confirm;
+  // A confirmed value below the planning problem's rho_min^2 is worth a proof.
+  confirm.refutation_threshold = planning_spec_.safety.rho_min * planning_spec_.safety.rho_min;
   for (int t = 0; t < threads_; ++t) {
     solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, options_.phi3));
     confirm_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, confirm));
+    settled_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, settled));
   }
-  // The pair stage's two-vehicle problems, one per kind of pair (their solvers on first use:
-  // PairSolver is called from the worker threads, so the slots exist from the start).
-  for (int i = 0; i < fleet.size(); ++i) {
-    for (int j = i + 1; j < fleet.size(); ++j) {
-      const VehicleModel* a = &fleet.model(i);
-      const VehicleModel* b = &fleet.model(j);
-      const bool known = std::any_of(pair_problems_.begin(), pair_problems_.end(),
-                                     [&](const std::unique_ptr<PairProblem>& p) {
-                                       return p->a == a && p->b == b;
-                                     });
-      if (known) continue;
-      auto p = std::make_unique<PairProblem>();
-      p->a = a;
-      p->b = b;
-      p->fleet = std::make_unique<Fleet>(std::vector<std::shared_ptr<const VehicleModel>>{
-          fleet.model_ptr(i), fleet.model_ptr(j)});
-      p->solvers.resize(threads_);
-      pair_problems_.push_back(std::move(p));
+  // The structured stages' sub-fleets: one per kind of pair, and the first three and four
+  // vehicles (their solvers on first use: SubfleetSolver is called from the worker threads, so
+  // the slots exist from the start).
+  Phi3Options robust = options_.phi3;
+  robust.random_starts = std::max(robust.random_starts, 8);
+  auto add = [&](const std::vector<int>& vehicles) {
+    auto p = std::make_unique<Subfleet>();
+    std::vector<std::shared_ptr<const VehicleModel>> models;
+    for (int v : vehicles) {
+      p->models.push_back(&fleet.model(v));
+      models.push_back(fleet.model_ptr(v));
     }
+    const bool known = std::any_of(subfleets_.begin(), subfleets_.end(),
+                                   [&](const std::unique_ptr<Subfleet>& q) {
+                                     return q->models == p->models;
+                                   });
+    if (known) return;
+    p->fleet = std::make_unique<Fleet>(std::move(models));
+    p->options = options_.phi3;
+    p->confirm = robust;
+    p->solvers.resize(threads_);
+    p->confirm_solvers.resize(threads_);
+    subfleets_.push_back(std::move(p));
+  };
+  for (int i = 0; i < fleet.size(); ++i) {
+    for (int j = i + 1; j < fleet.size(); ++j) add({i, j});
   }
+  if (fleet.size() >= 3) add({0, 1, 2});
+  if (fleet.size() >= 4) add({0, 1, 2, 3});
 }
 
 PsiSearch::~PsiSearch() = default;
 
-Phi3Solver& PsiSearch::PairSolver(int a, int b, int thread) {
-  const VehicleModel* ma = &fleet_->model(a);
-  const VehicleModel* mb = &fleet_->model(b);
-  for (const std::unique_ptr<PairProblem>& p : pair_problems_) {
-    if (p->a != ma || p->b != mb) continue;
-    std::unique_ptr<Phi3Solver>& solver = p->solvers.at(thread);
+Phi3Solver& PsiSearch::SubfleetSolver(const std::vector<int>& vehicles, int thread,
+                                      bool confirm) {
+  std::vector<const VehicleModel*> models;
+  for (int v : vehicles) models.push_back(&fleet_->model(v));
+  for (const std::unique_ptr<Subfleet>& p : subfleets_) {
+    if (p->models != models) continue;
+    std::unique_ptr<Phi3Solver>& solver = (confirm ? p->confirm_solvers : p->solvers).at(thread);
     if (!solver) {
-      solver = std::make_unique<Phi3Solver>(*p->fleet, grid_, planning_spec_, options_.phi3);
+      solver = std::make_unique<Phi3Solver>(*p->fleet, grid_, planning_spec_,
+                                            confirm ? p->confirm : p->options);
     }
     return *solver;
   }
-  throw std::invalid_argument("psi: no two-vehicle problem for vehicles " + std::to_string(a) +
-                              " and " + std::to_string(b));
+  throw std::invalid_argument("psi: no sub-fleet problem for these vehicles");
 }
 
 Phi3Record PsiSearch::EvaluateTask(const Phi3Task& task, int thread) {
-  Phi3Solver& solver = task.confirm ? *confirm_solvers_.at(thread) : *solvers_.at(thread);
+  Phi3Solver& solver = !task.confirm ? *solvers_.at(thread)
+                       : task.refute  ? *confirm_solvers_.at(thread)
+                                      : *settled_solvers_.at(thread);
   const Phi3Result phi3 =
       solver.Solve(task.zeta, task.r, task.warm.size() > 0 ? &task.warm : nullptr);
   Phi3Record record;

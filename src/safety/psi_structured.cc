@@ -28,6 +28,127 @@ void EvaluateAll(PsiEngine& engine, const std::vector<Eigen::VectorXd>& configur
   }
 }
 
+
+// A pattern search in a reduced space from each start, all starts' probes evaluated as one
+// batch per round: moves to the best improving probe of +-step along each coordinate, halves
+// the steps when none improves, ends when every step is below its minimum or `more()` says
+// the budget is spent. Point has a `value` (infinity: not evaluable) and `confirmed`;
+// move(p, c, delta) moves coordinate c within its range (false when it cannot move);
+// evaluate(points, confirm) fills the values. Probes are screened, and a walk moves only to a
+// point whose confirmed value improves (a screening value too low, an under-solved phi3,
+// would otherwise draw the walk into a hole that is not a worst case): the starts and each
+// walk's best two improving probes are confirmed.
+template <class Point, class Move, class EvaluateFn, class More>
+void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
+                   const std::vector<double>& initial, const std::vector<double>& minimum,
+                   Move move, EvaluateFn evaluate, More more) {
+  constexpr int kConfirmed = 2;
+  const int n = static_cast<int>(initial.size());
+  struct Walk {
+    Point at;
+    std::vector<double> step;
+    bool active = true;
+  };
+  evaluate(starts, true);
+  std::vector<Walk> walks;
+  for (const Point& s : *starts) walks.push_back({s, initial, std::isfinite(s.value)});
+  while (more()) {
+    std::vector<Point> probes;
+    std::vector<int> owner;
+    for (size_t w = 0; w < walks.size(); ++w) {
+      if (!walks[w].active) continue;
+      for (int c = 0; c < n; ++c) {
+        for (double sign : {1.0, -1.0}) {
+          Point p = walks[w].at;
+          if (move(&p, c, sign * walks[w].step[c])) {
+            probes.push_back(p);
+            owner.push_back(static_cast<int>(w));
+          }
+        }
+      }
+    }
+    if (probes.empty()) break;
+    evaluate(&probes, false);
+    seen->insert(seen->end(), probes.begin(), probes.end());
+    // Each walk's best improving probes, confirmed.
+    std::vector<Point> candidates;
+    std::vector<int> candidate_owner;
+    for (size_t w = 0; w < walks.size(); ++w) {
+      std::vector<int> improving;
+      for (size_t q = 0; q < probes.size(); ++q) {
+        if (owner[q] == static_cast<int>(w) && probes[q].value < walks[w].at.value) {
+          improving.push_back(static_cast<int>(q));
+        }
+      }
+      std::stable_sort(improving.begin(), improving.end(),
+                       [&](int a, int b) { return probes[a].value < probes[b].value; });
+      for (size_t k = 0; k < improving.size() && k < kConfirmed; ++k) {
+        candidates.push_back(probes[improving[k]]);
+        candidate_owner.push_back(static_cast<int>(w));
+      }
+    }
+    evaluate(&candidates, true);
+    seen->insert(seen->end(), candidates.begin(), candidates.end());
+    std::vector<int> best(walks.size(), -1);
+    for (size_t q = 0; q < candidates.size(); ++q) {
+      const int w = candidate_owner[q];
+      const double current = best[w] >= 0 ? candidates[best[w]].value : walks[w].at.value;
+      if (candidates[q].value < current) best[w] = static_cast<int>(q);
+    }
+    for (size_t w = 0; w < walks.size(); ++w) {
+      if (!walks[w].active) continue;
+      if (best[w] >= 0) {
+        walks[w].at = candidates[best[w]];
+        continue;
+      }
+      bool any = false;
+      for (int c = 0; c < n; ++c) {
+        walks[w].step[c] *= 0.5;
+        any = any || walks[w].step[c] >= minimum[c];
+      }
+      walks[w].active = any;
+    }
+  }
+  for (size_t w = 0; w < walks.size(); ++w) (*starts)[w] = walks[w].at;
+}
+
+// Orders points for the embeddings: confirmed values first, then screened ones, least first.
+template <class Point>
+void SortConfirmedFirst(std::vector<Point>* points) {
+  std::stable_sort(points->begin(), points->end(), [](const Point& a, const Point& b) {
+    if (a.confirmed != b.confirmed) return a.confirmed;
+    return a.value < b.value;
+  });
+}
+
+// Evaluates sub-fleet configurations in parallel within a budget (infinity past it, and for a
+// configuration that cannot be built), screened or confirmed; counts them in the result.
+template <class Point, class Build>
+void EvaluateSubfleet(PsiEngine& engine, const std::vector<int>& vehicles, int budget, int* used,
+                      std::vector<Point>* points, bool confirm, Build build) {
+  const int count = std::min<int>(static_cast<int>(points->size()), budget - *used);
+  for (int q = std::max(0, count); q < static_cast<int>(points->size()); ++q) {
+    (*points)[q].value = kInf;
+    (*points)[q].confirmed = false;
+  }
+  if (count <= 0) return;
+  PsiSearch& search = engine.search();
+  const double r = engine.phi3_r();
+  ParallelFor(count, search.threads(), [&](int q, int thread) {
+    Point& p = (*points)[q];
+    Eigen::VectorXd zeta;
+    p.confirmed = confirm;
+    if (!build(p, &zeta)) {
+      p.value = kInf;
+      return;
+    }
+    const Phi3Result res = search.SubfleetSolver(vehicles, thread, confirm).Solve(zeta, r);
+    p.value = res.status == Phi3Status::kFailed ? kInf : res.phi3;
+  });
+  *used += count;
+  engine.CountSubfleetEvaluations(count);
+}
+
 // One kind of pair: two vehicles whose models the fleet has (a representative of each).
 struct PairKind {
   int a = 0, b = 0;
@@ -35,10 +156,14 @@ struct PairKind {
   bool same = false;  // one model: swapping the two is a symmetry
 };
 
-// The pair stage's variables: (D, angle, miss, speed_a, speed_b).
+// The pair stage's variables: the encounter (D, angle, miss, speed_a, speed_b) and where it
+// is in S: its midpoint `radius` from the centre along +x, A moving along `heading` (0: straight
+// out of S). At the centre the heading does not matter; near the edge S limits the evasion.
 struct PairPoint {
   PairEncounter e;
+  double radius = 0.0, heading = 0.0;
   double value = kInf;
+  bool confirmed = false;  // value from the confirming phi3
 };
 
 class PairStage {
@@ -51,34 +176,20 @@ class PairStage {
   }
 
   // Evaluates the two-vehicle phi3 of every point (in parallel), within the budget.
-  void Evaluate(std::vector<PairPoint>* points) {
-    const int count = std::min<int>(static_cast<int>(points->size()), budget_ - used_);
-    if (count <= 0) {
-      for (PairPoint& p : *points) p.value = kInf;
-      return;
-    }
-    PsiSearch& search = engine_.search();
-    const double r = engine_.phi3_r();
-    ParallelFor(count, search.threads(), [&](int q, int thread) {
-      PairPoint& p = (*points)[q];
-      Eigen::VectorXd zeta;
-      if (!PairZeta(p.e, &zeta)) {
-        p.value = kInf;
-        return;
-      }
-      const Phi3Result res = search.PairSolver(kind_.a, kind_.b, thread).Solve(zeta, r);
-      p.value = res.status == Phi3Status::kFailed ? kInf : res.phi3;
-    });
-    for (int q = count; q < static_cast<int>(points->size()); ++q) (*points)[q].value = kInf;
-    used_ += count;
-    engine_.CountPairEvaluations(count);
+  void Evaluate(std::vector<PairPoint>* points, bool confirm) {
+    EvaluateSubfleet(engine_, {kind_.a, kind_.b}, budget_, &used_, points, confirm,
+                     [&](const PairPoint& p, Eigen::VectorXd* zeta) { return PairZeta(p, zeta); });
   }
 
-  // The pair alone, its midpoint at the centre of S.
-  bool PairZeta(const PairEncounter& e, Eigen::VectorXd* zeta) const {
+  // The pair alone where the point puts it; false when a vehicle would be outside S.
+  bool PairZeta(const PairPoint& p, Eigen::VectorXd* zeta) const {
     const Fleet& fleet = engine_.search().fleet();
+    const TerminalSet& region = engine_.domain().region();
     Eigen::VectorXd pa, va, pb, vb;
-    PairGeometry(e, engine_.domain().region().center, 0.0, &pa, &va, &pb, &vb);
+    PairGeometry(p.e, Centre(p.radius), p.heading, &pa, &va, &pb, &vb);
+    if ((pa - region.center).norm() > region.radius || (pb - region.center).norm() > region.radius) {
+      return false;
+    }
     const int na = fleet.state_dim(kind_.a), nb = fleet.state_dim(kind_.b);
     zeta->resize(na + nb);
     auto xa = zeta->head(na);
@@ -87,9 +198,52 @@ class PairStage {
            fleet.model(kind_.b).StateWithVelocity(pb, vb, xb);
   }
 
+  Eigen::VectorXd Centre(double radius) const {
+    Eigen::VectorXd c = engine_.domain().region().center;
+    c(0) += radius;
+    return c;
+  }
+
+  // The largest midpoint radius at which the pair fits in S with this heading.
+  double EdgeRadius(const PairPoint& p) const {
+    const double R = engine_.domain().region().radius;
+    double lo = 0.0, hi = R;
+    Eigen::VectorXd zeta;
+    PairPoint q = p;
+    for (int k = 0; k < 50; ++k) {
+      q.radius = 0.5 * (lo + hi);
+      (PairZeta(q, &zeta) ? lo : hi) = q.radius;
+    }
+    return lo;
+  }
+
   // The grid: speeds at their bounds, encounter angles from head-on to shallow, collision
-  // courses, distances over one step of closure (the aliasing phase).
+  // courses, distances over one step of closure (the aliasing phase), at the centre of S;
+  // and the steeper encounters against the edge of S, A moving out of it, along it and in.
   std::vector<PairPoint> Grid() const {
+    std::vector<PairPoint> grid = CentreGrid();
+    for (const PairPoint& c : CentreGrid()) {
+      if (c.e.angle < 2.0 * M_PI / 3.0 - 1e-9) continue;
+      const int phase = static_cast<int>(std::lround(8.0 * (c.e.distance - separation_) /
+                                                     std::max(1e-12, Period(c.e))));
+      if (phase % 2 != 0) continue;
+      for (double heading : {0.0, M_PI / 2.0, M_PI}) {
+        PairPoint p = c;
+        p.heading = heading;
+        p.radius = EdgeRadius(p);
+        grid.push_back(p);
+      }
+    }
+    return grid;
+  }
+
+  double Period(const PairEncounter& e) const {
+    const double relative = std::hypot(e.speed_b * std::cos(e.angle) - e.speed_a,
+                                       e.speed_b * std::sin(e.angle));
+    return relative * engine_.search().grid().step();
+  }
+
+  std::vector<PairPoint> CentreGrid() const {
     std::vector<PairPoint> grid;
     const std::vector<double> angles = {M_PI, 5.0 * M_PI / 6.0, 2.0 * M_PI / 3.0, M_PI / 2.0,
                                         M_PI / 3.0};
@@ -97,8 +251,7 @@ class PairStage {
       for (double sb : {kind_.lo_b, kind_.hi_b}) {
         if (kind_.same && sa > sb) continue;  // the same pair with the roles swapped
         for (double angle : angles) {
-          const double relative = std::hypot(sb * std::cos(angle) - sa, sb * std::sin(angle));
-          const double period = relative * engine_.search().grid().step();
+          const double period = Period({separation_, angle, 0.0, sa, sb});
           for (int phase = 0; phase <= 8; ++phase) {
             PairPoint p;
             p.e = {separation_ + period * phase / 8.0, angle, 0.0, sa, sb};
@@ -112,80 +265,42 @@ class PairStage {
 
   // A pattern search from each start, all starts' probes evaluated as one batch per round.
   void Refine(std::vector<PairPoint>* starts, std::vector<PairPoint>* seen) {
-    struct Walk {
-      PairPoint at;
-      double step[5];
-      bool active = true;
-    };
     const double speed_a = std::max(kind_.hi_a - kind_.lo_a, 1e-9);
     const double speed_b = std::max(kind_.hi_b - kind_.lo_b, 1e-9);
-    const double initial[5] = {closure_ / 16.0, M_PI / 24.0, separation_ / 40.0, speed_a / 4.0,
-                               speed_b / 4.0};
-    const double minimum[5] = {1e-4, 1e-4, 1e-4 * separation_, 1e-4 * speed_a, 1e-4 * speed_b};
-    std::vector<Walk> walks;
-    for (const PairPoint& s : *starts) {
-      Walk w;
-      w.at = s;
-      std::copy(initial, initial + 5, w.step);
-      walks.push_back(w);
-    }
-    while (used_ < budget_) {
-      std::vector<PairPoint> probes;
-      std::vector<int> owner;
-      for (size_t w = 0; w < walks.size(); ++w) {
-        if (!walks[w].active) continue;
-        for (int c = 0; c < 5; ++c) {
-          for (double sign : {1.0, -1.0}) {
-            PairPoint p = walks[w].at;
-            if (Move(&p.e, c, sign * walks[w].step[c])) {
-              probes.push_back(p);
-              owner.push_back(static_cast<int>(w));
-            }
-          }
-        }
-      }
-      if (probes.empty()) break;
-      Evaluate(&probes);
-      seen->insert(seen->end(), probes.begin(), probes.end());
-      std::vector<int> best(walks.size(), -1);
-      for (size_t q = 0; q < probes.size(); ++q) {
-        const int w = owner[q];
-        const double current = best[w] >= 0 ? probes[best[w]].value : walks[w].at.value;
-        if (probes[q].value < current) best[w] = static_cast<int>(q);
-      }
-      for (size_t w = 0; w < walks.size(); ++w) {
-        if (!walks[w].active) continue;
-        if (best[w] >= 0) {
-          walks[w].at = probes[best[w]];
-          continue;
-        }
-        bool any = false;
-        for (int c = 0; c < 5; ++c) {
-          walks[w].step[c] *= 0.5;
-          any = any || walks[w].step[c] >= minimum[c];
-        }
-        walks[w].active = any;
-      }
-    }
-    for (size_t w = 0; w < walks.size(); ++w) (*starts)[w] = walks[w].at;
+    const double R = engine_.domain().region().radius;
+    PatternSearch(
+        starts, seen,
+        {closure_ / 16.0, M_PI / 24.0, separation_ / 40.0, speed_a / 4.0, speed_b / 4.0, R / 16.0,
+         M_PI / 12.0},
+        {1e-4, 1e-4, 1e-4 * separation_, 1e-4 * speed_a, 1e-4 * speed_b, 1e-4 * separation_, 1e-4},
+        [&](PairPoint* p, int c, double delta) { return Move(p, c, delta); },
+        [&](std::vector<PairPoint>* probes, bool confirm) { Evaluate(probes, confirm); },
+        [&] { return used_ < budget_; });
   }
 
   int used() const { return used_; }
 
  private:
-  // Moves coordinate c of the encounter by delta within its range; false when it cannot move.
-  bool Move(PairEncounter* e, int c, double delta) const {
+  // Moves coordinate c of the point by delta within its range; false when it cannot move.
+  // (A move that takes a vehicle out of S evaluates to infinity: never an improvement.)
+  bool Move(PairPoint* p, int c, double delta) const {
     auto clamp = [&](double* x, double lo, double hi) {
       const double old = *x;
       *x = std::clamp(*x + delta, lo, hi);
       return *x != old;
     };
+    PairEncounter* e = &p->e;
     switch (c) {
       case 0: return clamp(&e->distance, separation_, separation_ + 2.0 * closure_);
       case 1: return clamp(&e->angle, 0.0, M_PI);
       case 2: return clamp(&e->miss, -e->distance, e->distance);
       case 3: return clamp(&e->speed_a, kind_.lo_a, kind_.hi_a);
-      default: return clamp(&e->speed_b, kind_.lo_b, kind_.hi_b);
+      case 4: return clamp(&e->speed_b, kind_.lo_b, kind_.hi_b);
+      case 5: return clamp(&p->radius, 0.0, engine_.domain().region().radius);
+      default: {
+        p->heading += delta;  // periodic
+        return true;
+      }
     }
   }
 
@@ -246,7 +361,7 @@ void RunPairStage(PsiEngine& engine) {
   for (const PairKind& kind : kinds) {
     PairStage stage(engine, kind, o.PairBudget() / static_cast<int>(kinds.size()));
     std::vector<PairPoint> seen = stage.Grid();
-    stage.Evaluate(&seen);
+    stage.Evaluate(&seen, false);
     std::stable_sort(seen.begin(), seen.end(),
                      [](const PairPoint& a, const PairPoint& b) { return a.value < b.value; });
     // Refine the best distinct grid points (distinct speeds and angle).
@@ -254,18 +369,20 @@ void RunPairStage(PsiEngine& engine) {
     for (const PairPoint& p : seen) {
       if (!std::isfinite(p.value) || static_cast<int>(starts.size()) >= o.pair_cases) break;
       const bool repeat = std::any_of(starts.begin(), starts.end(), [&](const PairPoint& s) {
-        return s.e.speed_a == p.e.speed_a && s.e.speed_b == p.e.speed_b && s.e.angle == p.e.angle;
+        return s.e.speed_a == p.e.speed_a && s.e.speed_b == p.e.speed_b &&
+               s.e.angle == p.e.angle && s.heading == p.heading && (s.radius > 0) == (p.radius > 0);
       });
       if (!repeat) starts.push_back(p);
     }
     stage.Refine(&starts, &seen);
     seen.insert(seen.end(), starts.begin(), starts.end());
-    std::stable_sort(seen.begin(), seen.end(),
-                     [](const PairPoint& a, const PairPoint& b) { return a.value < b.value; });
+    SortConfirmedFirst(&seen);
     for (const PairPoint& p : seen) {
       if (!std::isfinite(p.value)) break;
       const bool repeat = std::any_of(cases.begin(), cases.end(), [&](const Case& c) {
-        return c.kind.a == kind.a && c.kind.b == kind.b && Near(c.point.e, p.e, scale);
+        return c.kind.a == kind.a && c.kind.b == kind.b && Near(c.point.e, p.e, scale) &&
+               std::abs(c.point.radius - p.radius) < 0.02 * scale &&
+               std::abs(c.point.heading - p.heading) < 0.02;
       });
       if (repeat) continue;
       cases.push_back({kind, p});
@@ -283,9 +400,12 @@ void RunPairStage(PsiEngine& engine) {
   std::vector<Eigen::VectorXd> configurations;
   for (const Case& c : cases) {
     Eigen::VectorXd zeta;
-    if (EmbedPair(domain, c.kind.a, c.kind.b, c.point.e, region.center, 0.0, &zeta)) {
+    Eigen::VectorXd at = region.center;
+    at(0) += c.point.radius;
+    if (EmbedPair(domain, c.kind.a, c.kind.b, c.point.e, at, c.point.heading, &zeta)) {
       configurations.push_back(zeta);
     }
+    if (c.point.radius > 0.0) continue;  // found at the edge: placed as found
     for (double heading : {0.0, M_PI / 2.0}) {
       // The midpoint on the +x axis, the pair's extent just inside the region.
       for (double inset = 0.5 * c.point.e.distance + 1e-6; inset < region.radius;
@@ -302,34 +422,179 @@ void RunPairStage(PsiEngine& engine) {
   EvaluateAll(engine, configurations);
 }
 
+namespace {
+
+// The cluster stage's points: the encounter (side, twists, speeds) and its place in S (centre
+// `radius` from S's along +x, the polygon rotated by `heading`).
+struct ClusterPoint {
+  ClusterEncounter e;
+  double radius = 0.0, heading = 0.0;
+  double value = kInf;
+  bool confirmed = false;  // value from the confirming phi3
+};
+
+class ClusterStage {
+ public:
+  ClusterStage(PsiEngine& engine, int k, int budget)
+      : engine_(engine), budget_(budget), separation_(engine.domain().r()) {
+    const Fleet& fleet = engine.search().fleet();
+    for (int m = 0; m < k; ++m) {
+      members_.push_back(m);
+      double lo = 0.0, hi = 0.0;
+      fleet.model(m).SpeedRange(&lo, &hi);
+      lo_.push_back(lo);
+      hi_.push_back(hi);
+      closure_ = std::max(closure_, 2.0 * hi * engine.search().grid().step());
+    }
+  }
+
+  void Evaluate(std::vector<ClusterPoint>* points, bool confirm) {
+    EvaluateSubfleet(engine_, members_, budget_, &used_, points, confirm,
+                     [&](const ClusterPoint& p, Eigen::VectorXd* zeta) { return Zeta(p, zeta); });
+  }
+
+  // The members alone where the point puts them; false when one would be outside S.
+  bool Zeta(const ClusterPoint& p, Eigen::VectorXd* zeta) const {
+    const Fleet& fleet = engine_.search().fleet();
+    const TerminalSet& region = engine_.domain().region();
+    Eigen::VectorXd centre = region.center;
+    centre(0) += p.radius;
+    std::vector<Eigen::VectorXd> positions, velocities;
+    ClusterGeometry(p.e, centre, p.heading, &positions, &velocities);
+    int size = 0;
+    for (int m : members_) size += fleet.state_dim(m);
+    zeta->resize(size);
+    int offset = 0;
+    for (size_t m = 0; m < members_.size(); ++m) {
+      if ((positions[m] - region.center).norm() > region.radius) return false;
+      const int n = fleet.state_dim(members_[m]);
+      auto x = zeta->segment(offset, n);
+      if (!fleet.model(members_[m]).StateWithVelocity(positions[m], velocities[m], x)) {
+        return false;
+      }
+      offset += n;
+    }
+    return true;
+  }
+
+  // Twist patterns (the same turn for all, opposite turns, one straight) at the speed bounds,
+  // the polygon's side exactly r and half a step of closure more, at the centre of S.
+  std::vector<ClusterPoint> Grid() const {
+    const int k = static_cast<int>(members_.size());
+    std::vector<std::vector<double>> patterns = {std::vector<double>(k, 0.0)};
+    for (double t : {0.06, 0.13, 0.2}) {
+      std::vector<double> same(k, t), alternate(k, 0.0), pair(k, 0.0);
+      for (int m = 0; m < k; ++m) alternate[m] = m % 2 == 0 ? t : -t;
+      pair[0] = t;
+      pair[1] = -t;
+      patterns.push_back(same);
+      patterns.push_back(alternate);
+      patterns.push_back(pair);
+    }
+    std::vector<ClusterPoint> grid;
+    for (const std::vector<double>& twists : patterns) {
+      for (int speeds = 0; speeds < 3; ++speeds) {
+        for (double extra : {0.0, 0.5 * closure_}) {
+          ClusterPoint p;
+          p.e.side = separation_ + extra;
+          p.e.twists = twists;
+          for (int m = 0; m < k; ++m) {
+            // All at the upper bound, all at the lower one, or the first at the lower.
+            const bool low = speeds == 1 || (speeds == 2 && m == 0);
+            p.e.speeds.push_back(low ? lo_[m] : hi_[m]);
+          }
+          grid.push_back(p);
+        }
+      }
+    }
+    return grid;
+  }
+
+  void Refine(std::vector<ClusterPoint>* starts, std::vector<ClusterPoint>* seen) {
+    const int k = static_cast<int>(members_.size());
+    const double R = engine_.domain().region().radius;
+    std::vector<double> initial = {closure_ / 8.0}, minimum = {1e-4};
+    for (int m = 0; m < k; ++m) {
+      initial.push_back(0.04);
+      minimum.push_back(1e-4);
+    }
+    for (int m = 0; m < k; ++m) {
+      initial.push_back(std::max(hi_[m] - lo_[m], 1e-9) / 4.0);
+      minimum.push_back(1e-4 * std::max(hi_[m] - lo_[m], 1e-9));
+    }
+    initial.push_back(R / 16.0);
+    minimum.push_back(1e-4 * separation_);
+    initial.push_back(M_PI / 12.0);
+    minimum.push_back(1e-4);
+    auto move = [&](ClusterPoint* p, int c, double delta) {
+      auto clamp = [&](double* x, double lo, double hi) {
+        const double old = *x;
+        *x = std::clamp(*x + delta, lo, hi);
+        return *x != old;
+      };
+      if (c == 0) return clamp(&p->e.side, separation_, separation_ + 2.0 * closure_);
+      if (c <= k) return clamp(&p->e.twists[c - 1], -M_PI / 2.0, M_PI / 2.0);
+      if (c <= 2 * k) return clamp(&p->e.speeds[c - 1 - k], lo_[c - 1 - k], hi_[c - 1 - k]);
+      if (c == 2 * k + 1) return clamp(&p->radius, 0.0, R);
+      p->heading += delta;
+      return true;
+    };
+    PatternSearch(starts, seen, initial, minimum, move,
+                  [&](std::vector<ClusterPoint>* probes, bool confirm) {
+                    Evaluate(probes, confirm);
+                  },
+                  [&] { return used_ < budget_; });
+  }
+
+  const std::vector<int>& members() const { return members_; }
+
+ private:
+  PsiEngine& engine_;
+  int budget_, used_ = 0;
+  double separation_, closure_ = 0.0;
+  std::vector<int> members_;
+  std::vector<double> lo_, hi_;
+};
+
+}  // namespace
+
 void RunClusters(PsiEngine& engine) {
   const PsiOptions& o = engine.options();
   const Fleet& fleet = engine.search().fleet();
-  if (o.clusters <= 0 || fleet.size() < 3 || engine.remaining() <= 0) return;
-  engine.BeginStage("clusters");
-  const InitialStateDomain& domain = engine.domain();
-  double closure = 0.0;
-  for (int i = 0; i < fleet.size(); ++i) {
+  if (o.ClusterBudget() <= 0 || o.cluster_cases <= 0 || fleet.size() < 3 ||
+      engine.remaining() <= 0) {
+    return;
+  }
+  for (int i = 0; i < std::min(4, fleet.size()); ++i) {
     double lo = 0.0, hi = 0.0;
     if (!fleet.model(i).SpeedRange(&lo, &hi)) return;
-    closure = std::max(closure, 2.0 * hi * engine.search().grid().step());
   }
+  engine.BeginStage("clusters");
+  const InitialStateDomain& domain = engine.domain();
   std::vector<Eigen::VectorXd> configurations;
-  for (int k = 3; k <= std::min(4, fleet.size()); ++k) {
-    std::vector<int> members(k);
-    for (int m = 0; m < k; ++m) members[m] = m;
-    for (int family = 0; family < o.clusters; ++family) {
-      for (double side : {domain.r(), domain.r() + 0.5 * closure}) {
-        for (double speed : {1.0, 0.0}) {
-          for (double twist : {0.0, 0.2, -0.2}) {
-            Eigen::VectorXd zeta;
-            const double rotation = family * M_PI / (3.0 * k);
-            if (ConvergingCluster(domain, members, side, speed, twist, domain.region().center,
-                                  rotation, &zeta)) {
-              configurations.push_back(zeta);
-            }
-          }
-        }
+  const std::vector<int> sizes = fleet.size() >= 4 ? std::vector<int>{3, 4} : std::vector<int>{3};
+  for (int k : sizes) {
+    ClusterStage stage(engine, k, o.ClusterBudget() / static_cast<int>(sizes.size()));
+    std::vector<ClusterPoint> seen = stage.Grid();
+    stage.Evaluate(&seen, false);
+    auto by_value = [](const ClusterPoint& a, const ClusterPoint& b) { return a.value < b.value; };
+    std::stable_sort(seen.begin(), seen.end(), by_value);
+    std::vector<ClusterPoint> starts;
+    for (const ClusterPoint& p : seen) {
+      if (!std::isfinite(p.value) || static_cast<int>(starts.size()) >= o.cluster_cases) break;
+      const bool repeat = std::any_of(starts.begin(), starts.end(), [&](const ClusterPoint& q) {
+        return q.e.twists == p.e.twists && q.e.speeds == p.e.speeds;
+      });
+      if (!repeat) starts.push_back(p);
+    }
+    stage.Refine(&starts, &seen);
+    // The refined points, each embedded where it was found (the others far).
+    for (const ClusterPoint& p : starts) {
+      if (!std::isfinite(p.value)) continue;
+      Eigen::VectorXd centre = domain.region().center, zeta;
+      centre(0) += p.radius;
+      if (EmbedCluster(domain, stage.members(), p.e, centre, p.heading, &zeta)) {
+        configurations.push_back(zeta);
       }
     }
   }

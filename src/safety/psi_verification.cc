@@ -17,6 +17,7 @@ std::vector<Phi3Verifier> DefaultVerifiers(const PsiOptions& options) {
   Phi3Options ipopt = options.phi3;
   ipopt.backend = Phi3Backend::kIpopt;
   ipopt.local_solves = 4;
+  ipopt.random_starts = 0;
   ipopt.adaptive = false;
   ipopt.prove = true;
   return {{"polak-he, 64 random starts (independent of the structured ones), with the "
@@ -45,7 +46,9 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
   const double phi3_r = result->r + (planning.safety.r - spec.safety.r);
   std::vector<std::unique_ptr<Phi3Solver>> solvers;
   for (const Phi3Verifier& verifier : verifiers) {
-    solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning, verifier.options));
+    Phi3Options options = verifier.options;
+    options.refutation_threshold = planning.safety.rho_min * planning.safety.rho_min;
+    solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning, options));
   }
   const size_t nv = solvers.size();
   std::vector<Phi3Record>& list = result->candidates;

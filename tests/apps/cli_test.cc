@@ -270,7 +270,10 @@ safety:
 // much came from the store): what must be identical between runs.
 nlohmann::json Results(nlohmann::json doc) {
   doc.erase("run");
-  for (auto& r : doc["results"]) r.erase("time_s");
+  for (auto& r : doc["results"]) {
+    r.erase("time_s");
+    for (auto& stage : r["stages"]) stage.erase("time_s");
+  }
   return doc["results"];
 }
 

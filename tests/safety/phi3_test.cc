@@ -7,6 +7,9 @@
 #include <gtest/gtest.h>
 
 #include "fleetrhc/models/builtin_models.h"
+#include "fleetrhc/safety/encounters.h"
+#include "fleetrhc/safety/initial_state_sampler.h"
+#include "safety/phi3_starts.h"
 #include "safety/drone_problem.h"
 
 namespace fleetrhc {
@@ -106,7 +109,7 @@ TEST(Phi3Test, InitialStatesOutsideSAreRejected) {
       << far.message;
   // Closer than r is allowed (phi3 is defined on S), with a note.
   const Phi3Result close = solver.Solve(States({{-5, 0, 14, M_PI}, {5, 0, 14, 0}}));
-  EXPECT_EQ(close.status, Phi3Status::kOptimal);
+  EXPECT_EQ(close.status, Phi3Status::kOptimal) << close.message;
   EXPECT_NE(close.message.find("not in I(r)"), std::string::npos) << close.message;
   EXPECT_THROW(Phi3Solver(DroneProblem(1).fleet, s.grid, s.spec), std::invalid_argument);
 }
@@ -296,6 +299,111 @@ TEST(Phi3Test, PolakHeOnlyUsesGradientsOfTheCurrentPoint) {
       EXPECT_EQ(spy.stale(), 0) << "trial " << trial << " turn " << turn;
     }
   }
+}
+
+// The best value two independent multi-starts find (structured and random starts, all run).
+double Reference(const DroneProblem& s, const Eigen::VectorXd& zeta) {
+  double best = 0.0;
+  for (Phi3Starts starts : {Phi3Starts::kStructured, Phi3Starts::kRandom}) {
+    Phi3Options o;
+    o.starts = starts;
+    o.local_solves = 32;
+    o.adaptive = false;
+    o.prove = false;
+    best = std::max(best, Phi3Solver(s.fleet, s.grid, s.spec, o).Solve(zeta).phi3);
+  }
+  return best;
+}
+
+// Exact head-on pairs (the symmetric encounters where a first-order method cannot break the
+// tie) at the speed bounds, r to r + one step of closure apart, at the centre of S and at its
+// edge (where S limits the evasion): the default multi-start keeps the evasive side, agrees
+// with two 32-start runs within 1e-3, and proves it (status optimal, a bound within the gap).
+TEST(Phi3Test, HeadOnPairsKeepTheirEvasiveSide) {
+  for (double r : {23.0, 25.0}) {
+    DroneProblem s(4, 35, r);
+    const InitialStateDomain domain(s.fleet, s.spec, r);
+    Phi3Solver solver(s.fleet, s.grid, s.spec);
+    int cases = 0;
+    for (double extra : {0.0, 3.3}) {
+      for (const auto& v : {std::array<double, 2>{16.0, 16.0}, std::array<double, 2>{13.0, 16.0}}) {
+        const double half = (r + extra) / 2.0;
+        for (double offset : {0.0, std::sqrt(150.0 * 150.0 - half * half) - 1e-6}) {
+          const PairEncounter e{r + extra, M_PI, 0.0, v[0], v[1]};
+          Eigen::VectorXd centre = Eigen::VectorXd::Zero(2);
+          centre(0) = offset;
+          Eigen::VectorXd zeta;
+          // At the edge: moving along it (pi/2); the centre: any heading.
+          ASSERT_TRUE(EmbedPair(domain, 0, 1, e, centre, offset > 0 ? M_PI / 2 : 0.3, &zeta))
+              << "r " << r << " +" << extra << " v " << v[0] << "/" << v[1] << " at " << offset;
+          const Phi3Result res = solver.Solve(zeta);
+          const double reference = Reference(s, zeta);
+          EXPECT_GE(res.phi3, reference * (1.0 - 1e-3))
+              << "r " << r << " +" << extra << " v " << v[0] << "/" << v[1] << " edge "
+              << offset << ": " << res.phi3 << " against " << reference;
+          EXPECT_EQ(res.status, Phi3Status::kOptimal) << res.message;
+          EXPECT_LE(res.upper_bound, res.phi3 * (1.0 + solver.options().optimality_gap));
+          ++cases;
+        }
+      }
+    }
+    EXPECT_EQ(cases, 8);
+  }
+}
+
+// The start library offers, for an exact head-on pair, combinations on both sides: each
+// vehicle evading (its yaw input at a bound, not zero) and the mirror images of each other
+// (left-left and right-right). Losing either side would leave the tie to the local solver.
+TEST(Phi3StartsTest, HeadOnPairGetsBothEvasiveSides) {
+  DroneProblem s(2, 35, 23.0);
+  const Eigen::VectorXd zeta = States({{0, 11.5, 16, -M_PI / 2}, {0, -11.5, 16, M_PI / 2}});
+  internal::StartLibrary library(s.fleet, s.grid);
+  library.Build(zeta, s.spec, std::numeric_limits<double>::infinity(), 1e-6);
+  int visits = 0;
+  const std::vector<internal::Combination> best = library.Best(6, 200000, &visits);
+  ASSERT_FALSE(best.empty());
+  // Describe gives each vehicle's codes "i:(acceleration,yaw)xhold": 0 zero, 1 lower, 2 upper.
+  auto yaw = [](const std::string& d, int vehicle) {
+    const std::string tag = std::to_string(vehicle) + ":(";
+    const size_t at = d.find(tag);
+    if (at == std::string::npos) return -1;
+    const size_t comma = d.find(',', at);
+    return d[comma + 1] - '0';
+  };
+  bool left_left = false, right_right = false;
+  for (const internal::Combination& c : best) {
+    const std::string d = library.Describe(c);
+    left_left = left_left || (yaw(d, 0) == 2 && yaw(d, 1) == 2);
+    right_right = right_right || (yaw(d, 0) == 1 && yaw(d, 1) == 1);
+  }
+  EXPECT_TRUE(left_left) << "no combination with both turning one way";
+  EXPECT_TRUE(right_right) << "no combination with both turning the other way";
+  // And the best of them, held and solved, is the pair's phi3 (its evasive side kept).
+  Phi3Solver solver(s.fleet, s.grid, s.spec);
+  EXPECT_NEAR(solver.Solve(zeta).phi3, 20.0873, 1e-4);
+}
+
+// Statuses never overclaim: optimal only with an upper bound within the gap, local with the
+// bound found (if any) above it; the bound is never below the value.
+TEST(Phi3Test, OptimalOnlyWithAProvingBound) {
+  DroneProblem s(4, 35, 24.0);
+  InitialStateSampler sampler(s.fleet, s.spec, 24.0, 3);
+  Phi3Solver solver(s.fleet, s.grid, s.spec);
+  int optimal = 0;
+  for (uint64_t k = 0; k < 12; ++k) {
+    Eigen::VectorXd zeta;
+    ASSERT_TRUE(sampler.Sample(k, &zeta));
+    const Phi3Result r = solver.Solve(zeta);
+    ASSERT_TRUE(r.status == Phi3Status::kOptimal || r.status == Phi3Status::kLocal) << r.message;
+    EXPECT_GE(r.upper_bound, r.phi3 * (1.0 - 1e-12));
+    const bool proven = r.upper_bound <= r.phi3 * (1.0 + solver.options().optimality_gap);
+    EXPECT_EQ(r.status == Phi3Status::kOptimal, proven) << r.message;
+    if (std::isfinite(r.upper_bound)) {
+      EXPECT_NEAR(r.gap, std::max(0.0, r.upper_bound / r.phi3 - 1.0), 1e-12);
+    }
+    optimal += r.status == Phi3Status::kOptimal;
+  }
+  EXPECT_GE(optimal, 6) << "random configurations are mostly decided by steps 0 and 1";
 }
 
 TEST(Phi3Test, OptionsAreValidated) {

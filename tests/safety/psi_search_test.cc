@@ -115,6 +115,8 @@ PsiOptions SmallSearch(PsiMethod method, int samples, int threads) {
   o.edge_starts = 0;
   o.pair_evaluations = 80;
   o.pair_cases = 2;
+  o.cluster_evaluations = 60;
+  o.cluster_cases = 1;
   return o;
 }
 
@@ -190,7 +192,7 @@ TEST_P(PsiSearchTest, DeterministicAcrossThreadCountsAndResumable) {
     EXPECT_EQ(x->history, a.history);
     EXPECT_EQ(x->optimal, a.optimal);
     EXPECT_EQ(x->restarts, a.restarts);
-    EXPECT_EQ(x->pair_evaluations, a.pair_evaluations);
+    EXPECT_EQ(x->subfleet_evaluations, a.subfleet_evaluations);
     ASSERT_EQ(x->stages.size(), a.stages.size());
     for (size_t s = 0; s < a.stages.size(); ++s) {
       EXPECT_EQ(x->stages[s].name, a.stages[s].name);
@@ -240,6 +242,33 @@ TEST(PsiSearchTest, SearchesImproveOnRandomSamplingOfTheSameBudget) {
 }
 
 // Seeds are the first points evaluated, and a seed outside I(r) is refused.
+// The pair stage's grid holds the speed bounds and the exact head-on alignment at D = r: on
+// a budget of the grid alone it finds the worst pair of the paper's drones at r = 27 m, both
+// at v_max (skip the bounds and it cannot), and the stage is reported.
+TEST(PsiSearchTest, PairStageFindsTheHeadOnPairAtTheSpeedBounds) {
+  DroneProblem p(2, 35, 27.0);
+  PsiOptions o = SmallSearch(PsiMethod::kCombined, 3, 2);
+  o.pair_evaluations = 135;  // 3 speed pairs x 5 angles x 9 phases: no refinement
+  o.pair_cases = 1;
+  o.cluster_evaluations = 0;
+  PsiSearch search(p.fleet, p.grid, p.spec, o);
+  const PsiResult result = search.Run(27.0, nullptr);
+  ASSERT_EQ(result.status, PsiStatus::kOk) << result.message;
+  EXPECT_EQ(result.subfleet_evaluations, 135);
+  ASSERT_FALSE(result.stages.empty());
+  EXPECT_EQ(result.stages[0].name, "pairs");
+  EXPECT_GE(result.stages[0].evaluations, 1);
+  // The exact head-on pair at v_max, 27 m apart, solved directly.
+  const Eigen::VectorXd head_on = States({{-13.5, 0, 16, 0}, {13.5, 0, 16, M_PI}});
+  Phi3Options wide;
+  wide.local_solves = 16;
+  const double reference = Phi3Solver(p.fleet, p.grid, p.spec, wide).Solve(head_on, 27.0).phi3;
+  EXPECT_LE(result.psi, reference * (1.0 + 1e-6));
+  EXPECT_EQ(result.stages[0].best, result.psi);
+  EXPECT_EQ(result.worst.zeta(2), 16.0);
+  EXPECT_EQ(result.worst.zeta(6), 16.0);
+}
+
 TEST(PsiSearchTest, SeedsAreEvaluatedFirst) {
   DroneProblem p(3, 20);
   const double r = 20.0;
@@ -432,7 +461,7 @@ TEST(PsiSearchTest, RobustSearchCoversMeasuredStatesAndDemandsTheTightenedSepara
   DroneProblem p(3, 35, 30.0);
   p.spec.safety.disturbance = DisturbanceBound{1.5, 0.1, 0.0};  // e = 2.2 m
   const double e = 2.2;
-  PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kDescent, 24, 2));
+  PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kCombined, 24, 2));
   EXPECT_NEAR(search.planning_spec().safety.rho_min, 4.0 + 2.0 * e, 1e-12);
   EXPECT_NEAR(search.PlanningSeparation(30.0), 30.0 + 2.0 * e, 1e-12);
   RecordingStore store;

@@ -64,7 +64,8 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
                                 const std::vector<Phi3Verifier>& verifiers = {});
 
 // Does a configuration refute separation r? phi3(r, zeta) by a thorough multi-start (64
-// distinct starts, all run) with the relaxation bound, in the search's (planning) problem.
+// structured starts, all run, then 64 random ones unless a bound proves the value) with the
+// relaxation bound, in the search's (planning) problem.
 struct ChallengeResult {
   Phi3Result phi3;
   double threshold = 0.0;  // m^2: rho_min^2 of the planning problem

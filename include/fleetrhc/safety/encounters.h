@@ -54,6 +54,25 @@ bool PlaceFleet(const InitialStateDomain& domain, const std::vector<Placement>& 
 bool EmbedPair(const InitialStateDomain& domain, int a, int b, const PairEncounter& e,
                const Eigen::VectorXd& centre, double heading, Eigen::VectorXd* zeta);
 
+// A cluster encounter: k vehicles on a regular polygon of side `side` (>= r), vehicle m
+// flying at speeds[m] (m/s) toward the polygon's centre turned by twists[m] (rad; 0: straight
+// at it). Three drones converging so decide psi where no pair alone would.
+struct ClusterEncounter {
+  double side = 0.0;
+  std::vector<double> twists, speeds;
+};
+
+// The cluster's positions and velocities (first two axes), its centre at `centre`, the
+// polygon rotated by `rotation`.
+void ClusterGeometry(const ClusterEncounter& e, const Eigen::VectorXd& centre, double rotation,
+                     std::vector<Eigen::VectorXd>* positions,
+                     std::vector<Eigen::VectorXd>* velocities);
+
+// `members` (k of the fleet's vehicles) placed as the cluster, the others far.
+bool EmbedCluster(const InitialStateDomain& domain, const std::vector<int>& members,
+                  const ClusterEncounter& e, const Eigen::VectorXd& centre, double rotation,
+                  Eigen::VectorXd* zeta);
+
 // `members` converging on `centre`: on a regular polygon whose side is `side` (>= r), each
 // flying at `speed` (a fraction in [0, 1] of its speed range) toward the centre turned by
 // `twist` (rad; 0: straight at it), the polygon rotated by `rotation`. The others far.

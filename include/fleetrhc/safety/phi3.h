@@ -69,8 +69,11 @@ struct Phi3Options {
   int min_local_solves = 3;
   bool adaptive = true;
   double agreement = 1e-6;
-  int max_combinations = 200000;  // combination-search nodes visited (start selection)
+  int max_combinations = 30000;  // combination-search nodes visited (start selection)
   Phi3Starts starts = Phi3Starts::kStructured;
+  // After the structured starts, unless a bound already proves the value: this many random
+  // starts (the multi-body encounters the combinations of one-vehicle manoeuvres can miss).
+  int random_starts = 8;
   uint64_t seed = 1;  // of the random starts
   double feasibility_tolerance = 1e-6;  // a solution is feasible when every g <= this
   // s, wall-clock budget of one Solve (0: none): no local solve starts after it, and each one
@@ -81,8 +84,18 @@ struct Phi3Options {
   // (The a-priori bound is always tried: it costs a few microseconds.)
   bool prove = true;
   double optimality_gap = 1e-3;  // relative: upper_bound <= phi3 (1 + gap) is optimal
+  // Adaptive with `prove`: after the first feasible local solve the bound is tried with this
+  // many boxes per relaxation, and a value it proves ends the multi-start there (the early
+  // encounters that a pair relaxation settles need no second start); 0: off.
+  int first_bound_nodes = 200;
+  // m^2 (0: none): when the value is below it and not proven optimal, a second, larger branch
+  // and bound (refutation_nodes boxes per relaxation) tries to prove phi3 < it: a refutation
+  // of r when it is rho_min^2.
+  double refutation_threshold = 0.0;
+  int refutation_nodes = 30000;
   Phi3BoundOptions bound;
   bool Validate(std::string* error) const;
+
 };
 
 // One local solve of the multi-start.

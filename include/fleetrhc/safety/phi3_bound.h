@@ -17,6 +17,8 @@
 //   the box whose dual value at the multipliers of SimplexQp is a valid bound for any
 //   multipliers (quadratic convergence at ties between steps); a monotonicity test collapses
 //   controls whose every relevant piece grows (and no state bound tightens) toward one face.
+// - triple relaxation: the same for the closest pair and the vehicle closest to it, all three
+//   pairs' pieces (converging triples, where no pair alone is the binding one).
 //
 // Every number is an enclosure (interval.h): the bound holds despite rounding. It needs the
 // models' EncloseDynamics (every built-in has it); without it the bound is infinite.
@@ -46,14 +48,18 @@ struct Phi3BoundOptions {
   int extra_steps = 2;
   int rounds = 3;
   int max_pairs = 2;         // relaxations tried, closest pair at the solution first
+  // Then the closest pair with the vehicle closest to it (converging triples), when no pair's
+  // relaxation proves the target.
+  int max_triples = 1;
   bool Validate(std::string* error) const;
 };
 
 struct Phi3Bound {
   // m^2: phi3(r, zeta) <= upper_bound (infinity when nothing was proven).
   double upper_bound = std::numeric_limits<double>::infinity();
-  std::string method = "none";  // "a-priori" | "pair relaxation" | "none"
+  std::string method = "none";  // "a-priori" | "pair relaxation" | "triple relaxation" | "none"
   int vehicle_i = -1, vehicle_j = -1;  // the pair of the relaxation that gave upper_bound
+  std::vector<int> vehicles;           // all the vehicles of that relaxation
   int steps = 0;                       // its K
   int nodes = 0;                       // boxes bounded in all
   // m^2: the best value the relaxation itself reached (a lower bound on the relaxation's max,
@@ -73,13 +79,18 @@ class Phi3BoundSolver {
   Phi3Bound Apriori(const Eigen::VectorXd& zeta);
 
   // Tries to prove phi3(zeta) <= target: the a-priori bound, then the relaxations of the pairs
-  // closest at `controls` (a feasible solution of (42), stacked). Stops as soon as a bound is
-  // <= target; otherwise returns the least bound found.
-  Phi3Bound Prove(const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls, double target);
+  // closest at `controls` (a feasible solution of (42), stacked), then of a triple. Stops as
+  // soon as a bound is <= target; otherwise returns the least bound found. max_nodes > 0
+  // overrides the options' boxes per relaxation (more for a refutation, fewer for a first try).
+  Phi3Bound Prove(const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls, double target,
+                  int max_nodes = 0);
 
   // The relaxation of pair (i, j) over steps 0..K (1 <= K <= N_Delta), branch and bound until
   // its bound is <= target, its own best exceeds target, or max_nodes.
   Phi3Bound PairRelaxation(const Eigen::VectorXd& zeta, int i, int j, int K, double target);
+  // The same for any few vehicles (a triple: every pair's pieces, every member's state bounds).
+  Phi3Bound SubsetRelaxation(const Eigen::VectorXd& zeta, const std::vector<int>& vehicles, int K,
+                             double target);
 
  private:
   class Relaxation;
@@ -89,6 +100,7 @@ class Phi3BoundSolver {
   Phi3BoundOptions options_;
   std::vector<std::unique_ptr<IntervalRollout>> apriori_;  // K = 1, per vehicle
   std::unique_ptr<SimplexQp> lp_;
+  int budget_ = 0;  // boxes per relaxation in the current Prove (0: the options')
 };
 
 }  // namespace fleetrhc

@@ -73,14 +73,24 @@ struct PsiOptions {
   double hooke_jeeves_fraction = 0.3;
   int sampler_attempts = 100000;  // rejections allowed per random vector of I(r)
   // The pair stage (kCombined): two-vehicle phi3 evaluations (not counted in `samples`; -1:
-  // samples / 4, within [120, 1200]), and the worst distinct pairs embedded into the fleet,
-  // each at the centre of S and at its edge.
+  // samples / 4 within [min(samples, 300), 1500]), and the worst distinct pairs embedded into
+  // the fleet, each at the centre of S and at its edge.
   int pair_evaluations = -1;
   int PairBudget() const {
-    return pair_evaluations >= 0 ? pair_evaluations : std::clamp(samples / 4, 120, 1200);
+    return pair_evaluations >= 0 ? pair_evaluations
+                                 : std::clamp(samples / 4, std::min(samples, 300), 1500);
   }
   int pair_cases = 8;
-  int clusters = 1;  // converging-cluster families per cluster size (kCombined; 0: none)
+  // The cluster stage (kCombined): the first 3 and 4 vehicles converging on one point (sub-fleet
+  // evaluations, not counted in `samples`; -1: half the pair stage's, at least
+  // min(samples, 300)), the worst distinct ones embedded. 0: none. Each stage screens its
+  // probes and confirms the points it moves to (PsiSearch::SubfleetSolver).
+  int cluster_evaluations = -1;
+  int cluster_cases = 4;
+  int ClusterBudget() const {
+    return cluster_evaluations >= 0 ? cluster_evaluations
+                                    : std::max(PairBudget() / 2, std::min(samples, 300));
+  }
   // The first `edge_starts` screened vectors (after seeds and the structured stages) each put
   // one vehicle on the boundary of S moving straight out (InitialStateSampler::EdgeSample).
   int edge_starts = 64;
@@ -101,6 +111,7 @@ struct PsiOptions {
   static Phi3Options ScreeningPhi3Options() {
     Phi3Options o;
     o.prove = false;
+    o.random_starts = 0;  // speed: the confirmations add them where it matters
     return o;
   }
 };
@@ -138,8 +149,10 @@ struct PsiVerification {
 // One stage of the search: how many fleet evaluations it made and the least value it found.
 struct PsiStage {
   std::string name;  // "seeds" | "pairs" | "clusters" | "edges" | "random" | "descent" | ...
-  int evaluations = 0;
+  int evaluations = 0;            // fleet phi3 evaluations (counted in `samples`)
+  int subfleet_evaluations = 0;   // sub-fleet ones (the pair and cluster stages)
   double best = std::numeric_limits<double>::infinity();  // m^2
+  double time_s = 0.0;            // wall-clock time in the stage
 };
 
 struct PsiResult {
@@ -157,7 +170,7 @@ struct PsiResult {
   Phi3Record worst;           // the configuration attaining psi, with its manoeuvre
   int evaluations = 0;        // fleet phi3 evaluations requested (the budget used)
   int reused = 0;             // of which found in the store (finished by an earlier run)
-  int pair_evaluations = 0;   // two-vehicle evaluations of the pair stage
+  int subfleet_evaluations = 0;  // sub-fleet phi3 evaluations of the pair and cluster stages
   int confirmations = 0;      // candidate worst cases re-solved with confirm_starts starts
   int corrected = 0;          // of which the wider multi-start raised by > 1e-6 relative
   int optimal = 0, local = 0, infeasible = 0, failed = 0;  // their statuses
@@ -181,6 +194,9 @@ struct Phi3Task {
   double r = 0.0;
   Eigen::VectorXd zeta, warm;
   bool confirm = false;
+  // A confirmation below rho_min^2 tries to prove the refutation (a larger branch and bound);
+  // off once the search holds a proven one (one suffices, and each costs seconds).
+  bool refute = true;
 };
 
 class PsiSearch;
@@ -238,9 +254,12 @@ class PsiSearch {
   // may be used concurrently, one caller each.
   Phi3Record EvaluateTask(const Phi3Task& task, int thread);
 
-  // The two-vehicle problem of vehicles a and b (their models, the search's grid and planning
-  // spec), for the pair stage: one solver per thread slot, built on first use.
-  Phi3Solver& PairSolver(int a, int b, int thread);
+  // The sub-fleet of `vehicles` alone (their models, the search's grid and planning spec), for
+  // the structured stages: every pair of models, and the first three and four vehicles; one
+  // solver per thread slot, built on first use. `confirm`: the search's phi3 with random starts
+  // too (the multi-body encounters the structured starts can miss), for the points a stage
+  // moves to; else its screening phi3.
+  Phi3Solver& SubfleetSolver(const std::vector<int>& vehicles, int thread, bool confirm);
 
  private:
   const Fleet* fleet_;
@@ -251,19 +270,20 @@ class PsiSearch {
   int threads_;
   std::vector<std::unique_ptr<Phi3Solver>> solvers_;          // one per thread
   std::vector<std::unique_ptr<Phi3Solver>> confirm_solvers_;  // one per thread
-  struct PairProblem {
-    const VehicleModel* a;
-    const VehicleModel* b;
+  std::vector<std::unique_ptr<Phi3Solver>> settled_solvers_;  // the same, no refutation proof
+  struct Subfleet {
+    std::vector<const VehicleModel*> models;
     std::unique_ptr<Fleet> fleet;
-    std::vector<std::unique_ptr<Phi3Solver>> solvers;  // one per thread
+    Phi3Options options, confirm;
+    std::vector<std::unique_ptr<Phi3Solver>> solvers, confirm_solvers;  // one per thread
   };
-  std::vector<std::unique_ptr<PairProblem>> pair_problems_;
+  std::vector<std::unique_ptr<Subfleet>> subfleets_;
   Phi3TaskRunner* runner_ = nullptr;
   int problem_ = 0;
 };
 
 // The confirming multi-start for a search's phi3 options: confirm_starts distinct starts,
-// adaptive from 8 on, with the relaxation bound.
+// adaptive from 8 on, then 16 random starts unless the relaxation bound proves the value.
 Phi3Options ConfirmingPhi3Options(const PsiOptions& options);
 
 // What a stored evaluation means, as a text whose HashHex binds a result store to one problem:
