@@ -35,6 +35,7 @@ void ProgressReporter::Update(const PsiProgress& p) {
     std::fprintf(stderr, "\r\033[Kr = %g m [%s] %d/%d phi3  %.1f/s  ETA %.0f s  best %s", p.r,
                  bar.c_str(), p.done, p.budget, rate, eta, best);
     if (p.reused > 0) std::fprintf(stderr, "  (%d from the store)", p.reused);
+    if (p.subfleet > 0) std::fprintf(stderr, "  %s: %d sub-fleet", p.stage.c_str(), p.subfleet);
     std::fflush(stderr);
     drawn_ = true;
     if (p.done >= p.budget) Finish();
@@ -44,6 +45,12 @@ void ProgressReporter::Update(const PsiProgress& p) {
   if (p.r != last_r_) {
     last_r_ = p.r;
     last_tenth_ = -1;
+    last_stage_.clear();
+  }
+  if (p.stage != last_stage_) {
+    last_stage_ = p.stage;
+    std::fprintf(stderr, "psi r = %g m: stage %s (%d fleet, %d sub-fleet evaluations so far)\n",
+                 p.r, p.stage.c_str(), p.done, p.subfleet);
   }
   if (tenth == last_tenth_) return;
   last_tenth_ = tenth;

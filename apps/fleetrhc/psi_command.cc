@@ -65,7 +65,7 @@ void AddSearchOptions(CLI::App& app, SearchArgs* args) {
                  "4, within [min(--samples, 300), 1500])");
   app.add_option("--cluster-evaluations", args->cluster_evaluations,
                  "Three- and four-vehicle phi3 evaluations of the cluster stage (combined; "
-                 "default: half the pair stage's, at least min(--samples, 300))");
+                 "default: as many as the pair stage's)");
   app.add_option("--db", args->db,
                  "Result store (SQLite): every phi3 evaluation is recorded there and reused "
                  "when the run is restarted (default: DIR/fleetrhc-psi-<fingerprint>.sqlite, "
@@ -458,6 +458,8 @@ Runner RegisterCertify(CLI::App& app) {
   return [args, range]() {
     const bool worker = GetRanks().worker();
     Search s = PrepareSearch(*args, worker);
+    // A bracket needs each r's verdict, not a refuted r's full psi.
+    s.options.stop_when_proven_refuted = true;
     const double rho = s.config.problem.safety.rho_min;
     CertifyOptions options;
     options.r_min = std::isnan(range->r_min) ? rho : range->r_min;
@@ -541,6 +543,7 @@ Runner RegisterSweep(CLI::App& app) {
     auto search = [&](int k) -> PsiSearch& {
       if (!engines[k]) {
         searches[k] = std::make_unique<Search>(PrepareSearch(*args, worker, &conditions[k].config_text));
+        searches[k]->options.stop_when_proven_refuted = true;  // as certify
         CheckDomain(*searches[k], spec.r_max);
         const Search& s = *searches[k];
         engines[k] = std::make_unique<PsiSearch>(*s.config.fleet, s.config.grid, s.config.problem,

@@ -700,7 +700,8 @@ Phi3Bound Phi3BoundSolver::SubsetRelaxation(const Eigen::VectorXd& zeta,
 Phi3Bound Phi3BoundSolver::Prove(const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls,
                                  double target, int max_nodes) {
   const auto start = std::chrono::steady_clock::now();
-  budget_ = max_nodes > 0 ? max_nodes : options_.max_nodes;
+  const int per_relaxation = max_nodes > 0 ? max_nodes : options_.max_nodes;
+  budget_ = per_relaxation;
   Phi3Bound best = Apriori(zeta);
   auto finish = [&](Phi3Bound b) {
     b.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -733,13 +734,20 @@ Phi3Bound Phi3BoundSolver::Prove(const Eigen::VectorXd& zeta, const Eigen::Vecto
   }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.value < b.value; });
   int nodes = best.nodes;
+  // All relaxations together bound at most twice one's boxes (a bound that cannot be proven
+  // costs a bounded multiple of one that can).
+  const long total = 2L * per_relaxation;
+  auto left = [&] {
+    budget_ = static_cast<int>(std::min<long>(per_relaxation, total - nodes));
+    return budget_ > 0;
+  };
   for (int p = 0; p < static_cast<int>(pairs.size()) && p < options_.max_pairs; ++p) {
     // A relaxation's max is at least the pair's value at the solution (which is feasible for
     // it): pairs farther apart than the target cannot prove it.
-    if (pairs[p].value > target) break;
+    if (pairs[p].value > target || !left()) break;
     const int need = pairs[p].step + (kind == SeparationKind::kContinuous ? 1 : 0);
     int K = std::min(nd, std::max(1, need + options_.extra_steps));
-    for (int round = 0; round < options_.rounds; ++round) {
+    for (int round = 0; round < options_.rounds && left(); ++round) {
       Phi3Bound b = PairRelaxation(zeta, pairs[p].i, pairs[p].j, K, target);
       nodes += b.nodes;
       if (b.upper_bound < best.upper_bound) best = b;
@@ -754,7 +762,7 @@ Phi3Bound Phi3BoundSolver::Prove(const Eigen::VectorXd& zeta, const Eigen::Vecto
   }
   // Converging triples: the closest pair and the vehicle closest to either of it.
   if (best.upper_bound > target && options_.max_triples > 0 && fleet_->size() >= 3 &&
-      !pairs.empty() && pairs[0].value <= target) {
+      !pairs.empty() && pairs[0].value <= target && left()) {
     const int i = pairs[0].i, j = pairs[0].j;
     int third = -1, step = pairs[0].step;
     double closest = kInf;
@@ -770,7 +778,7 @@ Phi3Bound Phi3BoundSolver::Prove(const Eigen::VectorXd& zeta, const Eigen::Vecto
       // Shorter relaxations are tighter here (fewer free controls) as long as they hold the
       // encounter: K from one step past it.
       const int need = std::max(pairs[0].step, step) + (kind == SeparationKind::kContinuous ? 1 : 0);
-      for (int extra = 1; extra <= std::max(1, options_.extra_steps); ++extra) {
+      for (int extra = 1; extra <= std::max(1, options_.extra_steps) && left(); ++extra) {
         const int K = std::min(nd, std::max(1, need + extra));
         Phi3Bound b = SubsetRelaxation(zeta, {i, j, third}, K, target);
         nodes += b.nodes;

@@ -65,6 +65,10 @@ PsiResult PsiEngine::Run() {
 
 int PsiEngine::remaining() {
   const int left = options().samples - result_.evaluations;
+  if (left > 0 && options().stop_when_proven_refuted && refutation_proven_) {
+    result_.refuted_early = true;
+    return 0;
+  }
   if (left > 0 && options().stop_when_refuted) {
     const double rho = search_.planning_spec().safety.rho_min;
     if (result_.unresolved > 0 || (have_best_ && result_.worst.value < rho * rho)) {
@@ -100,6 +104,7 @@ void PsiEngine::EndStage() {
 void PsiEngine::CountSubfleetEvaluations(int count) {
   result_.subfleet_evaluations += count;
   if (stage_ >= 0) result_.stages[stage_].subfleet_evaluations += count;
+  Report();  // the structured stages take minutes before the first fleet evaluation
 }
 
 bool PsiEngine::NextSample(Eigen::VectorXd* zeta) {
@@ -266,6 +271,7 @@ void PsiEngine::Report() {
   p.best = have_best_ ? result_.worst.value : kInf;
   p.elapsed_s = std::chrono::duration<double>(Clock::now() - start_).count();
   p.stage = stage_ >= 0 ? result_.stages[stage_].name : "";
+  p.subfleet = result_.subfleet_evaluations;
   progress_(p);
 }
 
@@ -349,7 +355,9 @@ void PsiEngine::Finish() {
     out << "; REFUTED: a configuration of I(r) has phi3 <= " << result_.psi_upper_bound
         << " m^2 < rho_min^2, proven by an upper bound";
   }
-  if (result_.refuted_early) {
+  if (result_.refuted_early && result_.refuted && !options().stop_when_refuted) {
+    out << "; stopped once the refutation was proven: psi is an upper estimate";
+  } else if (result_.refuted_early) {
     out << (result_.unresolved > 0
                 ? "; stopped at the first unresolved evaluation (stop_when_refuted)"
                 : "; stopped at the first value below rho_min^2 (stop_when_refuted): psi is an "

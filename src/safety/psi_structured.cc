@@ -42,7 +42,7 @@ template <class Point, class Move, class EvaluateFn, class More>
 void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
                    const std::vector<double>& initial, const std::vector<double>& minimum,
                    Move move, EvaluateFn evaluate, More more) {
-  constexpr int kConfirmed = 2;
+  constexpr int kConfirmed = 4;
   const int n = static_cast<int>(initial.size());
   struct Walk {
     Point at;
@@ -477,7 +477,8 @@ class ClusterStage {
     return true;
   }
 
-  // Twist patterns (the same turn for all, opposite turns, one straight) at the speed bounds,
+  // Twist patterns (the same turn for all, alternating, one pair opposite, two unequal
+  // opposite turns with the third small) at the speed bounds,
   // the polygon's side exactly r and half a step of closure more, at the centre of S.
   std::vector<ClusterPoint> Grid() const {
     const int k = static_cast<int>(members_.size());
@@ -490,6 +491,18 @@ class ClusterStage {
       patterns.push_back(same);
       patterns.push_back(alternate);
       patterns.push_back(pair);
+    }
+    // Two opposite, unequal turns and the third a little (the converging triangles' valleys).
+    for (double a : {0.12, 0.16}) {
+      for (double b : {0.12, 0.16}) {
+        for (double c : {-0.04, 0.0}) {
+          std::vector<double> twisted(k, 0.0);
+          twisted[0] = a;
+          twisted[1] = -b;
+          if (k > 2) twisted[2] = c;
+          patterns.push_back(twisted);
+        }
+      }
     }
     std::vector<ClusterPoint> grid;
     for (const std::vector<double>& twists : patterns) {

@@ -269,6 +269,54 @@ TEST(PsiSearchTest, PairStageFindsTheHeadOnPairAtTheSpeedBounds) {
   EXPECT_EQ(result.worst.zeta(6), 16.0);
 }
 
+// The paper's drones at r = 25 m: three converging on a triangle of side r keep less than any
+// pair can (the head-on pair's worst, 3.9223 m, is 15.3846 m^2): the cluster stage alone,
+// without the pair stage or any random vector, must find a configuration below the pairs'.
+TEST(PsiSearchTest, ClusterStageFindsTheConvergingTriangleBelowEveryPair) {
+  DroneProblem p(3, 35, 25.0);
+  PsiOptions o = SmallSearch(PsiMethod::kCombined, 4, 2);
+  o.pair_evaluations = 0;
+  o.cluster_evaluations = 120;
+  o.cluster_cases = 1;
+  PsiSearch search(p.fleet, p.grid, p.spec, o);
+  const PsiResult result = search.Run(25.0, nullptr);
+  ASSERT_EQ(result.status, PsiStatus::kOk) << result.message;
+  ASSERT_FALSE(result.stages.empty());
+  EXPECT_EQ(result.stages[0].name, "clusters");
+  EXPECT_EQ(result.stages[0].subfleet_evaluations, 120);
+  EXPECT_LT(result.stages[0].best, 15.0) << "the triangle keeps less than every pair (15.38)";
+  // Not an under-solved hole: 32 more random starts at the worst configuration agree.
+  Phi3Options wide;
+  wide.local_solves = 16;
+  wide.random_starts = 32;
+  wide.adaptive = false;
+  const Phi3Result check = Phi3Solver(p.fleet, p.grid, p.spec, wide).Solve(result.worst.zeta, 25.0);
+  EXPECT_LT(check.phi3, 15.0);
+  EXPECT_LE(result.psi, check.phi3 * (1.0 + 1e-6) + 1e-9);
+}
+
+// certify's stop: once a confirmed value's upper bound is below rho_min^2 the verdict is final
+// (refuted), and the rest of the budget is not spent.
+TEST(PsiSearchTest, StopWhenProvenRefutedEndsAtTheFirstProof) {
+  DroneProblem p(2, 35, 23.0);
+  PsiOptions o = SmallSearch(PsiMethod::kCombined, 40, 2);
+  const PsiResult full = PsiSearch(p.fleet, p.grid, p.spec, o).Run(23.0, nullptr);
+  o.stop_when_proven_refuted = true;
+  const PsiResult early = PsiSearch(p.fleet, p.grid, p.spec, o).Run(23.0, nullptr);
+  ASSERT_EQ(full.status, PsiStatus::kOk) << full.message;
+  ASSERT_EQ(early.status, PsiStatus::kOk) << early.message;
+  // The pair stage's head-on pair (3.62 m at 23 m) refutes r with a proof, in both runs.
+  EXPECT_TRUE(full.refuted);
+  EXPECT_FALSE(full.refuted_early);
+  EXPECT_EQ(full.evaluations, 40);
+  EXPECT_TRUE(early.refuted);
+  EXPECT_TRUE(early.refuted_early);
+  EXPECT_FALSE(early.certified);
+  EXPECT_LT(early.psi_upper_bound, 16.0);
+  EXPECT_LT(early.evaluations, 40) << "the rest of the budget is not spent";
+  EXPECT_NE(early.message.find("refutation was proven"), std::string::npos) << early.message;
+}
+
 TEST(PsiSearchTest, SeedsAreEvaluatedFirst) {
   DroneProblem p(3, 20);
   const double r = 20.0;

@@ -82,15 +82,13 @@ struct PsiOptions {
   }
   int pair_cases = 8;
   // The cluster stage (kCombined): the first 3 and 4 vehicles converging on one point (sub-fleet
-  // evaluations, not counted in `samples`; -1: half the pair stage's, at least
-  // min(samples, 300)), the worst distinct ones embedded. 0: none. Each stage screens its
-  // probes and confirms the points it moves to (PsiSearch::SubfleetSolver).
+  // evaluations, not counted in `samples`; -1: as many as the pair stage's), the worst
+  // distinct ones embedded. 0: none. Each stage screens its probes and confirms the points
+  // it moves to (PsiSearch::SubfleetSolver). Few walks, each refined deep: the converging
+  // worst cases sit in a narrow valley of twists and speeds.
   int cluster_evaluations = -1;
-  int cluster_cases = 4;
-  int ClusterBudget() const {
-    return cluster_evaluations >= 0 ? cluster_evaluations
-                                    : std::max(PairBudget() / 2, std::min(samples, 300));
-  }
+  int cluster_cases = 2;
+  int ClusterBudget() const { return cluster_evaluations >= 0 ? cluster_evaluations : PairBudget(); }
   // The first `edge_starts` screened vectors (after seeds and the structured stages) each put
   // one vehicle on the boundary of S moving straight out (InitialStateSampler::EdgeSample).
   int edge_starts = 64;
@@ -103,6 +101,9 @@ struct PsiOptions {
   // psi(r) is then not certified whatever the rest of the budget would find. The psi reported
   // is an upper estimate, and `refuted_early` keeps the result uncertified.
   bool stop_when_refuted = false;
+  // Stop once a confirmed value's upper bound is below rho_min^2 (a proven refutation: the
+  // verdict is final; psi is then an upper estimate). certify and sweep set it.
+  bool stop_when_proven_refuted = false;
   // The screening multi-start (the default without the relaxation bound: the bound is run on
   // confirmations) and the confirming one (derived: confirm_starts, bound on).
   Phi3Options phi3 = ScreeningPhi3Options();
@@ -122,6 +123,7 @@ struct PsiProgress {
   double best = 0.0;  // m^2 (infinity until a verified value exists)
   double elapsed_s = 0.0;
   std::string stage;
+  int subfleet = 0;  // sub-fleet evaluations so far (the pair and cluster stages)
 };
 using PsiProgressCallback = std::function<void(const PsiProgress&)>;
 
