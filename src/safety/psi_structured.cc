@@ -37,7 +37,7 @@ void EvaluateAll(PsiEngine& engine, const std::vector<Eigen::VectorXd>& configur
 // evaluate(points, confirm) fills the values. Probes are screened, and a walk moves only to a
 // point whose confirmed value improves (a screening value too low, an under-solved phi3,
 // would otherwise draw the walk into a hole that is not a worst case): the starts and each
-// walk's best two improving probes are confirmed.
+// walk's best four improving probes are confirmed.
 template <class Point, class Move, class EvaluateFn, class More>
 void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
                    const std::vector<double>& initial, const std::vector<double>& minimum,
@@ -156,15 +156,20 @@ struct PairKind {
   bool same = false;  // one model: swapping the two is a symmetry
 };
 
-// The pair stage's variables: the encounter (D, angle, miss, speed_a, speed_b) and where it
-// is in S: its midpoint `radius` from the centre along +x, A moving along `heading` (0: straight
-// out of S). At the centre the heading does not matter; near the edge S limits the evasion.
-struct PairPoint {
-  PairEncounter e;
+// A point of a structured stage: the encounter and where it is in S (`radius` from S's centre
+// along +x, turned by `heading`), with its sub-fleet phi3.
+template <class Encounter>
+struct StagePoint {
+  Encounter e;
   double radius = 0.0, heading = 0.0;
   double value = kInf;
   bool confirmed = false;  // value from the confirming phi3
 };
+
+// The pair stage's variables: the encounter (D, angle, miss, speed_a, speed_b), its midpoint
+// `radius` from the centre, A moving along `heading` (0: straight out of S). At the centre the
+// heading does not matter; near the edge S limits the evasion.
+using PairPoint = StagePoint<PairEncounter>;
 
 class PairStage {
  public:
@@ -424,14 +429,9 @@ void RunPairStage(PsiEngine& engine) {
 
 namespace {
 
-// The cluster stage's points: the encounter (side, twists, speeds) and its place in S (centre
-// `radius` from S's along +x, the polygon rotated by `heading`).
-struct ClusterPoint {
-  ClusterEncounter e;
-  double radius = 0.0, heading = 0.0;
-  double value = kInf;
-  bool confirmed = false;  // value from the confirming phi3
-};
+// The cluster stage's points: the encounter (side, twists, speeds), the polygon's centre
+// `radius` from S's, the polygon rotated by `heading`.
+using ClusterPoint = StagePoint<ClusterEncounter>;
 
 class ClusterStage {
  public:
