@@ -143,8 +143,11 @@ bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen:
       const double d = (position(i) - position(j)).norm();
       if (d < r) {
         std::ostringstream out;
-        out << "zeta is not in I(r): vehicles " << i << " and " << j << " are " << d
-            << " m apart, less than r = " << r << " m";
+        const bool measured = spec.safety.initial_region_slack > 0.0;
+        out << (measured ? "zeta is not a measured state of I(r): vehicles "
+                         : "zeta is not in I(r): vehicles ")
+            << i << " and " << j << " are " << d << " m apart, less than "
+            << (measured ? "r - 2 eta = " : "r = ") << r << " m";
         *note = out.str();
         break;
       }
@@ -287,7 +290,10 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
   Phi3Result result;
   result.r = r_override > 0.0 ? r_override : spec_.safety.r;
   std::string error, note;
-  if (!CheckInitialState(*fleet_, spec_, zeta, result.r, &error, &note)) {
+  // Under a planning spec (PlanningSpec) zeta is measured: its pairs may be 2 (e + eta) closer
+  // than the planned r + 2e, i.e. r - 2 eta apart, as InitialRegionOf says.
+  const double initial_separation = result.r - 2.0 * spec_.safety.initial_region_slack;
+  if (!CheckInitialState(*fleet_, spec_, zeta, initial_separation, &error, &note)) {
     result.status = Phi3Status::kFailed;
     result.message = "invalid initial state: " + error;
     return result;

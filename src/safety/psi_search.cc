@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -142,6 +143,53 @@ Phi3Options ConfirmingPhi3Options(const PsiOptions& options) {
   return confirm;
 }
 
+namespace {
+
+// For k = 3 and 4 (at most the fleet's size): the first k-subset, in vehicle order, of every
+// distinct multiset of models; those whose top speeds sum highest first (the fastest converge
+// hardest), at most `per_size` of each k. A homogeneous fleet gets {0, 1, 2} and {0, 1, 2, 3}.
+std::vector<std::vector<int>> ChooseClusters(const Fleet& fleet, int per_size) {
+  std::vector<std::vector<int>> out;
+  const int n = fleet.size();
+  for (int k = 3; k <= std::min(4, n); ++k) {
+    struct Candidate {
+      std::vector<int> members;
+      std::vector<const VehicleModel*> kinds;  // sorted: the multiset
+      double speed = 0.0;
+    };
+    std::vector<Candidate> candidates;
+    std::vector<int> members(k);
+    std::function<void(int, int)> choose = [&](int first, int depth) {
+      if (depth == k) {
+        Candidate c{members, {}, 0.0};
+        for (int v : members) {
+          c.kinds.push_back(&fleet.model(v));
+          double lo = 0.0, hi = 0.0;
+          if (fleet.model(v).SpeedRange(&lo, &hi)) c.speed += hi;
+        }
+        std::sort(c.kinds.begin(), c.kinds.end());
+        const bool known = std::any_of(candidates.begin(), candidates.end(),
+                                       [&](const Candidate& q) { return q.kinds == c.kinds; });
+        if (!known) candidates.push_back(std::move(c));
+        return;
+      }
+      for (int v = first; v <= n - (k - depth); ++v) {
+        members[depth] = v;
+        choose(v + 1, depth + 1);
+      }
+    };
+    choose(0, 0);
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.speed > b.speed; });
+    for (int c = 0; c < std::min<int>(per_size, static_cast<int>(candidates.size())); ++c) {
+      out.push_back(candidates[c].members);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                      const PsiOptions& options)
     : fleet_(&fleet),
@@ -168,9 +216,9 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
     confirm_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, confirm));
     settled_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, settled));
   }
-  // The structured stages' sub-fleets: one per kind of pair, and the first three and four
-  // vehicles (their solvers on first use: SubfleetSolver is called from the worker threads, so
-  // the slots exist from the start).
+  // The structured stages' sub-fleets: one per kind of pair and one per cluster (their solvers
+  // on first use: SubfleetSolver is called from the worker threads, so the slots exist from
+  // the start).
   Phi3Options robust = options_.phi3;
   robust.random_starts = std::max(robust.random_starts, 8);
   auto add = [&](const std::vector<int>& vehicles) {
@@ -195,8 +243,8 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
   for (int i = 0; i < fleet.size(); ++i) {
     for (int j = i + 1; j < fleet.size(); ++j) add({i, j});
   }
-  if (fleet.size() >= 3) add({0, 1, 2});
-  if (fleet.size() >= 4) add({0, 1, 2, 3});
+  clusters_ = ChooseClusters(fleet, kMaxClustersPerSize);
+  for (const std::vector<int>& members : clusters_) add(members);
 }
 
 PsiSearch::~PsiSearch() = default;

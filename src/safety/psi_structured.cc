@@ -435,11 +435,10 @@ using ClusterPoint = StagePoint<ClusterEncounter>;
 
 class ClusterStage {
  public:
-  ClusterStage(PsiEngine& engine, int k, int budget)
-      : engine_(engine), budget_(budget), separation_(engine.domain().r()) {
+  ClusterStage(PsiEngine& engine, const std::vector<int>& members, int budget)
+      : engine_(engine), budget_(budget), separation_(engine.domain().r()), members_(members) {
     const Fleet& fleet = engine.search().fleet();
-    for (int m = 0; m < k; ++m) {
-      members_.push_back(m);
+    for (int m : members_) {
       double lo = 0.0, hi = 0.0;
       fleet.model(m).SpeedRange(&lo, &hi);
       lo_.push_back(lo);
@@ -578,16 +577,24 @@ void RunClusters(PsiEngine& engine) {
       engine.remaining() <= 0) {
     return;
   }
-  for (int i = 0; i < std::min(4, fleet.size()); ++i) {
-    double lo = 0.0, hi = 0.0;
-    if (!fleet.model(i).SpeedRange(&lo, &hi)) return;
+  // Converging on a point needs a velocity to aim: every member must have a speed range.
+  std::vector<std::vector<int>> clusters;
+  for (const std::vector<int>& members : engine.search().clusters()) {
+    const bool speeds = std::all_of(members.begin(), members.end(), [&](int v) {
+      double lo = 0.0, hi = 0.0;
+      return fleet.model(v).SpeedRange(&lo, &hi);
+    });
+    if (speeds) clusters.push_back(members);
   }
+  if (clusters.empty()) return;
   engine.BeginStage("clusters");
   const InitialStateDomain& domain = engine.domain();
   std::vector<Eigen::VectorXd> configurations;
-  const std::vector<int> sizes = fleet.size() >= 4 ? std::vector<int>{3, 4} : std::vector<int>{3};
-  for (int k : sizes) {
-    ClusterStage stage(engine, k, o.ClusterBudget() / static_cast<int>(sizes.size()));
+  // Each cluster as deep as one size's share of the budget: a heterogeneous fleet's kinds
+  // take longer rather than each being searched shallower.
+  const int sizes = fleet.size() >= 4 ? 2 : 1;
+  for (const std::vector<int>& members : clusters) {
+    ClusterStage stage(engine, members, o.ClusterBudget() / sizes);
     std::vector<ClusterPoint> seen = stage.Grid();
     stage.Evaluate(&seen, false);
     auto by_value = [](const ClusterPoint& a, const ClusterPoint& b) { return a.value < b.value; };

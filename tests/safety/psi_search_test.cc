@@ -295,6 +295,49 @@ TEST(PsiSearchTest, ClusterStageFindsTheConvergingTriangleBelowEveryPair) {
   EXPECT_LE(result.psi, check.phi3 * (1.0 + 1e-6) + 1e-9);
 }
 
+// A fleet of two kinds gets a cluster of every kind of triple and quadruple, the fastest first:
+// the three fast drones' triangle is searched even though vehicle 0 is slow.
+TEST(PsiSearchTest, ClustersCoverEveryKindOfTripleFastestFirst) {
+  UnicycleParams slow_params;
+  slow_params.v_min = 6.0;
+  slow_params.v_max = 8.0;
+  auto slow = std::make_shared<UnicycleModel>(slow_params);
+  auto fast = std::make_shared<UnicycleModel>();
+  const Fleet mixed(std::vector<std::shared_ptr<const VehicleModel>>{slow, fast, fast, fast, slow});
+  DroneProblem p(4);
+  PsiSearch search(mixed, p.grid, p.spec, SmallSearch(PsiMethod::kCombined, 8, 1));
+  const std::vector<std::vector<int>> expected = {
+      {1, 2, 3}, {0, 1, 2}, {0, 1, 4},  // fff, sff, ssf
+      {0, 1, 2, 3}, {0, 1, 2, 4}};      // sfff, ssff
+  EXPECT_EQ(search.clusters(), expected);
+  // A homogeneous fleet: the first three and four vehicles.
+  PsiSearch same(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kCombined, 8, 1));
+  EXPECT_EQ(same.clusters(), (std::vector<std::vector<int>>{{0, 1, 2}, {0, 1, 2, 3}}));
+  // Every cluster has its sub-fleet problem.
+  for (const std::vector<int>& members : search.clusters()) {
+    EXPECT_NO_THROW(search.SubfleetSolver(members, 0, false)) << members.size();
+  }
+}
+
+// The robust certificate's pair stage: under a disturbance bound the worst head-on pair is
+// the measured one, r - 2 eta apart, and at the r the previous search certified for the
+// paper's drones (27.875 m, e = 1 m) it keeps less than rho_min + 2e = 6 m, with a proof.
+TEST(PsiSearchTest, RobustPairStageRefutesWithThePairMeasuredTwoEtaCloser) {
+  DroneProblem p(2, 35, 27.875);
+  p.spec.safety.disturbance = DisturbanceBound{0.25, 0.1, 0.05};  // e = 1 m
+  PsiOptions o = SmallSearch(PsiMethod::kCombined, 4, 2);
+  o.pair_evaluations = 135;
+  o.pair_cases = 1;
+  o.stop_when_proven_refuted = true;
+  PsiSearch search(p.fleet, p.grid, p.spec, o);
+  const PsiResult result = search.Run(27.875, nullptr);
+  ASSERT_EQ(result.status, PsiStatus::kOk) << result.message;
+  EXPECT_TRUE(result.refuted) << result.message;
+  EXPECT_FALSE(result.certified);
+  EXPECT_LT(result.psi_upper_bound, 36.0);
+  EXPECT_NEAR(MinPairDistance(p.fleet, result.worst.zeta), 27.875 - 2.0 * 0.25, 1e-6);
+}
+
 // certify's stop: once a confirmed value's upper bound is below rho_min^2 the verdict is final
 // (refuted), and the rest of the budget is not spent.
 TEST(PsiSearchTest, StopWhenProvenRefutedEndsAtTheFirstProof) {

@@ -43,7 +43,8 @@ struct SafetySpec {
   TerminalSet terminal_set;
   DisturbanceBound disturbance;  // none by default: the paper's nominal problem
   // m: initial states may lie this far outside S (0: in S). PlanningSpec sets e + eta: the
-  // measured states whose true states are in S, against S shrunk by e.
+  // measured states whose true states are in S, against S shrunk by e; their pairs may be
+  // 2 x slack closer than the planned r (r + 2e - 2(e + eta) = r - 2 eta).
   double initial_region_slack = 0.0;
 };
 

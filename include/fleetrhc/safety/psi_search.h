@@ -81,9 +81,9 @@ struct PsiOptions {
                                  : std::clamp(samples / 4, std::min(samples, 300), 1500);
   }
   int pair_cases = 8;
-  // The cluster stage (kCombined): the first 3 and 4 vehicles converging on one point (sub-fleet
-  // evaluations, not counted in `samples`; -1: as many as the pair stage's), the worst
-  // distinct ones embedded. 0: none. Each stage screens its probes and confirms the points
+  // The cluster stage (kCombined): 3 and 4 vehicles converging on one point, one cluster per
+  // kind of triple and quadruple (PsiSearch::clusters(); sub-fleet evaluations, not counted in
+  // `samples`; -1: as many per size as the pair stage's), the worst distinct ones embedded. 0: none. Each stage screens its probes and confirms the points
   // it moves to (PsiSearch::SubfleetSolver). Few walks, each refined deep: the converging
   // worst cases sit in a narrow valley of twists and speeds.
   int cluster_evaluations = -1;
@@ -256,8 +256,14 @@ class PsiSearch {
   // may be used concurrently, one caller each.
   Phi3Record EvaluateTask(const Phi3Task& task, int thread);
 
+  // The cluster stage's sub-fleets: for 3 and 4 vehicles (as the fleet has them), one member
+  // list per distinct multiset of models, in vehicle order; the fastest kinds first and at most
+  // kMaxClustersPerSize of each size.
+  static constexpr int kMaxClustersPerSize = 4;
+  const std::vector<std::vector<int>>& clusters() const { return clusters_; }
+
   // The sub-fleet of `vehicles` alone (their models, the search's grid and planning spec), for
-  // the structured stages: every pair of models, and the first three and four vehicles; one
+  // the structured stages: every pair of models, and every cluster of clusters(); one
   // solver per thread slot, built on first use. `confirm`: the search's phi3 with random starts
   // too (the multi-body encounters the structured starts can miss), for the points a stage
   // moves to; else its screening phi3.
@@ -280,6 +286,7 @@ class PsiSearch {
     std::vector<std::unique_ptr<Phi3Solver>> solvers, confirm_solvers;  // one per thread
   };
   std::vector<std::unique_ptr<Subfleet>> subfleets_;
+  std::vector<std::vector<int>> clusters_;
   Phi3TaskRunner* runner_ = nullptr;
   int problem_ = 0;
 };
