@@ -42,7 +42,20 @@ struct SearchArgs {
   int pair_evaluations = -1;     // -1: automatic (--samples / 4 within [min(--samples, 300), 1500])
   int cluster_evaluations = -1;  // -1: automatic (PsiOptions::ClusterBudget)
   bool no_db = false, quiet = false, no_verify = false, early_stop = false;
+  bool full_search = false;  // certify and sweep: early_stop unless this is set
 };
+
+// certify and sweep bracket r*: an r with a confirmed phi3 below rho_min^2 is not certified
+// whatever the rest of its budget finds, so they stop there by default (--early-stop).
+void AddFullSearchFlag(CLI::App& app, SearchArgs* args) {
+  app.get_option("--early-stop")
+      ->description("The default here: stop each r at the first confirmed phi3 below rho_min^2 "
+                    "(the robust one's under a disturbance bound) or the first unresolved "
+                    "evaluation, which settles that r is not certified");
+  app.add_flag("--full-search", args->full_search,
+               "Spend every r's whole budget even after its verdict is settled (a lower psi "
+               "for the r's that are not certified; r* is the same)");
+}
 
 void AddSearchOptions(CLI::App& app, SearchArgs* args) {
   app.add_option("config", args->config, "Config file (YAML)")->required();
@@ -455,8 +468,13 @@ Runner RegisterCertify(CLI::App& app) {
   app.add_option("--r-max", range->r_max, "Largest r tried, m (default 2 x the config's r)");
   app.add_option("--resolution", range->resolution, "Bisection resolution, m (default 0.25)");
   app.add_option("--out", args->out, "Directory for the default store");
+  AddFullSearchFlag(app, args.get());
   return [args, range]() {
     const bool worker = GetRanks().worker();
+    if (args->full_search && args->early_stop) {
+      throw InputError("--full-search and --early-stop: expected at most one of them");
+    }
+    args->early_stop = !args->full_search;
     Search s = PrepareSearch(*args, worker);
     // A bracket needs each r's verdict, not a refuted r's full psi.
     s.options.stop_when_proven_refuted = true;
@@ -526,8 +544,13 @@ Runner RegisterSweep(CLI::App& app) {
   app.get_option("config")->description("Sweep file (YAML): base config, axes, certify range");
   app.add_option("--out", args->out,
                  "Directory for the table (sweep.csv), the plot (sweep.png/.svg) and the stores");
+  AddFullSearchFlag(app, args.get());
   return [args]() {
     const bool worker = GetRanks().worker();
+    if (args->full_search && args->early_stop) {
+      throw InputError("--full-search and --early-stop: expected at most one of them");
+    }
+    args->early_stop = !args->full_search;
     if (!args->db.empty()) {
       throw InputError("--db: found '" + args->db + "': a sweep keeps one store per condition "
                        "in --out; expected no --db");

@@ -145,44 +145,64 @@ Phi3Options ConfirmingPhi3Options(const PsiOptions& options) {
 
 namespace {
 
-// For k = 3 and 4 (at most the fleet's size): the first k-subset, in vehicle order, of every
-// distinct multiset of models; those whose top speeds sum highest first (the fastest converge
-// hardest), at most `per_size` of each k. A homogeneous fleet gets {0, 1, 2} and {0, 1, 2, 3}.
-std::vector<std::vector<int>> ChooseClusters(const Fleet& fleet, int per_size) {
+// For k = 3 .. max_size (at most the fleet's size): one member list per distinct multiset of
+// models (the first vehicles of each kind, in vehicle order); those whose top speeds sum
+// highest first (the fastest converge hardest), at most `per_size` of each k. The kinds are
+// enumerated as counts per kind, so a large fleet of few kinds costs little; of many kinds
+// only the kMaxKinds fastest take part. A homogeneous fleet gets {0, 1, 2}, {0, 1, 2, 3}, ...
+std::vector<std::vector<int>> ChooseClusters(const Fleet& fleet, int max_size, int per_size) {
+  constexpr int kMaxKinds = 8;
+  struct Kind {
+    const VehicleModel* model;
+    std::vector<int> vehicles;
+    double speed = 0.0;  // the top speed (0 without a speed range)
+  };
+  std::vector<Kind> kinds;
+  for (int v = 0; v < fleet.size(); ++v) {
+    auto it = std::find_if(kinds.begin(), kinds.end(),
+                           [&](const Kind& k) { return k.model == &fleet.model(v); });
+    if (it == kinds.end()) {
+      double lo = 0.0, hi = 0.0;
+      kinds.push_back({&fleet.model(v), {}, fleet.model(v).SpeedRange(&lo, &hi) ? hi : 0.0});
+      it = kinds.end() - 1;
+    }
+    it->vehicles.push_back(v);
+  }
+  std::stable_sort(kinds.begin(), kinds.end(),
+                   [](const Kind& a, const Kind& b) { return a.speed > b.speed; });
+  if (static_cast<int>(kinds.size()) > kMaxKinds) kinds.resize(kMaxKinds);
   std::vector<std::vector<int>> out;
-  const int n = fleet.size();
-  for (int k = 3; k <= std::min(4, n); ++k) {
-    struct Candidate {
-      std::vector<int> members;
-      std::vector<const VehicleModel*> kinds;  // sorted: the multiset
-      double speed = 0.0;
-    };
-    std::vector<Candidate> candidates;
-    std::vector<int> members(k);
-    std::function<void(int, int)> choose = [&](int first, int depth) {
-      if (depth == k) {
-        Candidate c{members, {}, 0.0};
-        for (int v : members) {
-          c.kinds.push_back(&fleet.model(v));
-          double lo = 0.0, hi = 0.0;
-          if (fleet.model(v).SpeedRange(&lo, &hi)) c.speed += hi;
+  for (int k = 3; k <= std::min(max_size, fleet.size()); ++k) {
+    std::vector<std::pair<double, std::vector<int>>> candidates;  // (speed, members)
+    std::vector<int> counts(kinds.size(), 0);
+    std::function<void(size_t, int)> choose = [&](size_t kind, int left) {
+      if (kind == kinds.size()) {
+        if (left != 0) return;
+        std::vector<int> members;
+        double speed = 0.0;
+        for (size_t i = 0; i < kinds.size(); ++i) {
+          members.insert(members.end(), kinds[i].vehicles.begin(),
+                         kinds[i].vehicles.begin() + counts[i]);
+          speed += counts[i] * kinds[i].speed;
         }
-        std::sort(c.kinds.begin(), c.kinds.end());
-        const bool known = std::any_of(candidates.begin(), candidates.end(),
-                                       [&](const Candidate& q) { return q.kinds == c.kinds; });
-        if (!known) candidates.push_back(std::move(c));
+        std::sort(members.begin(), members.end());
+        candidates.emplace_back(speed, std::move(members));
         return;
       }
-      for (int v = first; v <= n - (k - depth); ++v) {
-        members[depth] = v;
-        choose(v + 1, depth + 1);
+      const int most = std::min<int>(left, static_cast<int>(kinds[kind].vehicles.size()));
+      for (int c = most; c >= 0; --c) {
+        counts[kind] = c;
+        choose(kind + 1, left - c);
       }
+      counts[kind] = 0;
     };
-    choose(0, 0);
-    std::stable_sort(candidates.begin(), candidates.end(),
-                     [](const Candidate& a, const Candidate& b) { return a.speed > b.speed; });
+    choose(0, k);
+    // Fastest first; ties in vehicle order.
+    std::stable_sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
+      return a.first > b.first || (a.first == b.first && a.second < b.second);
+    });
     for (int c = 0; c < std::min<int>(per_size, static_cast<int>(candidates.size())); ++c) {
-      out.push_back(candidates[c].members);
+      out.push_back(candidates[c].second);
     }
   }
   return out;
@@ -243,7 +263,7 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
   for (int i = 0; i < fleet.size(); ++i) {
     for (int j = i + 1; j < fleet.size(); ++j) add({i, j});
   }
-  clusters_ = ChooseClusters(fleet, kMaxClustersPerSize);
+  clusters_ = ChooseClusters(fleet, kMaxClusterSize, kMaxClustersPerSize);
   for (const std::vector<int>& members : clusters_) add(members);
 }
 

@@ -590,11 +590,11 @@ void RunClusters(PsiEngine& engine) {
   engine.BeginStage("clusters");
   const InitialStateDomain& domain = engine.domain();
   std::vector<Eigen::VectorXd> configurations;
-  // Each cluster as deep as one size's share of the budget: a heterogeneous fleet's kinds
-  // take longer rather than each being searched shallower.
-  const int sizes = fleet.size() >= 4 ? 2 : 1;
+  // Each cluster as deep as a homogeneous fleet's triangle: a fleet of several kinds, or of
+  // more than four vehicles, takes longer rather than each cluster being searched shallower.
+  const int per_cluster = o.ClusterBudget() / (fleet.size() >= 4 ? 2 : 1);
   for (const std::vector<int>& members : clusters) {
-    ClusterStage stage(engine, members, o.ClusterBudget() / sizes);
+    ClusterStage stage(engine, members, per_cluster);
     std::vector<ClusterPoint> seen = stage.Grid();
     stage.Evaluate(&seen, false);
     auto by_value = [](const ClusterPoint& a, const ClusterPoint& b) { return a.value < b.value; };

@@ -442,6 +442,11 @@ TEST_F(CliTest, CertifyWritesACertificate) {
     if (e["r"].get<double>() == r_star) listed = verdict == "certified";
   }
   EXPECT_TRUE(listed);
+  // A not-certified r stops at its first confirmed value below rho_min^2 unless --full-search.
+  EXPECT_TRUE(doc["early_stop"].get<bool>());
+  const CliRun both = Cli("certify " + config + " --full-search --early-stop --no-db");
+  EXPECT_EQ(both.code, 2);
+  EXPECT_NE(both.err.find("--full-search and --early-stop"), std::string::npos) << both.err;
   const CliRun bad = Cli("certify " + config + " --r-min 30 --r-max 20 --no-db");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--r-max: found 20"), std::string::npos) << bad.err;
@@ -451,9 +456,10 @@ TEST_F(CliTest, CertifyWritesACertificate) {
   // No certified r in range: exit 3, and the certificate says so.
   const std::string none = (dir_ / "none.json").string();
   const CliRun low = Cli("certify " + config + " --r-min 4 --r-max 4.5 --samples 16 --no-verify "
-                         "--quiet --no-db --json " + none);
+                         "--quiet --no-db --full-search --json " + none);
   EXPECT_EQ(low.code, 3) << low.err << low.out;
   EXPECT_FALSE(ReadJsonFile(none)["found"].get<bool>());
+  EXPECT_FALSE(ReadJsonFile(none)["early_stop"].get<bool>());
 }
 
 // A config with a disturbance bound: psi is the robust one, and the JSON says what it was

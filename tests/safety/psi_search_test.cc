@@ -295,7 +295,7 @@ TEST(PsiSearchTest, ClusterStageFindsTheConvergingTriangleBelowEveryPair) {
   EXPECT_LE(result.psi, check.phi3 * (1.0 + 1e-6) + 1e-9);
 }
 
-// A fleet of two kinds gets a cluster of every kind of triple and quadruple, the fastest first:
+// A fleet of two kinds gets a cluster of every kind of triple, quadruple, ..., the fastest first:
 // the three fast drones' triangle is searched even though vehicle 0 is slow.
 TEST(PsiSearchTest, ClustersCoverEveryKindOfTripleFastestFirst) {
   UnicycleParams slow_params;
@@ -308,11 +308,16 @@ TEST(PsiSearchTest, ClustersCoverEveryKindOfTripleFastestFirst) {
   PsiSearch search(mixed, p.grid, p.spec, SmallSearch(PsiMethod::kCombined, 8, 1));
   const std::vector<std::vector<int>> expected = {
       {1, 2, 3}, {0, 1, 2}, {0, 1, 4},  // fff, sff, ssf
-      {0, 1, 2, 3}, {0, 1, 2, 4}};      // sfff, ssff
+      {0, 1, 2, 3}, {0, 1, 2, 4},       // sfff, ssff
+      {0, 1, 2, 3, 4}};                 // the whole fleet
   EXPECT_EQ(search.clusters(), expected);
-  // A homogeneous fleet: the first three and four vehicles.
+  // A homogeneous fleet: the first three, four, ... six vehicles.
   PsiSearch same(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kCombined, 8, 1));
   EXPECT_EQ(same.clusters(), (std::vector<std::vector<int>>{{0, 1, 2}, {0, 1, 2, 3}}));
+  DroneProblem seven(7);
+  PsiSearch large(seven.fleet, seven.grid, seven.spec, SmallSearch(PsiMethod::kCombined, 8, 1));
+  EXPECT_EQ(large.clusters(), (std::vector<std::vector<int>>{
+                                  {0, 1, 2}, {0, 1, 2, 3}, {0, 1, 2, 3, 4}, {0, 1, 2, 3, 4, 5}}));
   // Every cluster has its sub-fleet problem.
   for (const std::vector<int>& members : search.clusters()) {
     EXPECT_NO_THROW(search.SubfleetSolver(members, 0, false)) << members.size();
@@ -321,7 +326,9 @@ TEST(PsiSearchTest, ClustersCoverEveryKindOfTripleFastestFirst) {
 
 // The robust certificate's pair stage: under a disturbance bound the worst head-on pair is
 // the measured one, r - 2 eta apart, and at the r the previous search certified for the
-// paper's drones (27.875 m, e = 1 m) it keeps less than rho_min + 2e = 6 m, with a proof.
+// paper's drones (27.875 m, e = 1 m; examples/paper_drones_robust.yaml flies RK4 with the
+// continuous separation, where the same pair keeps 5.91 m) it keeps less than
+// rho_min + 2e = 6 m, with a proof.
 TEST(PsiSearchTest, RobustPairStageRefutesWithThePairMeasuredTwoEtaCloser) {
   DroneProblem p(2, 35, 27.875);
   p.spec.safety.disturbance = DisturbanceBound{0.25, 0.1, 0.05};  // e = 1 m

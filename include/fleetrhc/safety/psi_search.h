@@ -81,9 +81,10 @@ struct PsiOptions {
                                  : std::clamp(samples / 4, std::min(samples, 300), 1500);
   }
   int pair_cases = 8;
-  // The cluster stage (kCombined): 3 and 4 vehicles converging on one point, one cluster per
-  // kind of triple and quadruple (PsiSearch::clusters(); sub-fleet evaluations, not counted in
-  // `samples`; -1: as many per size as the pair stage's), the worst distinct ones embedded. 0: none. Each stage screens its probes and confirms the points
+  // The cluster stage (kCombined): 3 to 6 vehicles converging on one point, one cluster per
+  // kind of triple, quadruple, ... (PsiSearch::clusters(); sub-fleet evaluations, not counted
+  // in `samples`; -1: as many as the pair stage's, split between the 3- and 4-clusters, each
+  // other cluster as deep as one of those), the worst distinct ones embedded. 0: none. Each stage screens its probes and confirms the points
   // it moves to (PsiSearch::SubfleetSolver). Few walks, each refined deep: the converging
   // worst cases sit in a narrow valley of twists and speeds.
   int cluster_evaluations = -1;
@@ -256,9 +257,10 @@ class PsiSearch {
   // may be used concurrently, one caller each.
   Phi3Record EvaluateTask(const Phi3Task& task, int thread);
 
-  // The cluster stage's sub-fleets: for 3 and 4 vehicles (as the fleet has them), one member
-  // list per distinct multiset of models, in vehicle order; the fastest kinds first and at most
-  // kMaxClustersPerSize of each size.
+  // The cluster stage's sub-fleets: for 3 .. kMaxClusterSize vehicles (as the fleet has them),
+  // one member list per distinct multiset of models, in vehicle order; the fastest kinds
+  // first and at most kMaxClustersPerSize of each size.
+  static constexpr int kMaxClusterSize = 6;
   static constexpr int kMaxClustersPerSize = 4;
   const std::vector<std::vector<int>>& clusters() const { return clusters_; }
 
