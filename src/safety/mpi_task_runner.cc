@@ -46,7 +46,7 @@ std::vector<double> EncodeTask(long id, int problem, const Phi3Task& t) {
 std::vector<double> EncodeRecord(long id, const Phi3Record& r) {
   std::vector<double> m = {static_cast<double>(id), r.r, r.value,
                            static_cast<double>(static_cast<int>(r.status)), r.min_distance_grid,
-                           r.min_distance_continuous, r.time_s};
+                           r.min_distance_continuous, r.time_s, r.upper_bound};
   Append(&m, r.zeta);
   Append(&m, r.controls);
   Append(&m, r.zeta_gradient);
@@ -55,7 +55,7 @@ std::vector<double> EncodeRecord(long id, const Phi3Record& r) {
 
 Phi3Record DecodeRecord(const std::vector<double>& m, long* id) {
   Phi3Record r;
-  size_t at = 7;
+  size_t at = 8;
   if (m.size() < at) throw std::runtime_error("mpi: short result message");
   *id = static_cast<long>(m[0]);
   r.r = m[1];
@@ -64,6 +64,7 @@ Phi3Record DecodeRecord(const std::vector<double>& m, long* id) {
   r.min_distance_grid = m[4];
   r.min_distance_continuous = m[5];
   r.time_s = m[6];
+  r.upper_bound = m[7];  // a proof of refutation must survive the trip (infinity: none)
   r.zeta = Take(m, &at);
   r.controls = Take(m, &at);
   r.zeta_gradient = Take(m, &at);

@@ -663,8 +663,10 @@ TEST_F(CliTest, PsiUnderMpirunEqualsTheThreadedRun) {
   const nlohmann::json a = ReadJsonFile(threaded), b = ReadJsonFile(ranks);
   ASSERT_EQ(a["results"].size(), 1u);
   ASSERT_EQ(b["results"].size(), 1u);
+  // The proven bounds too: a refutation proven on another rank must reach rank 0.
   for (const char* key : {"psi", "worst_zeta", "worst_controls", "phi3_evaluations", "history",
-                          "certified", "worst_min_distance_continuous"}) {
+                          "certified", "worst_min_distance_continuous", "psi_upper_bound",
+                          "refuted", "verdict", "worst_upper_bound"}) {
     EXPECT_EQ(a["results"][0][key], b["results"][0][key]) << key;
   }
 }
