@@ -503,9 +503,17 @@ Runner RegisterCertify(CLI::App& app) {
     const std::unique_ptr<Phi3TaskRunner> runner = MakeTaskRunner();
     search.SetTaskRunner(runner.get());
     ProgressReporter progress(!args->quiet);
+    // Each r's verdict as it is settled: a long run shows its bracket before it ends.
+    auto settled = [&](const PsiResult& r) {
+      if (args->quiet) return;
+      progress.Finish();
+      std::fprintf(stderr, "certify: r = %g m: %s, psi = %.4f m (%d evaluations, %.0f s)\n",
+                   r.r, ToString(VerdictOf(r)).c_str(), std::sqrt(std::max(0.0, r.psi)),
+                   r.evaluations, r.time_s);
+    };
     const CertifyResult c = CertifySeparation(
         search, options, s.store.get(), [&](const PsiProgress& p) { progress.Update(p); },
-        [&](double r) { return SeedsFor(s, r); });
+        [&](double r) { return SeedsFor(s, r); }, {}, settled);
     progress.Finish();
     nlohmann::json header = RunHeader(s, *args);
     header["config_text"] = s.config_text;

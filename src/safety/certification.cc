@@ -42,7 +42,8 @@ bool CertifyOptions::Validate(std::string* error) const {
 CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options,
                                 EvaluationStore* store, const PsiProgressCallback& progress,
                                 const SeedsForR& seeds_for,
-                                const std::vector<Phi3Verifier>& verifiers_in) {
+                                const std::vector<Phi3Verifier>& verifiers_in,
+                                const std::function<void(const PsiResult&)>& on_evaluated) {
   std::string error;
   if (!options.Validate(&error)) throw std::invalid_argument("certify: " + error);
   const std::vector<Phi3Verifier> verifiers =
@@ -68,6 +69,7 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
                        options.max_checks, options.tolerance, &result);
     }
     out.evaluated.push_back(std::move(result));
+    if (on_evaluated) on_evaluated(out.evaluated.back());
     return out.evaluated.back();
   };
   auto usable = [](const PsiResult& p) { return p.status == PsiStatus::kOk; };

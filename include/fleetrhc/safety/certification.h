@@ -58,10 +58,12 @@ struct CertifyResult {
 };
 
 // `verifiers` (may be empty: DefaultVerifiers(search.options())).
+// `on_evaluated` (may be empty) is called with each r's verified result as it is finished.
 CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options,
                                 EvaluationStore* store, const PsiProgressCallback& progress = {},
                                 const SeedsForR& seeds_for = {},
-                                const std::vector<Phi3Verifier>& verifiers = {});
+                                const std::vector<Phi3Verifier>& verifiers = {},
+                                const std::function<void(const PsiResult&)>& on_evaluated = {});
 
 // Does a configuration refute separation r? phi3(r, zeta) by a thorough multi-start (64
 // structured starts, all run, then 64 random ones unless a bound proves the value) with the
