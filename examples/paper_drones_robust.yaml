@@ -1,7 +1,6 @@
 # The paper's drones (Sect. 5) as the controller flies them (RK4, separation between samples)
 # with bounded unknown disturbances: the robust certificate (docs/robust.md).
-#   fleetrhc certify examples/paper_drones_robust.yaml --r-min 26 --r-max 32 --resolution 0.5 \
-#       --samples 5000 --early-stop
+#   fleetrhc certify examples/paper_drones_robust.yaml --r-min 27.5 --r-max 32 --resolution 0.25
 # certifies r with phi3 solved for rho_min + 2e over [0, Delta], r + 2e at Delta and S shrunk
 # by e, from measured states r - 2 eta apart in S grown by eta (e = eta + g Delta + epsilon).
 name: paper_drones_robust (Gonzalez & Polak 2010, Sect. 5, bounded disturbances)
@@ -20,7 +19,7 @@ grid:
   integrator: rk4
 safety:
   rho_min: 4.0            # m
-  r: 27.875               # m, at Delta: the certified r* for this bound (docs/results.md)
+  r: 32.0                 # m, at Delta: certified for this bound; 31 m is not (docs/results.md)
   separation: continuous
   terminal_set:
     center: [0.0, 0.0]
