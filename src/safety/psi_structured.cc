@@ -91,6 +91,7 @@ void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
     seen->insert(seen->end(), candidates.begin(), candidates.end());
     std::vector<int> best(walks.size(), -1);
     for (size_t q = 0; q < candidates.size(); ++q) {
+      if (!candidates[q].confirmed) continue;  // past the budget: only confirmed moves
       const int w = candidate_owner[q];
       const double current = best[w] >= 0 ? candidates[best[w]].value : walks[w].at.value;
       if (candidates[q].value < current) best[w] = static_cast<int>(q);
@@ -121,14 +122,17 @@ void SortConfirmedFirst(std::vector<Point>* points) {
   });
 }
 
-// Evaluates sub-fleet configurations in parallel within a budget (infinity past it, and for a
-// configuration that cannot be built), screened or confirmed; counts them in the result.
+// Evaluates sub-fleet configurations in parallel within a budget, screened or confirmed;
+// counts them in the result. Past the budget a probe is not evaluated (infinity) and a point
+// to confirm keeps its screened value, unconfirmed: the grid of a small budget must not erase
+// the starts it found (their fleet embeddings are confirmed by the engine anyway). A
+// configuration that cannot be built is infinity.
 template <class Point, class Build>
 void EvaluateSubfleet(PsiEngine& engine, const std::vector<int>& vehicles, int budget, int* used,
                       std::vector<Point>* points, bool confirm, Build build) {
   const int count = std::min<int>(static_cast<int>(points->size()), budget - *used);
   for (int q = std::max(0, count); q < static_cast<int>(points->size()); ++q) {
-    (*points)[q].value = kInf;
+    if (!confirm) (*points)[q].value = kInf;
     (*points)[q].confirmed = false;
   }
   if (count <= 0) return;

@@ -324,6 +324,24 @@ TEST(PsiSearchTest, ClustersCoverEveryKindOfTripleFastestFirst) {
   }
 }
 
+// A cluster budget smaller than the stage's grid: the grid spends it, and the best grid
+// points are still embedded into the fleet and evaluated there (they used to be erased by the
+// confirmation that no longer fitted the budget).
+TEST(PsiSearchTest, ClusterStageOfASmallBudgetStillEmbedsItsBestPoints) {
+  DroneProblem p(3, 35, 25.0);
+  PsiOptions o = SmallSearch(PsiMethod::kCombined, 4, 2);
+  o.pair_evaluations = 0;
+  o.cluster_evaluations = 30;  // fewer than the grid's points
+  o.cluster_cases = 1;
+  const PsiResult result = PsiSearch(p.fleet, p.grid, p.spec, o).Run(25.0, nullptr);
+  ASSERT_EQ(result.status, PsiStatus::kOk) << result.message;
+  ASSERT_FALSE(result.stages.empty());
+  EXPECT_EQ(result.stages[0].name, "clusters");
+  EXPECT_EQ(result.stages[0].subfleet_evaluations, 30);
+  EXPECT_EQ(result.stages[0].evaluations, 1) << "the best grid point, embedded";
+  EXPECT_TRUE(std::isfinite(result.stages[0].best));
+}
+
 // The robust certificate's pair stage: under a disturbance bound the worst head-on pair is
 // the measured one, r - 2 eta apart, and at the r the previous search certified for the
 // paper's drones (27.875 m, e = 1 m; examples/paper_drones_robust.yaml flies RK4 with the
