@@ -19,7 +19,7 @@ grid:
   integrator: rk4
 safety:
   rho_min: 4.0            # m
-  r: 32.0                 # m, at Delta: certified for this bound; 31 m is not (docs/results.md)
+  r: 31.5                 # m, at Delta: certified for this bound; 31 m is not (docs/results.md)
   separation: continuous
   terminal_set:
     center: [0.0, 0.0]

@@ -18,7 +18,7 @@ grid:
   integrator: rk4
 safety:
   rho_min: 4.0
-  r: 32.0                   # m: the smallest r certified for this bound (examples/paper_drones_robust.yaml)
+  r: 31.5                   # m: the smallest r certified for this bound (examples/paper_drones_robust.yaml)
   separation: continuous
   terminal_set:
     radius: 150.0
