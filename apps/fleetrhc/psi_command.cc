@@ -57,6 +57,14 @@ void AddFullSearchFlag(CLI::App& app, SearchArgs* args) {
                "for the r's that are not certified; r* is the same)");
 }
 
+// early_stop from --full-search (the two flags exclude each other).
+void ApplyFullSearchFlag(SearchArgs* args) {
+  if (args->full_search && args->early_stop) {
+    throw InputError("--full-search and --early-stop: expected at most one of them");
+  }
+  args->early_stop = !args->full_search;
+}
+
 void AddSearchOptions(CLI::App& app, SearchArgs* args) {
   app.add_option("config", args->config, "Config file (YAML)")->required();
   app.add_option("--samples", args->samples,
@@ -471,10 +479,7 @@ Runner RegisterCertify(CLI::App& app) {
   AddFullSearchFlag(app, args.get());
   return [args, range]() {
     const bool worker = GetRanks().worker();
-    if (args->full_search && args->early_stop) {
-      throw InputError("--full-search and --early-stop: expected at most one of them");
-    }
-    args->early_stop = !args->full_search;
+    ApplyFullSearchFlag(args.get());
     Search s = PrepareSearch(*args, worker);
     // A bracket needs each r's verdict, not a refuted r's full psi.
     s.options.stop_when_proven_refuted = true;
@@ -555,10 +560,7 @@ Runner RegisterSweep(CLI::App& app) {
   AddFullSearchFlag(app, args.get());
   return [args]() {
     const bool worker = GetRanks().worker();
-    if (args->full_search && args->early_stop) {
-      throw InputError("--full-search and --early-stop: expected at most one of them");
-    }
-    args->early_stop = !args->full_search;
+    ApplyFullSearchFlag(args.get());
     if (!args->db.empty()) {
       throw InputError("--db: found '" + args->db + "': a sweep keeps one store per condition "
                        "in --out; expected no --db");

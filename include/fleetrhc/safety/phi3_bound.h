@@ -40,7 +40,7 @@
 namespace fleetrhc {
 
 struct Phi3BoundOptions {
-  int max_nodes = 3000;  // boxes bounded per relaxation; twice that in all of one Prove
+  int max_nodes = 3000;      // boxes per relaxation; twice that in all of one Prove
   int max_variables = 64;    // controls of one relaxation (2 vehicles x K steps x inputs)
   // K = the pair's binding step at the given solution + extra_steps (a segment binding at
   // step k needs z(k + 1)); grown by extra_steps, at most `rounds` times, while the

@@ -84,9 +84,10 @@ struct PsiOptions {
   // The cluster stage (kCombined): 3 to 6 vehicles converging on one point, one cluster per
   // kind of triple, quadruple, ... (PsiSearch::clusters(); sub-fleet evaluations, not counted
   // in `samples`; -1: as many as the pair stage's, split between the 3- and 4-clusters, each
-  // other cluster as deep as one of those), the worst distinct ones embedded. 0: none. Each stage screens its probes and confirms the points
-  // it moves to (PsiSearch::SubfleetSolver). Few walks, each refined deep: the converging
-  // worst cases sit in a narrow valley of twists and speeds.
+  // other cluster as deep as one of those), the worst distinct ones embedded. 0: none. Each
+  // stage screens its probes and confirms the points it moves to (PsiSearch::SubfleetSolver).
+  // Few walks, each refined deep: the converging worst cases sit in a narrow valley of twists
+  // and speeds.
   int cluster_evaluations = -1;
   int cluster_cases = 2;
   int ClusterBudget() const { return cluster_evaluations >= 0 ? cluster_evaluations : PairBudget(); }
