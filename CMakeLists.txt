@@ -50,6 +50,7 @@ add_library(fleetrhc_core
   src/problem/fleet_problem.cc
   src/testing/gradient_check.cc
   src/common/parallel_for.cc
+  src/common/output_file.cc
 )
 target_include_directories(fleetrhc_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

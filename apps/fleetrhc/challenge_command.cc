@@ -62,6 +62,9 @@ Runner RegisterChallenge(CLI::App& app) {
       throw InputError(args->certificate + ": separation: found '" + separation +
                        "': expected 'grid' or 'continuous'");
     }
+    config.problem.safety.r = r;
+    CheckEffectiveProblem(config, {{"safety.r", args->certificate + ": r_star"},
+                                   {"safety.separation", args->certificate + ": separation"}});
     const Fleet& fleet = *config.fleet;
     const InitialStates zeta = ParseInitialStates(ReadJsonFile(args->zeta), fleet, args->zeta);
     // The challenge is about configurations of I(r*) (measured ones under a disturbance bound).
@@ -75,7 +78,7 @@ Runner RegisterChallenge(CLI::App& app) {
       throw InputError(args->zeta + ": not a configuration of I(r*) for r* = " +
                        std::to_string(r) + " m: " + (error.empty() ? note : error));
     }
-    CheckWritable(args->json);
+    CheckWritable(args->json, "--json");
     const ChallengeResult c =
         Challenge(fleet, config.grid, config.problem, r, zeta.zeta, Phi3Options{});
     std::printf("challenge of r* = %g m (%s): %s\n", r, args->certificate.c_str(),

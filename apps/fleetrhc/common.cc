@@ -4,10 +4,15 @@
 #include <system_error>
 
 #include "commands.h"
+#include "fleetrhc/common/output_file.h"
 
 namespace fleetrhc::cli {
 
 std::filesystem::path CreateOutputDirectory(const std::string& option, const std::string& dir) {
+  if (dir == "-") {
+    throw InputError(option + ": found '-': expected a directory (standard output is only for "
+                     "--json)");
+  }
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec || !std::filesystem::is_directory(dir)) {
@@ -15,6 +20,21 @@ std::filesystem::path CreateOutputDirectory(const std::string& option, const std
                      (ec ? ": " + ec.message() : ""));
   }
   return dir;
+}
+
+void CsvTable::Add(long key, std::string row) {
+  rows_[key] = std::move(row);
+  if (rows_.size() - written_ >= std::max<size_t>(1, written_ / 8) && AcceptsCheckpoints(path_)) {
+    Write();
+    written_ = rows_.size();
+  }
+}
+
+void CsvTable::Write() const {
+  std::string text = header_;
+  for (const auto& [key, row] : rows_) text += row;
+  std::string error;
+  if (!WriteOutputFile(path_, text, &error)) throw OutputError(error);
 }
 
 double DurationOption(const CLI::Option& option, double value, double fallback) {
@@ -35,23 +55,30 @@ double Quantile(std::vector<double> v, double q) {
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
 
+void CheckEffectiveProblem(const Config& config, const std::map<std::string, std::string>& flags,
+                           const ProblemSpec* problem) {
+  const std::optional<SpecViolation> v = CheckProblemSpec(
+      problem != nullptr ? *problem : config.problem, config.grid, config.fleet->position_dim());
+  if (!v) return;
+  const auto flag = flags.find(v->key);
+  throw InputError(flag != flags.end() ? flag->second + ": " + v->message
+                                       : config.source + ": " + v->ToString());
+}
+
 double ApplyTerminalSeparation(const CLI::Option& r_option, double r_argument,
                                const InitialStates& zeta, const std::string& zeta_path,
-                               Config* config) {
+                               const std::string& separation_flag, Config* config) {
   const bool given = r_option.count() > 0;
-  if (given && !(std::isfinite(r_argument) && r_argument > 0.0)) {
-    throw InputError("--r: found " + std::to_string(r_argument) + ": expected a distance > 0 m");
-  }
   double& r = config->problem.safety.r;
   if (given) {
     r = r_argument;
   } else if (zeta.r) {
     r = *zeta.r;
   }
-  std::string error;
-  if (!ValidateProblemSpec(config->problem, config->fleet->position_dim(), &error)) {
-    throw InputError((given ? "--r: " : zeta_path + ": ") + error);
-  }
+  std::map<std::string, std::string> flags;
+  if (given || zeta.r) flags["safety.r"] = given ? "--r" : zeta_path + ": r";
+  if (!separation_flag.empty()) flags["safety.separation"] = "--separation";
+  CheckEffectiveProblem(*config, flags);
   return r;
 }
 

@@ -1,5 +1,7 @@
 // fleetrhc: certified-separation receding-horizon control of vehicle fleets.
-// Exit codes: 0 success, 2 bad input (message names the file/key/argument), 1 internal error.
+// Exit codes: 0 success, 2 bad input (message names the file/key/argument), 1 an output that
+// could not be written (e.g. a full disk) or an internal error.
+#include <csignal>
 #include <exception>
 #include <functional>
 #include <iostream>
@@ -22,6 +24,10 @@ int Run(const std::function<int()>& run) {
     std::cerr << "fleetrhc: error: " << e.what() << "\n";
     fleetrhc::cli::AbortRanks(2);
     return 2;
+  } catch (const fleetrhc::OutputError& e) {
+    std::cerr << "fleetrhc: error: " << e.what() << "\n";
+    fleetrhc::cli::AbortRanks(1);
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "fleetrhc: internal error: " << e.what() << "\n";
     fleetrhc::cli::AbortRanks(1);
@@ -31,6 +37,9 @@ int Run(const std::function<int()>& run) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Past a file-size limit a write fails (EFBIG) and is reported like a full disk, instead of
+  // the signal killing the process with a half-written staging file.
+  std::signal(SIGXFSZ, SIG_IGN);
   const fleetrhc::cli::Ranks ranks = fleetrhc::cli::StartRanks(&argc, &argv);
   CLI::App app{
       "fleetrhc " FLEETRHC_VERSION

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <mutex>
+#include <sstream>
 
 #include "commands.h"
 #include "fleetrhc/common/parallel_for.h"
@@ -86,11 +86,12 @@ Runner RegisterMonteCarlo(CLI::App& app) {
     }
     const std::filesystem::path out = CreateOutputDirectory("--out", args->out);
     const std::string json_path = (out / "montecarlo.json").string();
-    CheckWritable(json_path);
-    std::ofstream csv((out / "montecarlo.csv").string());
-    if (!csv) throw InputError("--out: cannot write montecarlo.csv in '" + args->out + "'");
-    csv << "run,disturbance_seed,min_separation_m,violations,solver_failures,fallbacks,steps,"
-           "median_solve_s\n";
+    CheckWritable(json_path, "--out");
+    const std::string csv_path = (out / "montecarlo.csv").string();
+    CheckWritable(csv_path, "--out");
+    CsvTable csv(csv_path,
+                 "run,disturbance_seed,min_separation_m,violations,solver_failures,fallbacks,"
+                 "steps,median_solve_s\n");
 
     // The true initial states: I(r) itself (the nominal region, whatever the bound).
     ProblemSpec nominal = c.problem;
@@ -135,11 +136,12 @@ Runner RegisterMonteCarlo(CLI::App& app) {
       std::lock_guard<std::mutex> lock(mutex);
       outcomes[k] = o;
       done[k] = true;
-      // Rows as runs finish (flushed: a killed job keeps them); `run` orders them.
-      csv << o.run << "," << o.disturbance_seed << "," << o.min_distance << ","
-          << o.violations << "," << o.solver_failures << "," << o.fallbacks << ","
-          << o.steps << "," << o.median_solve_s << "\n";
-      csv.flush();
+      // Rows as runs finish (a killed job keeps them), in the order of `run`.
+      std::ostringstream row;
+      row << o.run << "," << o.disturbance_seed << "," << o.min_distance << "," << o.violations
+          << "," << o.solver_failures << "," << o.fallbacks << "," << o.steps << ","
+          << o.median_solve_s << "\n";
+      csv.Add(k, row.str());
       if (!args->quiet) {
         std::fprintf(stderr, "run %4d: min separation %.3f m, %d violations, %d fallbacks\n",
                      k, o.min_distance, o.violations, o.fallbacks);
@@ -209,6 +211,7 @@ Runner RegisterMonteCarlo(CLI::App& app) {
         {"worst_run", worst_run},
         {"per_run", per_run},
         {"software", std::string("fleetrhc ") + FLEETRHC_VERSION}};
+    csv.Write();
     WriteJsonFile(json_path, doc);
     std::printf("%d runs of %s: %d violations (%d runs), min separation %.3f m (run %d), "
                 "rho_min = %g m; %d solver failures, %d fallbacks; disturbances %s the bound\n",

@@ -82,7 +82,7 @@ Runner RegisterPhi3(CLI::App& app) {
                        " vehicle: phi3 needs at least 2");
     }
     const InitialStates zeta = ParseInitialStates(ReadJsonFile(args->zeta), fleet, args->zeta);
-    const double r = ApplyTerminalSeparation(*app_r, args->r, zeta, args->zeta, &config);
+    const double r = ApplyTerminalSeparation(*app_r, args->r, zeta, args->zeta, args->separation, &config);
     // Under a disturbance bound zeta is a measured state (of InitialRegionOf) and phi3 the
     // robust one (PlanningSpec), as in psi.
     ProblemSpec domain = config.problem;
@@ -92,7 +92,7 @@ Runner RegisterPhi3(CLI::App& app) {
     if (!CheckInitialState(fleet, domain, zeta.zeta, region.separation, &error, nullptr)) {
       throw InputError(args->zeta + ": " + error);
     }
-    CheckWritable(args->json);
+    CheckWritable(args->json, "--json");
     Phi3Solver solver(fleet, config.grid, PlanningSpec(config.problem, config.grid.sample_time()),
                       options);
     const Phi3Result result = solver.Solve(zeta.zeta);

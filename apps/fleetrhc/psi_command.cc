@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "commands.h"
+#include "fleetrhc/common/output_file.h"
 #include "fleetrhc/io/config.h"
 #include "fleetrhc/io/json_io.h"
 #include "fleetrhc/io/sqlite_store.h"
@@ -125,17 +126,11 @@ struct Search {
   std::unique_ptr<EvaluationStore> store;
 };
 
+// r (from `what`, e.g. --r-min) obeys the problem's rules (r >= rho_min: CheckProblemSpec).
 void CheckR(double r, const Config& config, const std::string& what) {
-  if (!(std::isfinite(r) && r > 0.0)) {
-    throw InputError(what + ": found " + std::to_string(r) + ": expected a distance > 0 m");
-  }
-  const double rho = config.problem.safety.rho_min;
-  if (r < rho) {
-    std::ostringstream m;
-    m << what << ": found " << r << " m: expected r >= rho_min = " << rho
-      << " m (Proposition 3.2 certifies only r >= rho_min)";
-    throw InputError(m.str());
-  }
+  ProblemSpec at_r = config.problem;
+  at_r.safety.r = r;
+  CheckEffectiveProblem(config, {{"safety.r", what}}, &at_r);
 }
 
 // I(r) must be sampleable: exit 2 when it is empty or nearly so.
@@ -170,6 +165,11 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
     throw InputError("--separation: found '" + args.separation +
                      "': expected 'grid' or 'continuous'");
   }
+  // The effective problem, after the override: e.g. a disturbance bound with --separation grid.
+  CheckEffectiveProblem(s.config, args.separation.empty()
+                                      ? std::map<std::string, std::string>{}
+                                      : std::map<std::string, std::string>{
+                                            {"safety.separation", "--separation"}});
   if (!FromString(args.method, &s.options.method)) {
     throw InputError("--method: found '" + args.method +
                      "': expected 'combined', 'descent' or 'hooke-jeeves'");
@@ -250,10 +250,19 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
       s.seeds.push_back(ParseInitialStates(z, fleet, path).zeta);
     }
   }
-  CheckWritable(args.json);
+  CheckWritable(args.json, "--json");
   if (!args.no_db) {
     const std::string dir = args.out.empty() ? "." : args.out;
     s.db_path = !args.db.empty() ? args.db : dir + "/fleetrhc-psi-" + s.fingerprint + ".sqlite";
+    OutputTarget db;
+    std::string db_error;
+    const bool resolved = ResolveOutput(s.db_path, &db, &db_error);
+    if (!resolved || db.kind != OutputKind::kFile) {
+      const std::string what = resolved ? s.db_path + ": is a stream or standard output"
+                                        : db_error.substr(0, db_error.find(": expected"));
+      throw InputError("--db: " + what + ": expected the path of a SQLite file (new or existing) "
+                       "in an existing directory");
+    }
     s.store = std::make_unique<SqliteEvaluationStore>(
         s.db_path, s.fingerprint,
         args.config + " (config " + s.config_hash + ", " +
@@ -455,9 +464,10 @@ Runner RegisterPsi(CLI::App& app) {
       doc["results"].push_back(PsiResultToJson(*s.config.fleet, s.config.grid.steps(), result));
       // Written after every r, before the figures: a long multi-r run keeps what it finished.
       doc["run"] = RunInfo(s, search, results);
-      if (!args->json.empty()) WriteJsonFile(args->json, doc);
+      if (!args->json.empty()) WriteJsonCheckpoint(args->json, doc);
       WriteWorstFigure(s, result, args->out);
     }
+    if (!args->json.empty()) WriteJsonFile(args->json, doc);
     PrintTable(results, s.config);
     bool ok = true;
     for (const PsiResult& r : results) ok = ok && r.status == PsiStatus::kOk;
@@ -591,7 +601,7 @@ Runner RegisterSweep(CLI::App& app) {
     }
     const std::string out = args->out.empty() ? "." : args->out;
     CreateOutputDirectory("--out", out);
-    CheckWritable(args->json);
+    CheckWritable(args->json, "--json");
     const std::unique_ptr<Phi3TaskRunner> runner = MakeTaskRunner();
     nlohmann::json doc = {{"sweep", args->config},
                           {"config", spec.config_path},
@@ -606,21 +616,22 @@ Runner RegisterSweep(CLI::App& app) {
     doc["axes"] = nlohmann::json::array();
     for (const SweepAxis& a : spec.axes) doc["axes"].push_back({{"key", a.key}, {"values", a.values}});
     doc["conditions"] = nlohmann::json::array();
-    std::ofstream csv(out + "/sweep.csv");
-    for (const SweepAxis& a : spec.axes) csv << a.key << ",";
-    csv << "found,r_star_m,r_below_m,psi_at_r_star_m,evaluations,time_s\n";
+    std::string header;
+    for (const SweepAxis& a : spec.axes) header += a.key + ",";
+    CsvTable csv(out + "/sweep.csv", header + "found,r_star_m,r_below_m,psi_at_r_star_m,evaluations,time_s\n");
     ProgressReporter progress(!args->quiet);
-    // One row of sweep.csv from a condition's JSON entry.
-    auto write_row = [&csv](const std::vector<double>& values, const nlohmann::json& entry) {
+    // Row k of sweep.csv from condition k's JSON entry.
+    auto write_row = [&csv](long k, const std::vector<double>& values, const nlohmann::json& entry) {
       auto number = [&entry](const char* key) {
         return entry.contains(key) ? std::to_string(entry[key].get<double>()) : std::string();
       };
-      for (double v : values) csv << v << ",";
-      csv << (entry["found"].get<bool>() ? "yes" : "no") << "," << number("r_star") << ","
+      std::ostringstream row;
+      for (double v : values) row << v << ",";
+      row << (entry["found"].get<bool>() ? "yes" : "no") << "," << number("r_star") << ","
           << number("r_below") << "," << number("psi_distance_at_r_star") << ","
           << entry["phi3_evaluations"].get<long>() << "," << entry["time_s"].get<double>()
           << "\n";
-      csv.flush();
+      csv.Add(k, row.str());
     };
     std::map<std::string, size_t> first_with;  // config text -> the condition certifying it
     for (size_t k = 0; k < conditions.size(); ++k) {
@@ -633,8 +644,8 @@ Runner RegisterSweep(CLI::App& app) {
         entry["phi3_evaluations"] = 0;
         entry["time_s"] = 0.0;
         doc["conditions"].push_back(entry);
-        write_row(conditions[k].values, entry);
-        if (!args->json.empty()) WriteJsonFile(args->json, doc);
+        write_row(static_cast<long>(k), conditions[k].values, entry);
+        if (!args->json.empty()) WriteJsonCheckpoint(args->json, doc);
         std::printf("%-40s  same as %s\n", conditions[k].label.c_str(),
                     conditions[same->second].label.c_str());
         continue;
@@ -672,13 +683,15 @@ Runner RegisterSweep(CLI::App& app) {
         if (c.r_below > 0.0) entry["r_below"] = c.r_below;
       }
       doc["conditions"].push_back(entry);
-      write_row(conditions[k].values, entry);
-      if (!args->json.empty()) WriteJsonFile(args->json, doc);  // after every condition
+      write_row(static_cast<long>(k), conditions[k].values, entry);
+      if (!args->json.empty()) WriteJsonCheckpoint(args->json, doc);  // after every condition
       std::printf("%-40s  %s\n", conditions[k].label.c_str(),
                   c.found ? ("r* = " + std::to_string(c.r_star) + " m").c_str()
                           : "not certified in range");
       std::fflush(stdout);
     }
+    csv.Write();
+    if (!args->json.empty()) WriteJsonFile(args->json, doc);
     // The plot: r* against the first axis, one line per value of the others.
     LinePlot plot;
     plot.title = "Certified separation r*";
@@ -704,7 +717,7 @@ Runner RegisterSweep(CLI::App& app) {
     }
     std::string error;
     if (!WriteLinePlot(plot, out + "/sweep.svg", out + "/sweep.png", &error)) {
-      throw std::runtime_error(error);
+      throw OutputError(error);
     }
     std::printf("table: %s/sweep.csv; plot: %s/sweep.png (.svg)\n", out.c_str(), out.c_str());
     return 0;

@@ -67,8 +67,8 @@ Runner RegisterRollout(CLI::App& app) {
     const InitialStates zeta = ParseInitialStates(ReadJsonFile(args->zeta), fleet, args->zeta);
     const Eigen::VectorXd u = ParseControls(ReadJsonFile(args->controls), fleet,
                                             config.grid.steps(), args->controls);
-    const double r = ApplyTerminalSeparation(*app_r, args->r, zeta, args->zeta, &config);
-    CheckWritable(args->json);
+    const double r = ApplyTerminalSeparation(*app_r, args->r, zeta, args->zeta, args->separation, &config);
+    CheckWritable(args->json, "--json");
 
     RolloutOptions options;
     options.control_sensitivities = false;

@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "commands.h"
+#include "fleetrhc/common/output_file.h"
 #include "fleetrhc/io/json_io.h"
 #include "fleetrhc/io/scenario.h"
 #include "fleetrhc/viz/fleet_snapshot.h"
@@ -22,7 +23,9 @@ nlohmann::json Distance(double d) { return std::isfinite(d) ? nlohmann::json(d) 
 // keeps every finished step.
 class StepLog {
  public:
-  StepLog(const std::string& path, const Config& config) : out_(path), config_(&config) {
+  // The log is streamed (not replaced atomically) so that it grows with the run.
+  StepLog(const std::string& path, const Config& config)
+      : out_((CheckWritable(path, "--out"), path)), config_(&config) {
     if (!out_) throw InputError("--out: cannot write '" + path + "'");
     const Fleet& f = *config.fleet;
     bool same = true;
@@ -296,7 +299,7 @@ Runner RegisterSimulate(CLI::App& app) {
     }
     const std::filesystem::path out = CreateOutputDirectory("--out", args->out);
     const std::string summary_path = (out / "summary.json").string();
-    CheckWritable(summary_path);
+    CheckWritable(summary_path, "--out");
     StepLog log((out / "steps.csv").string(), file.config);
     const Config& c = file.config;
     const int total = static_cast<int>(std::ceil(scenario.duration / c.grid.sample_time() - 1e-9));
@@ -317,7 +320,7 @@ Runner RegisterSimulate(CLI::App& app) {
       // Keep summary.json current so a killed run leaves a truthful partial one (every 10
       // steps, every 100 in long runs: each rewrite summarises every finished step).
       if (s.step % (s.step < 1000 ? 10 : 100) == 9) {
-        WriteJsonFile(summary_path, Summary(file, partial, false));
+        WriteJsonCheckpoint(summary_path, Summary(file, partial, false));
       }
       return true;
     };
@@ -340,7 +343,7 @@ Runner RegisterSimulate(CLI::App& app) {
       for (double t : file.output.snapshot_times) {
         const std::string base = (out / ("snapshot_t" + TimeLabel(t))).string();
         if (!WriteSnapshot(trace, t, snap, base + ".svg", base + ".png", &error)) {
-          throw std::runtime_error(error);
+          throw OutputError(error);
         }
         std::printf("snapshot: %s.png (.svg)\n", base.c_str());
       }
@@ -387,10 +390,10 @@ Runner RegisterScenario(CLI::App& app) {
     if (!o->Validate(&error)) throw InputError("scenario: " + error);
     const std::string text = GenerateHoldingScenario(*o);
     ParseScenario(text, *out);  // what we write must read back
-    std::ofstream f(*out);
-    f << text;
-    if (!f) throw InputError("--out: cannot write '" + *out + "'");
-    std::printf("wrote %s\n", out->c_str());
+    CheckWritable(*out, "--out");  // "-": the YAML alone on standard output
+    std::string write_error;
+    if (!WriteOutputFile(*out, text, &write_error)) throw OutputError(write_error);
+    std::printf("wrote %s\n", *out == "-" ? "the scenario to standard output" : out->c_str());
     return 0;
   };
 }

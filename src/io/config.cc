@@ -237,6 +237,21 @@ void ParseGrid(const YamlReader& root, Config* config) {
   config->grid.set_integrator(kind);
 }
 
+// Fails at `key_path` ("safety.disturbance.gust"): at the deepest map of the path the file
+// has, so the message carries that key's line.
+[[noreturn]] void FailAtKey(const YamlReader& root, const std::string& key_path,
+                            const std::string& message) {
+  YamlReader at = root;
+  std::string rest = key_path;
+  for (size_t dot = rest.find('.'); dot != std::string::npos; dot = rest.find('.')) {
+    const std::optional<YamlReader> next = at.OptionalMap(rest.substr(0, dot));
+    if (!next) break;
+    at = *next;
+    rest = rest.substr(dot + 1);
+  }
+  at.FailKey(rest, message);
+}
+
 void ParseProblem(const YamlReader& root, Config* config) {
   const int d = config->fleet->position_dim();
   ProblemSpec& spec = config->problem;
@@ -245,10 +260,6 @@ void ParseProblem(const YamlReader& root, Config* config) {
   s.RequireOnlyKeys({"rho_min", "r", "separation", "terminal_set", "disturbance"});
   spec.safety.rho_min = Positive(s, "rho_min");
   spec.safety.r = Positive(s, "r");
-  if (spec.safety.r < spec.safety.rho_min) {
-    s.FailKey("r", "found " + Num(spec.safety.r) + ": expected r >= rho_min = " +
-                       Num(spec.safety.rho_min));
-  }
   const std::string separation = s.String("separation", "grid");
   if (!FromString(separation, &spec.safety.separation)) {
     s.FailKey("separation", "found '" + separation + "': expected 'grid' or 'continuous'");
@@ -263,44 +274,11 @@ void ParseProblem(const YamlReader& root, Config* config) {
     b.position_error = db->NonNegative("position_error", 0.0);
     b.gust = db->NonNegative("gust", 0.0);
     b.model_error = db->NonNegative("model_error", 0.0);
-    if (!(b.position_error < 0.5 * spec.safety.rho_min)) {
-      db->FailKey("position_error", "found " + Num(b.position_error) +
-                                        ": expected below rho_min / 2 = " +
-                                        Num(0.5 * spec.safety.rho_min) +
-                                        " m (two measured positions may be 2 eta too close)");
-    }
-    if (!(b.gust <= 100.0)) {
-      db->FailKey("gust", "found " + Num(b.gust) + ": expected at most 100 m/s");
-    }
-    // The bound covers the path the model predicts only where that prediction is close to the
-    // flown one: RK4 (Euler (37) is metres off over a turn), with the separation measured
-    // between samples too (model_error then covers the arcs against the chords).
-    if (spec.safety.separation != SeparationKind::kContinuous) {
-      s.FailKey("separation", "found '" + ToString(spec.safety.separation) +
-                                  "' with a disturbance bound: expected continuous (the robust "
-                                  "certificate bounds the approach between samples)");
-    }
-    if (config->grid.integrator() != Integrator::kRk4) {
-      db->Fail("a disturbance bound needs predictions close to the flown paths: expected "
-               "grid.integrator: rk4, found euler");
-    }
-    const double e = b.Deviation(config->grid.sample_time());
-    if (!(e < spec.safety.terminal_set.radius)) {
-      db->Fail("the deviation bound e = position_error + gust * Delta + model_error = " + Num(e) +
-                              " m: expected below the terminal set's radius " +
-                              Num(spec.safety.terminal_set.radius) + " m (S shrinks by e)");
-    }
   }
 
   if (const auto h = root.OptionalMap("holding_pattern")) {
     h->RequireOnlyKeys({"center", "radius"});
     spec.holding_pattern = HoldingPattern{Point(*h, "center", d, false), Positive(*h, "radius")};
-    const double e = spec.safety.disturbance.Deviation(config->grid.sample_time());
-    if (spec.safety.disturbance.active() && !(e < spec.holding_pattern->radius)) {
-      h->FailKey("radius", "found " + Num(spec.holding_pattern->radius) +
-                               " m: expected more than the disturbance bound's e = " + Num(e) +
-                               " m (the pattern shrinks by e)");
-    }
   }
 
   spec.cost.center = Eigen::VectorXd::Zero(d);
@@ -330,8 +308,11 @@ void ParseProblem(const YamlReader& root, Config* config) {
       spec.cost.radius = Positive(*c, "radius");
     }
   }
-  std::string error;
-  if (!ValidateProblemSpec(spec, d, &error)) root.Fail(error);
+  // The rules across fields belong to the library (CheckProblemSpec); here they get the
+  // file and line of the key at fault.
+  if (const std::optional<SpecViolation> v = CheckProblemSpec(spec, config->grid, d)) {
+    FailAtKey(root, v->key, v->message);
+  }
 }
 }  // namespace
 

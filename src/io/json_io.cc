@@ -8,7 +8,7 @@
 #include <sstream>
 #include <vector>
 
-#include <unistd.h>
+#include "fleetrhc/common/output_file.h"
 
 namespace fleetrhc {
 
@@ -44,36 +44,25 @@ json ReadJsonFile(const std::string& path) {
   }
 }
 
-void CheckWritable(const std::string& path) {
+void CheckWritable(const std::string& path, const std::string& option) {
   if (path.empty()) return;
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw InputError(path + ": is a directory: expected a file path for the output");
+  OutputTarget target;
+  std::string error;
+  if (!ResolveOutput(path, &target, &error)) {
+    throw InputError((option.empty() ? "" : option + ": ") + error);
   }
-  const bool existed = std::filesystem::exists(path, ec);
-  {
-    std::ofstream out(path, std::ios::app);
-    if (!out) throw InputError(path + ": cannot create the output file");
-  }
-  if (!existed) std::filesystem::remove(path, ec);
+  if (target.kind == OutputKind::kStandardOutput) ReserveStandardOutputForData();
 }
 
 void WriteJsonFile(const std::string& path, const json& doc) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  std::error_code ec;
-  {
-    std::ofstream out(tmp);
-    if (!out) throw InputError(path + ": cannot write the output file");
-    out << doc.dump(2) << "\n";
-    if (!out) {
-      std::filesystem::remove(tmp, ec);
-      throw InputError(path + ": writing the output file failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::filesystem::remove(tmp, ec);
-    throw InputError(path + ": cannot replace the output file");
-  }
+  OutputTarget target;
+  std::string error;
+  if (!ResolveOutput(path, &target, &error)) throw InputError(error);
+  if (!WriteOutputFile(path, doc.dump(2) + "\n", &error)) throw OutputError(error);
+}
+
+void WriteJsonCheckpoint(const std::string& path, const json& doc) {
+  if (AcceptsCheckpoints(path)) WriteJsonFile(path, doc);
 }
 
 namespace {

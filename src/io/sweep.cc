@@ -111,9 +111,11 @@ SweepSpec LoadSweep(const std::string& path) {
     spec.r_min = c.Number("r_min", base.problem.safety.rho_min);
     spec.r_max = c.Number("r_max", 2.0 * base.problem.safety.r);
     spec.resolution = c.Number("resolution", 0.5);
-    if (!(spec.r_min >= base.problem.safety.rho_min)) {
-      c.FailKey("r_min", "found " + Num(spec.r_min) + ": expected >= rho_min = " +
-                             Num(base.problem.safety.rho_min));
+    ProblemSpec at_r_min = base.problem;  // r_min obeys the rules on r (CheckProblemSpec)
+    at_r_min.safety.r = spec.r_min;
+    if (const std::optional<SpecViolation> v =
+            CheckProblemSpec(at_r_min, base.fleet->position_dim())) {
+      if (v->key == "safety.r") c.FailKey("r_min", v->message);
     }
     if (!(spec.r_max >= spec.r_min)) {
       c.FailKey("r_max", "found " + Num(spec.r_max) + ": expected >= r_min = " + Num(spec.r_min));

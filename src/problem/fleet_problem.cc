@@ -66,67 +66,106 @@ InitialRegion InitialRegionOf(const ProblemSpec& spec, double r) {
   return out;
 }
 
-bool ValidateProblemSpec(const ProblemSpec& spec, int position_dim, std::string* error) {
-  auto fail = [&](const std::string& m) {
-    if (error != nullptr) *error = m;
-    return false;
-  };
+std::optional<SpecViolation> CheckProblemSpec(const ProblemSpec& spec, int position_dim) {
+  using V = std::optional<SpecViolation>;
   const SafetySpec& s = spec.safety;
   if (!std::isfinite(s.rho_min) || s.rho_min <= 0.0) {
-    return fail("rho_min = " + Num(s.rho_min) + ": expected a finite distance > 0 m");
+    return V({"safety.rho_min", "found " + Num(s.rho_min) + ": expected a finite distance > 0 m"});
   }
   if (!std::isfinite(s.r) || s.r < s.rho_min) {
-    return fail("r = " + Num(s.r) + ": expected a finite distance >= rho_min = " +
-                Num(s.rho_min) + " m");
+    return V({"safety.r", "found " + Num(s.r) + " m: expected r >= rho_min = " + Num(s.rho_min) +
+                              " m (Proposition 3.2 certifies only r >= rho_min)"});
   }
   if (!std::isfinite(s.terminal_set.radius) || s.terminal_set.radius <= 0.0) {
-    return fail("terminal_set.radius = " + Num(s.terminal_set.radius) +
-                ": expected a finite distance > 0 m");
+    return V({"safety.terminal_set.radius",
+              "found " + Num(s.terminal_set.radius) + ": expected a finite distance > 0 m"});
   }
   if (s.terminal_set.center.size() != position_dim || !s.terminal_set.center.allFinite()) {
-    return fail("terminal_set.center: expected " + std::to_string(position_dim) +
-                " finite coordinates (the fleet's position dimension)");
+    return V({"safety.terminal_set.center", "expected " + std::to_string(position_dim) +
+                                                " finite coordinates (the fleet's position "
+                                                "dimension)"});
   }
   const DisturbanceBound& b = s.disturbance;
   // Two measured positions may be 2 eta closer than the true ones, which are >= rho_min apart.
   if (!(b.position_error >= 0.0 && b.position_error < 0.5 * s.rho_min)) {
-    return fail("disturbance.position_error = " + Num(b.position_error) +
-                ": expected an error from 0 to below rho_min / 2 = " + Num(0.5 * s.rho_min) +
-                " m");
+    return V({"safety.disturbance.position_error",
+              "found " + Num(b.position_error) + ": expected 0 to below rho_min / 2 = " +
+                  Num(0.5 * s.rho_min) + " m (two measured positions may be 2 eta too close)"});
   }
   if (!(b.gust >= 0.0 && b.gust <= 100.0)) {
-    return fail("disturbance.gust = " + Num(b.gust) + ": expected 0 to 100 m/s");
+    return V({"safety.disturbance.gust", "found " + Num(b.gust) + ": expected 0 to 100 m/s"});
   }
   if (!(b.model_error >= 0.0 && b.model_error <= 1000.0)) {
-    return fail("disturbance.model_error = " + Num(b.model_error) + ": expected 0 to 1000 m");
+    return V({"safety.disturbance.model_error",
+              "found " + Num(b.model_error) + ": expected 0 to 1000 m"});
   }
   if (spec.holding_pattern) {
     const HoldingPattern& h = *spec.holding_pattern;
     if (!std::isfinite(h.radius) || h.radius <= 0.0) {
-      return fail("holding_pattern.radius = " + Num(h.radius) + ": expected a distance > 0 m");
+      return V({"holding_pattern.radius", "found " + Num(h.radius) + ": expected a distance > 0 m"});
     }
     if (h.center.size() != position_dim || !h.center.allFinite()) {
-      return fail("holding_pattern.center: expected " + std::to_string(position_dim) +
-                  " finite coordinates");
+      return V({"holding_pattern.center",
+                "expected " + std::to_string(position_dim) + " finite coordinates"});
     }
   }
   const CostSpec& c = spec.cost;
   if (!std::isfinite(c.weight) || c.weight < 0.0) {
-    return fail("cost.weight = " + Num(c.weight) + ": expected a finite weight >= 0");
+    return V({"cost.weight", "found " + Num(c.weight) + ": expected a finite weight >= 0"});
   }
   if (!std::isfinite(c.target_time)) {
-    return fail("cost.target_time = " + Num(c.target_time) + ": expected a finite time");
+    return V({"cost.target_time", "found " + Num(c.target_time) + ": expected a finite time"});
   }
-  if (c.type == CostType::kJoinHolding || c.type == CostType::kFormation) {
-    if (!std::isfinite(c.radius) || c.radius <= 0.0) {
-      return fail("cost.radius = " + Num(c.radius) + ": expected a distance > 0 m");
-    }
+  if ((c.type == CostType::kJoinHolding || c.type == CostType::kFormation) &&
+      (!std::isfinite(c.radius) || c.radius <= 0.0)) {
+    return V({"cost.radius", "found " + Num(c.radius) + ": expected a distance > 0 m"});
   }
   if (c.type == CostType::kJoinHolding &&
       (c.center.size() != position_dim || !c.center.allFinite())) {
-    return fail("cost.center: expected " + std::to_string(position_dim) + " finite coordinates");
+    return V({"cost.center", "expected " + std::to_string(position_dim) + " finite coordinates"});
   }
-  return true;
+  return std::nullopt;
+}
+
+std::optional<SpecViolation> CheckProblemSpec(const ProblemSpec& spec, const TimeGrid& grid,
+                                              int position_dim) {
+  using V = std::optional<SpecViolation>;
+  if (V v = CheckProblemSpec(spec, position_dim)) return v;
+  const DisturbanceBound& b = spec.safety.disturbance;
+  if (!b.active()) return std::nullopt;
+  // The bound covers the path the model predicts only where that prediction is close to the
+  // flown one: RK4 (Euler (37) is metres off over a turn), with the separation measured
+  // between samples too (model_error then covers the arcs against the chords).
+  if (grid.integrator() != Integrator::kRk4) {
+    return V({"grid.integrator", "found euler with a disturbance bound: expected rk4 (the bound "
+                                 "needs predictions close to the flown paths)"});
+  }
+  if (spec.safety.separation != SeparationKind::kContinuous) {
+    return V({"safety.separation", "found '" + ToString(spec.safety.separation) +
+                                       "' with a disturbance bound: expected continuous (the "
+                                       "robust certificate bounds the approach between "
+                                       "samples)"});
+  }
+  const double e = b.Deviation(grid.sample_time());
+  if (!(e < spec.safety.terminal_set.radius)) {
+    return V({"safety.disturbance", "the deviation bound e = position_error + gust * Delta + "
+                                    "model_error = " + Num(e) +
+                                        " m: expected below the terminal set's radius " +
+                                        Num(spec.safety.terminal_set.radius) +
+                                        " m (S shrinks by e)"});
+  }
+  if (spec.holding_pattern && !(e < spec.holding_pattern->radius)) {
+    return V({"holding_pattern.radius", "found " + Num(spec.holding_pattern->radius) +
+                                            " m: expected more than the disturbance bound's e = " +
+                                            Num(e) + " m (the pattern shrinks by e)"});
+  }
+  return std::nullopt;
+}
+
+bool ValidateProblemSpec(const ProblemSpec& spec, int position_dim, std::string* error) {
+  const std::optional<SpecViolation> v = CheckProblemSpec(spec, position_dim);
+  if (v && error != nullptr) *error = v->ToString();
+  return !v;
 }
 
 std::unique_ptr<FleetFunction> MakeCost(const CostSpec& c, int position_dim,

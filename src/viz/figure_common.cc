@@ -1,11 +1,12 @@
 #include "viz/figure_common.h"
 
+#include "fleetrhc/common/output_file.h"
+
 #include <cairo-svg.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <numbers>
 
@@ -66,11 +67,9 @@ std::string RenumberSurfaces(const std::string& svg) {
 
 bool WriteBytes(const std::string& path, const std::string& bytes, const std::string& format,
                 std::string* error) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (out) out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  if (out) out.close();
-  if (!out) {
-    if (error != nullptr) *error = path + ": cannot write the " + format + " figure";
+  std::string reason;
+  if (!WriteOutputFile(path, bytes, &reason)) {  // atomic for a regular file
+    if (error != nullptr) *error = reason + " (the " + format + " figure)";
     return false;
   }
   return true;

@@ -27,6 +27,7 @@
 #include <utility>
 #include <vector>
 
+#include "fleetrhc/common/output_file.h"
 #include "viz/figure_common.h"
 
 namespace fleetrhc {
@@ -593,8 +594,9 @@ uint32_t Pixel(const unsigned char* row, int x) {
 
 class GifSink : public FrameSink {
  public:
-  GifSink(std::string path, int width, int height)
-      : path_(std::move(path)), w_(width), h_(height) {}
+  // Writes `file`; messages name `path` (the user's output, which `file` is staged for).
+  GifSink(std::string file, std::string path, int width, int height)
+      : file_(std::move(file)), path_(std::move(path)), w_(width), h_(height) {}
   ~GifSink() override {
     if (gif_ != nullptr) EGifCloseFile(gif_, nullptr);
   }
@@ -604,7 +606,7 @@ class GifSink : public FrameSink {
   bool Open(int delay_cs, std::string* error) {
     delay_cs_ = delay_cs;
     // Our own open(2): EGifOpenFileName would create the file with mode 0600.
-    const int fd = open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    const int fd = open(file_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (fd < 0) return Fail(error, path_ + ": cannot write the GIF: " + std::strerror(errno));
     int code = 0;
     gif_ = EGifOpenFileHandle(fd, &code);  // owns fd from here on
@@ -672,6 +674,7 @@ class GifSink : public FrameSink {
                            (why != nullptr ? why : "giflib error " + std::to_string(code)));
   }
 
+  std::string file_;
   std::string path_;
   int w_, h_;
   int delay_cs_ = 0;
@@ -711,8 +714,9 @@ std::string ShellQuote(const std::string& s) {
 // process; a SIGPIPE raised meanwhile is discarded before the mask is restored.
 class FfmpegSink : public FrameSink {
  public:
-  FfmpegSink(std::string path, int width, int height)
-      : path_(std::move(path)), w_(width), h_(height) {}
+  // Writes `file`; messages name `path` (the user's output, which `file` is staged for).
+  FfmpegSink(std::string file, std::string path, int width, int height)
+      : file_(std::move(file)), path_(std::move(path)), w_(width), h_(height) {}
   ~FfmpegSink() override { ClosePipe(); }
   FfmpegSink(const FfmpegSink&) = delete;
   FfmpegSink& operator=(const FfmpegSink&) = delete;
@@ -722,7 +726,7 @@ class FfmpegSink : public FrameSink {
     std::snprintf(geometry, sizeof(geometry), "-s %dx%d -r %.10g", w_, h_, fps);
     const std::string command = ShellQuote(ffmpeg) +
                                 " -y -loglevel error -f rawvideo -pix_fmt rgb24 " + geometry +
-                                " -i - -pix_fmt yuv420p -vcodec libx264 " + ShellQuote(path_);
+                                " -i - -pix_fmt yuv420p -vcodec libx264 " + ShellQuote(file_);
     std::fflush(nullptr);  // the child must not repeat our buffered output
     pipe_ = popen(command.c_str(), "w");
     if (pipe_ == nullptr) {
@@ -793,6 +797,7 @@ class FfmpegSink : public FrameSink {
     return status;
   }
 
+  std::string file_;
   std::string path_;
   int w_, h_;
   FILE* pipe_ = nullptr;
@@ -879,9 +884,13 @@ bool WriteAnimation(const RunTrace& trace, const AnimationOptions& options, cons
   frame.width = options.width;
   frame.height = options.height;
 
+  // Staged beside the target and renamed over it once complete: a failed or killed run never
+  // leaves a truncated animation in place of an earlier one (common/output_file.h).
+  StagedOutput staged;
+  if (!staged.Open(path, error)) return false;
   std::unique_ptr<FrameSink> sink;
   if (ext == ".gif") {
-    auto gif = std::make_unique<GifSink>(path, frame.width, frame.height);
+    auto gif = std::make_unique<GifSink>(staged.staging_path(), path, frame.width, frame.height);
     const int delay = static_cast<int>(std::clamp(std::round(100.0 / options.fps), 1.0, 65535.0));
     if (!gif->Open(delay, error)) return false;
     sink = std::move(gif);
@@ -897,7 +906,7 @@ bool WriteAnimation(const RunTrace& trace, const AnimationOptions& options, cons
                              ": MP4 needs ffmpeg on PATH (Debian package ffmpeg); write a "
                              ".gif instead");
     }
-    auto mp4 = std::make_unique<FfmpegSink>(path, frame.width, frame.height);
+    auto mp4 = std::make_unique<FfmpegSink>(staged.staging_path(), path, frame.width, frame.height);
     if (!mp4->Open(ffmpeg, options.fps, error)) return false;
     sink = std::move(mp4);
   }
@@ -929,11 +938,7 @@ bool WriteAnimation(const RunTrace& trace, const AnimationOptions& options, cons
     ok = sink->Close(error);
   }
   sink.reset();
-  if (!ok) {
-    std::error_code ignored;
-    std::filesystem::remove(path, ignored);  // no truncated animation left behind
-  }
-  return ok;
+  return ok && staged.Commit(error);
 }
 
 }  // namespace fleetrhc

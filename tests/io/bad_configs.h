@@ -82,7 +82,7 @@ inline std::vector<BadCase> BadConfigCases() {
           BadCase{"disturbance with grid separation", grid_separation,
                   {"safety.separation", "found 'grid'", "expected continuous"}},
           BadCase{"disturbance with Euler predictions", euler,
-                  {"safety.disturbance", "expected grid.integrator: rk4"}},
+                  {"grid.integrator", "found euler with a disturbance bound", "expected rk4"}},
           BadCase{"missing grid", Mutate("grid:\n  horizon: 14\n  step: 0.2\n  sample_time: 7\n", ""),
                 {"missing key 'grid'"}},
         BadCase{"missing key", Mutate("  sample_time: 7\n", ""), {"grid", "missing key 'sample_time'"}},

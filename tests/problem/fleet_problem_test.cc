@@ -188,35 +188,35 @@ TEST(ValidateProblemSpecTest, RejectsEachField) {
     void (*mutate)(ProblemSpec*);
   };
   const Case cases[] = {
-      {"r = 3", [](ProblemSpec* s) { s->safety.r = 3.0; }},  // r < rho_min
-      {"r = nan", [](ProblemSpec* s) { s->safety.r = std::nan(""); }},
-      {"rho_min = 0", [](ProblemSpec* s) { s->safety.rho_min = 0.0; }},
-      {"rho_min = -4", [](ProblemSpec* s) { s->safety.rho_min = -4.0; }},
-      {"terminal_set.radius = -150", [](ProblemSpec* s) { s->safety.terminal_set.radius = -150; }},
-      {"terminal_set.radius = 0", [](ProblemSpec* s) { s->safety.terminal_set.radius = 0.0; }},
-      {"terminal_set.radius = inf",
+      {"safety.r: found 3 m", [](ProblemSpec* s) { s->safety.r = 3.0; }},  // r < rho_min
+      {"safety.r: found nan", [](ProblemSpec* s) { s->safety.r = std::nan(""); }},
+      {"safety.rho_min: found 0", [](ProblemSpec* s) { s->safety.rho_min = 0.0; }},
+      {"safety.rho_min: found -4", [](ProblemSpec* s) { s->safety.rho_min = -4.0; }},
+      {"safety.terminal_set.radius: found -150", [](ProblemSpec* s) { s->safety.terminal_set.radius = -150; }},
+      {"safety.terminal_set.radius: found 0", [](ProblemSpec* s) { s->safety.terminal_set.radius = 0.0; }},
+      {"safety.terminal_set.radius: found inf",
        [](ProblemSpec* s) { s->safety.terminal_set.radius = INFINITY; }},
-      {"terminal_set.center",
+      {"safety.terminal_set.center: expected 2",
        [](ProblemSpec* s) { s->safety.terminal_set.center = Eigen::Vector3d::Zero(); }},
-      {"terminal_set.center",
+      {"safety.terminal_set.center: expected 2",
        [](ProblemSpec* s) { s->safety.terminal_set.center = Eigen::VectorXd(); }},
-      {"terminal_set.center",
+      {"safety.terminal_set.center: expected 2",
        [](ProblemSpec* s) { s->safety.terminal_set.center(1) = std::nan(""); }},
-      {"holding_pattern.radius",
+      {"holding_pattern.radius: found -1",
        [](ProblemSpec* s) {
          s->holding_pattern = HoldingPattern{Eigen::Vector2d::Zero(), -1};
        }},
-      {"holding_pattern.center",
+      {"holding_pattern.center: expected 2",
        [](ProblemSpec* s) {
          s->holding_pattern = HoldingPattern{Eigen::Vector3d::Zero(), 10};
        }},
-      {"cost.weight = -1", [](ProblemSpec* s) { s->cost.weight = -1.0; }},
-      {"cost.radius = 0",
+      {"cost.weight: found -1", [](ProblemSpec* s) { s->cost.weight = -1.0; }},
+      {"cost.radius: found 0",
        [](ProblemSpec* s) {
          s->cost.type = CostType::kFormation;
          s->cost.radius = 0.0;
        }},
-      {"cost.center",
+      {"cost.center: expected 2",
        [](ProblemSpec* s) {
          s->cost.type = CostType::kJoinHolding;
          s->cost.center = Eigen::Vector3d::Zero();
@@ -225,8 +225,45 @@ TEST(ValidateProblemSpecTest, RejectsEachField) {
   for (const Case& c : cases) {
     ProblemSpec spec = PaperSpec();
     c.mutate(&spec);
-    EXPECT_TRUE(Contains(SpecError(spec), c.expected));
+    EXPECT_TRUE(Contains(SpecError(spec), c.expected)) << SpecError(spec);
   }
+}
+
+// The rules that tie a problem to its grid, each reported at the key at fault.
+TEST(CheckProblemSpecTest, ADisturbanceBoundNeedsRk4ContinuousAndRoomInSAndThePattern) {
+  TimeGrid grid = test::PaperGrid();
+  grid.set_integrator(Integrator::kRk4);
+  ProblemSpec spec = PaperSpec();
+  spec.safety.separation = SeparationKind::kContinuous;
+  spec.safety.disturbance = DisturbanceBound{0.25, 0.1, 0.05};  // e = 1 m at Delta = 7 s
+  spec.holding_pattern = HoldingPattern{Eigen::Vector2d::Zero(), 100.0};
+  EXPECT_FALSE(CheckProblemSpec(spec, grid, 2).has_value());
+  const struct {
+    std::string key, says;
+    void (*mutate)(ProblemSpec*, TimeGrid*);
+  } cases[] = {
+      {"grid.integrator", "found euler",
+       [](ProblemSpec*, TimeGrid* g) { g->set_integrator(Integrator::kEuler); }},
+      {"safety.separation", "found 'grid' with a disturbance bound",
+       [](ProblemSpec* s, TimeGrid*) { s->safety.separation = SeparationKind::kGrid; }},
+      {"safety.disturbance", "e = position_error + gust * Delta + model_error = 210.3",
+       [](ProblemSpec* s, TimeGrid*) { s->safety.disturbance.gust = 30.0; }},
+      {"holding_pattern.radius", "expected more than the disturbance bound's e = 1",
+       [](ProblemSpec* s, TimeGrid*) { s->holding_pattern->radius = 1.0; }},
+      {"safety.r", "expected r >= rho_min = 4",
+       [](ProblemSpec* s, TimeGrid*) { s->safety.r = 3.5; }},
+  };
+  for (const auto& c : cases) {
+    ProblemSpec bad = spec;
+    TimeGrid bad_grid = grid;
+    c.mutate(&bad, &bad_grid);
+    const std::optional<SpecViolation> v = CheckProblemSpec(bad, bad_grid, 2);
+    ASSERT_TRUE(v.has_value()) << c.key;
+    EXPECT_EQ(v->key, c.key) << v->ToString();
+    EXPECT_TRUE(Contains(v->message, c.says)) << v->ToString();
+  }
+  // Without a bound none of the grid rules apply: the paper's nominal problem under Euler.
+  EXPECT_FALSE(CheckProblemSpec(PaperSpec(), test::PaperGrid(), 2).has_value());
 }
 
 // ---------------------------------------------------------------------------------------

@@ -777,7 +777,13 @@ TEST(WriteAnimationTest, Mp4PipesRawRgbFramesToFfmpeg) {
                                "-i\n-\n", "-pix_fmt\nyuv420p\n", "-vcodec\nlibx264\n"}) {
     EXPECT_NE(args.find(expected), std::string::npos) << expected << " in:\n" << args;
   }
-  EXPECT_NE(args.find(path + "\n"), std::string::npos) << args;
+  // ffmpeg wrote a hidden .mp4 beside the target, renamed over it once complete.
+  const std::string written = args.substr(args.rfind('\n', args.size() - 2) + 1);
+  const std::filesystem::path staged(written.substr(0, written.size() - 1));
+  EXPECT_EQ(staged.parent_path(), std::filesystem::path(path).parent_path()) << args;
+  EXPECT_EQ(staged.extension(), ".mp4") << args;
+  EXPECT_EQ(staged.filename().string().rfind(".fleetrhc_snapshot_fake.tmp-", 0), 0u) << args;
+  EXPECT_FALSE(std::filesystem::exists(staged));
 }
 
 TEST(WriteAnimationTest, Mp4FailsCleanlyWhenFfmpegFails) {

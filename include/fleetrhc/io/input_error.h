@@ -14,6 +14,13 @@ class InputError : public std::runtime_error {
   explicit InputError(const std::string& message) : std::runtime_error(message) {}
 };
 
+// An output that could not be written once the work was done (a full disk, an I/O error). The
+// file it would have replaced is intact; the CLI reports it and exits with code 1.
+class OutputError : public std::runtime_error {
+ public:
+  explicit OutputError(const std::string& message) : std::runtime_error(message) {}
+};
+
 }  // namespace fleetrhc
 
 #endif  // FLEETRHC_IO_INPUT_ERROR_H_

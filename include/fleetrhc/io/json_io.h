@@ -20,12 +20,18 @@ namespace fleetrhc {
 
 // Reads and parses a JSON file; throws InputError naming the file on failure.
 nlohmann::json ReadJsonFile(const std::string& path);
-// Writes `doc` (pretty-printed) atomically: to a temporary file beside `path`, then renamed
-// over it; on failure the temporary file is removed and InputError names the path.
+// Writes `doc` (pretty-printed) through the output rules of common/output_file.h: "-" is
+// standard output, a device or FIFO is written in place, a regular file replaced atomically.
+// Throws InputError for a path that must not be written, OutputError when the write fails.
 void WriteJsonFile(const std::string& path, const nlohmann::json& doc);
-// Throws InputError unless a file can be created at `path` (checked before a long
-// computation whose result goes there). An empty path passes.
-void CheckWritable(const std::string& path);
+// The partial result of a long run, rewritten as it proceeds: written only where it can be
+// replaced (a regular file); a stream or standard output gets the final WriteJsonFile alone.
+void WriteJsonCheckpoint(const std::string& path, const nlohmann::json& doc);
+// Throws InputError (naming `option`, the path and what was expected) unless `path` may be
+// written; checked before a long computation whose result goes there. When the path is "-",
+// standard output is kept for the data from here on (the human summary goes to standard
+// error). An empty path passes.
+void CheckWritable(const std::string& path, const std::string& option = "");
 
 // ZETA.json: {"r": 23.0, "states": [[px, py, v, theta], ...]}, one state per vehicle in the
 // model's state order; "r" is optional.

@@ -115,8 +115,26 @@ std::unique_ptr<FleetFunction> MakeCost(const CostSpec& cost, int position_dim,
 ProblemFunctions BuildProblemFunctions(const Fleet& fleet, const TimeGrid& grid,
                                        const ProblemSpec& spec, int first_state_step = 1);
 
-// Checks a problem's parts that are independent of a fleet (r >= rho_min > 0, S's radius > 0,
-// dimensions); false with a message naming the field otherwise.
+// A rule a problem breaks: the config key at fault (e.g. "safety.separation") and what was
+// found and what was expected. The library owns the rules and their messages; the config
+// loader adds the key's file and line, the CLI names the flag that set the key, if one did.
+struct SpecViolation {
+  std::string key;
+  std::string message;
+  std::string ToString() const { return key + ": " + message; }
+};
+
+// The rules on a problem that do not involve the grid: r >= rho_min > 0, S's radius > 0, the
+// disturbance bound's ranges, dimensions. The first rule broken, or nothing.
+std::optional<SpecViolation> CheckProblemSpec(const ProblemSpec& spec, int position_dim);
+// Every rule on a problem as it will be solved: CheckProblemSpec's, and those tying it to the
+// grid: a disturbance bound needs RK4 predictions and the continuous separation, and its
+// deviation e = eta + g Delta + epsilon must stay below the radii of S and of the holding
+// pattern. Called on the effective problem: after the config is read and again after every
+// command-line override.
+std::optional<SpecViolation> CheckProblemSpec(const ProblemSpec& spec, const TimeGrid& grid,
+                                              int position_dim);
+// CheckProblemSpec without the grid, as a message ("key: message").
 bool ValidateProblemSpec(const ProblemSpec& spec, int position_dim, std::string* error);
 
 // One violated constraint found by CheckTrajectory.
