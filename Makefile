@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 CLI := $(BUILD_DIR)/apps/fleetrhc/fleetrhc
 DEMO_DIR := $(BUILD_DIR)/demo
 
-.PHONY: all deps configure build demo test bench clean
+.PHONY: all deps configure build demo test bench sanitize fuzz clean
 
 all: build
 
@@ -76,6 +76,37 @@ bench: build
 	  --benchmark_report_aggregates_only=true
 	@$(BUILD_DIR)/bench/phi3_benchmark --count 20 --ipopt 4
 	@$(BUILD_DIR)/bench/rhc_benchmark --steps 40
+
+# The test suite under AddressSanitizer + UndefinedBehaviorSanitizer (CMakePresets.json: asan;
+# any finding fails its test), then ThreadSanitizer on the threaded tests: ParallelFor, the psi
+# engine with 1 and 2 threads (library and CLI) and the Monte-Carlo runs. The mpirun tests are
+# left out of both: OpenMPI's own start-up allocations read as leaks and its shared-memory
+# transport as races.
+SAN_TESTS_TSAN := ParallelFor|Determin|Thread|MonteCarlo
+sanitize: deps
+	@cmake --preset asan > /dev/null
+	@cmake --build build-asan -j $(JOBS)
+	@cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
+	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest -j $(JOBS) --timeout 1800 --output-on-failure -E Mpirun
+	@cmake --preset tsan > /dev/null
+	@cmake --build build-tsan -j $(JOBS) --target common_test safety_test cli_test fleetrhc
+	@cd build-tsan && TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+	  ctest -j $(JOBS) --timeout 1800 --output-on-failure -R '$(SAN_TESTS_TSAN)' -E Mpirun
+
+# libFuzzer on every reader of user input (fuzz/): FUZZ_SECONDS per target (default 60);
+# fails on a crash, a sanitizer finding, a leak or a hang (10 s per input). Reports
+# executions and coverage per target; findings land in build-fuzz/artifacts.
+FUZZ_SECONDS ?= 60
+fuzz:
+	@bash scripts/install-deps.sh clang libclang-rt-14-dev
+	@cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+	  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFLEETRHC_BUILD_TESTS=OFF \
+	  -DFLEETRHC_BUILD_BENCHMARKS=OFF -DFLEETRHC_BUILD_FUZZERS=ON -DFLEETRHC_WERROR=OFF \
+	  "-DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined" \
+	  "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined" > /dev/null
+	@cmake --build build-fuzz --target fuzz_targets -j $(JOBS)
+	@bash scripts/run-fuzzers.sh build-fuzz $(FUZZ_SECONDS)
 
 clean:
 	@rm -rf $(BUILD_DIR)

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Installs the Debian packages fleetrhc needs to build and test. Idempotent: when every
-# package is already present it prints nothing and exits 0. Needs root (or sudo) only when
-# something is missing.
+# Installs the Debian packages fleetrhc needs to build and test, and any packages named as
+# arguments (make fuzz: clang libclang-rt-14-dev). Idempotent: when every package is already
+# present it prints nothing and exits 0. Needs root (or sudo) only when something is missing.
 set -euo pipefail
 
 packages=(
@@ -17,6 +17,7 @@ packages=(
   libopenmpi-dev openmpi-bin  # psi / certify / sweep over MPI ranks (mpirun)
   libcairo2-dev          # SVG/PNG figures
   libgif-dev             # animated GIFs of runs
+  "$@"                   # extra packages of one make target
 )
 
 missing=()

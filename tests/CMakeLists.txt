@@ -9,7 +9,7 @@ function(fleetrhc_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-fleetrhc_test(common_test common/output_file_test.cc)
+fleetrhc_test(common_test common/output_file_test.cc common/parallel_for_test.cc)
 fleetrhc_test(models_test models/builtin_models_test.cc models/interval_test.cc)
 fleetrhc_test(discretization_test discretization/time_grid_test.cc discretization/rollout_test.cc
               discretization/interval_rollout_test.cc)

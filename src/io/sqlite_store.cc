@@ -253,7 +253,7 @@ SqliteEvaluationStore::SqliteEvaluationStore(const std::string& path,
         if (sqlite3_exec(db_, kCreateSchema, nullptr, nullptr, &error) != SQLITE_OK) {
           const std::string message = error != nullptr ? error : "unknown error";
           sqlite3_free(error);
-          throw std::runtime_error("database " + path + ": creating the tables failed: " + message);
+          throw OutputError("database " + path + ": creating the tables failed: " + message);
         }
         const char* insert = "INSERT INTO meta(key, value) VALUES(?1, ?2)";
         Query(db_, path, insert, {"schema_version", kSchemaVersion});
@@ -417,8 +417,9 @@ void SqliteEvaluationStore::Save(const std::string& key, const Phi3Record& recor
   BindReal(save_, 11, record.time_s);
   // Autocommit: the row is committed when step returns SQLITE_DONE.
   if (sqlite3_step(save_) != SQLITE_DONE) {
-    throw std::runtime_error("database " + path_ + ": saving evaluation '" + key +
-                             "' failed (sqlite: " + sqlite3_errmsg(db_) + ")");
+    // E.g. a full disk: the finished evaluations before this one are committed and kept.
+    throw OutputError("database " + path_ + ": saving evaluation '" + key + "' failed (sqlite: " +
+                      sqlite3_errmsg(db_) + ")");
   }
 }
 
