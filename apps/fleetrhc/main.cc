@@ -1,6 +1,8 @@
 // fleetrhc: certified-separation receding-horizon control of vehicle fleets.
 // Exit codes: 0 success, 2 bad input (message names the file/key/argument), 1 an output that
 // could not be written (e.g. a full disk) or an internal error.
+#include <fcntl.h>
+
 #include <csignal>
 #include <exception>
 #include <functional>
@@ -37,9 +39,16 @@ int Run(const std::function<int()>& run) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Past a file-size limit a write fails (EFBIG) and is reported like a full disk, instead of
-  // the signal killing the process with a half-written staging file.
+  // Past a file-size limit a write fails (EFBIG), and into a pipe whose reader has gone it
+  // fails (EPIPE): both are reported like a full disk, instead of a signal ending the process
+  // without a word.
   std::signal(SIGXFSZ, SIG_IGN);
+  std::signal(SIGPIPE, SIG_IGN);
+  // A standard descriptor closed by the caller (>&-) would be reused by the next open(), and
+  // the summary printed into a store or an output file: hold it with /dev/null.
+  for (int fd = 0; fd <= 2; ++fd) {
+    if (::fcntl(fd, F_GETFD) < 0) ::open("/dev/null", fd == 0 ? O_RDONLY : O_WRONLY);
+  }
   const fleetrhc::cli::Ranks ranks = fleetrhc::cli::StartRanks(&argc, &argv);
   CLI::App app{
       "fleetrhc " FLEETRHC_VERSION

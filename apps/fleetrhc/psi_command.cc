@@ -303,7 +303,7 @@ void WriteWorstFigure(const Search& s, const PsiResult& result, const std::strin
   std::snprintf(stem, sizeof(stem), "/psi_r%g", result.r);
   std::string error;
   if (!WriteFigure(figure, out + stem + ".svg", out + stem + ".png", &error)) {
-    throw InputError("--out: " + error);
+    throw OutputError(error);
   }
   // A close-up of the encounter: the binding pair until a little after it binds.
   if (figure.binding_i < 0 || figure.binding_j < 0) return;
@@ -317,7 +317,7 @@ void WriteWorstFigure(const Search& s, const PsiResult& result, const std::strin
   closeup.binding_j = 1;
   closeup.title = std::string(title) + ": the encounter";
   if (!WriteFigure(closeup, out + stem + "_closeup.svg", out + stem + "_closeup.png", &error)) {
-    throw InputError("--out: " + error);
+    throw OutputError(error);
   }
 }
 
@@ -602,6 +602,9 @@ Runner RegisterSweep(CLI::App& app) {
     const std::string out = args->out.empty() ? "." : args->out;
     CreateOutputDirectory("--out", out);
     CheckWritable(args->json, "--json");
+    for (const char* name : {"/sweep.csv", "/sweep.svg", "/sweep.png"}) {
+      CheckWritable(out + name, "--out");
+    }
     const std::unique_ptr<Phi3TaskRunner> runner = MakeTaskRunner();
     nlohmann::json doc = {{"sweep", args->config},
                           {"config", spec.config_path},

@@ -25,7 +25,7 @@ class StepLog {
  public:
   // The log is streamed (not replaced atomically) so that it grows with the run.
   StepLog(const std::string& path, const Config& config)
-      : out_((CheckWritable(path, "--out"), path)), config_(&config) {
+      : out_((CheckWritable(path, "--out"), path)), path_(path), config_(&config) {
     if (!out_) throw InputError("--out: cannot write '" + path + "'");
     const Fleet& f = *config.fleet;
     bool same = true;
@@ -74,6 +74,7 @@ class StepLog {
            << "\n";
     }
     out_.flush();
+    if (!out_) throw OutputError(path_ + ": cannot write the step log (e.g. the disk is full)");
   }
 
  private:
@@ -83,6 +84,7 @@ class StepLog {
     return buf;
   }
   std::ofstream out_;
+  std::string path_;
   const Config* config_;
   int max_n_ = 0, max_m_ = 0;
 };

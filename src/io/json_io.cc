@@ -55,10 +55,11 @@ void CheckWritable(const std::string& path, const std::string& option) {
 }
 
 void WriteJsonFile(const std::string& path, const json& doc) {
-  OutputTarget target;
+  // Invalid UTF-8 (a Latin-1 comment in config_text, a path) becomes U+FFFD, not an exception
+  // at the end of a long run.
+  const std::string text = doc.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
   std::string error;
-  if (!ResolveOutput(path, &target, &error)) throw InputError(error);
-  if (!WriteOutputFile(path, doc.dump(2) + "\n", &error)) throw OutputError(error);
+  if (!WriteOutputFile(path, text, &error)) throw OutputError(error);  // checked first: exit 2
 }
 
 void WriteJsonCheckpoint(const std::string& path, const json& doc) {

@@ -310,13 +310,14 @@ class Phi3BoundSolver::Relaxation {
   // The exact relaxation value at the centre (the segment's own minimum, not the piece's).
   double CentreValue() const {
     double best = kInf;
-    for (const auto& [va, vb] : pairs_) {
-      const IntervalRollout& ci = *side_[va].centre;
-      const IntervalRollout& cj = *side_[vb].centre;
+    for (const auto& pair : pairs_) {
+      const Side& si = side_[pair.first];  // named, not bound: lambdas capture them (clang 14)
+      const Side& sj = side_[pair.second];
+      const IntervalRollout& ci = *si.centre;
+      const IntervalRollout& cj = *sj.centre;
       auto q = [&](int k, double* out) {
         for (int a = 0; a < d_; ++a) {
-          out[a] = ci.State(k, side_[va].position[a]).mid() -
-                   cj.State(k, side_[vb].position[a]).mid();
+          out[a] = ci.State(k, si.position[a]).mid() - cj.State(k, sj.position[a]).mid();
         }
       };
       double q0[3], q1[3];

@@ -7,9 +7,12 @@
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/socket.h>
 #include <sys/sysmacros.h>
+#include <sys/un.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -126,6 +129,7 @@ TEST_F(OutputFileTest, FifoIsWrittenInPlaceAndStaysAFifo) {
   std::string received;
   std::thread reader([&] { received = Read(p); });
   const bool ok = WriteOutputFile(p, "through the pipe", &error);
+  if (!ok) ::close(::open(p.c_str(), O_WRONLY));  // release the reader: no hang on failure
   reader.join();
   ASSERT_TRUE(ok) << error;
   EXPECT_EQ(received, "through the pipe");
@@ -164,8 +168,65 @@ TEST_F(OutputFileTest, ProcessDescriptorPathIsWrittenThroughTheDescriptor) {
   ::close(fds[0]);
   EXPECT_EQ(std::string(buffer, n > 0 ? n : 0), "via the descriptor");
   OutputTarget target;
-  EXPECT_FALSE(ResolveOutput("/proc/self/no-such-entry", &target, &error));
-  EXPECT_NE(error.find("does not exist"), std::string::npos) << error;
+  EXPECT_FALSE(ResolveOutput("/proc/self/fd/987654", &target, &error));  // never created
+  EXPECT_NE(error.find("names no open descriptor"), std::string::npos) << error;
+}
+
+// The rule for descriptors' names: a regular file behind /proc/self/fd/N (or a link to it, as
+// `ln -s /dev/stdout out.json` would be) is written through the descriptor, after what it
+// holds, and keeps its inode: never renamed over.
+TEST_F(OutputFileTest, DescriptorAliasOfAFileAppendsAndKeepsItsInode) {
+  const std::string file = Path("log.txt");
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::write(fd, "printed;", 8), 8);
+  const ino_t inode = Inode(file);
+  const std::string alias = "/proc/self/fd/" + std::to_string(fd);
+  OutputTarget target;
+  std::string error;
+  ASSERT_TRUE(ResolveOutput(alias, &target, &error)) << error;
+  EXPECT_EQ(target.kind, OutputKind::kStream);
+  ASSERT_TRUE(WriteOutputFile(alias, "data;", &error)) << error;
+  fs::create_symlink(alias, Path("out.json"));
+  ASSERT_TRUE(ResolveOutput(Path("out.json"), &target, &error)) << error;
+  EXPECT_EQ(target.kind, OutputKind::kStream) << "a link through a descriptor's name";
+  ASSERT_TRUE(WriteOutputFile(Path("out.json"), "more;", &error)) << error;
+  ::close(fd);
+  EXPECT_EQ(Read(file), "printed;data;more;");
+  EXPECT_EQ(Inode(file), inode);
+  EXPECT_TRUE(fs::is_symlink(Path("out.json")));
+  EXPECT_EQ(Entries(), 2);
+}
+
+TEST_F(OutputFileTest, StandardOutputNamesAreStandardOutput) {
+  for (const std::string& name : {std::string("-"), std::string("/dev/stdout"),
+                                  std::string("/proc/self/fd/1"), std::string("/dev/fd/1")}) {
+    OutputTarget target;
+    std::string error;
+    ASSERT_TRUE(ResolveOutput(name, &target, &error)) << name << ": " << error;
+    EXPECT_EQ(target.kind, OutputKind::kStandardOutput) << name;
+  }
+  fs::create_symlink("/dev/stdout", Path("stdout.json"));
+  OutputTarget target;
+  std::string error;
+  ASSERT_TRUE(ResolveOutput(Path("stdout.json"), &target, &error)) << error;
+  EXPECT_EQ(target.kind, OutputKind::kStandardOutput);
+}
+
+TEST_F(OutputFileTest, SocketIsRefused) {
+  const std::string p = Path("sock");
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  ASSERT_LT(p.size(), sizeof(address.sun_path));
+  std::strncpy(address.sun_path, p.c_str(), sizeof(address.sun_path) - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)), 0);
+  OutputTarget target;
+  std::string error;
+  EXPECT_FALSE(ResolveOutput(p, &target, &error));
+  EXPECT_NE(error.find("is a socket"), std::string::npos) << error;
+  ::close(fd);
 }
 
 // A write that fails part-way (the file-size limit stands in for a full disk) reports the
@@ -224,7 +285,7 @@ TEST_F(OutputFileTest, DashIsStandardOutputAndTakesNoCheckpoints) {
   EXPECT_EQ(target.kind, OutputKind::kStandardOutput);
   EXPECT_FALSE(AcceptsCheckpoints("-"));
   EXPECT_TRUE(AcceptsCheckpoints(Path("a.json")));
-  EXPECT_FALSE(fs::exists(Path("-")));
+  EXPECT_FALSE(fs::exists(fs::current_path() / "-"));
 }
 
 }  // namespace

@@ -4,7 +4,9 @@
 #include "fleetrhc/common/parallel_for.h"
 
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -44,14 +46,26 @@ TEST(ParallelForTest, OneThreadRunsInOrderOnTheCallingThread) {
 }
 
 TEST(ParallelForTest, TheFirstExceptionStopsNewJobsAndIsRethrown) {
-  std::atomic<int> started{0};
-  EXPECT_THROW(ParallelFor(100000, 2,
+  // One thread: exactly the jobs up to the failing one ran.
+  int ran = 0;
+  EXPECT_THROW(ParallelFor(100, 1,
                            [&](int index, int) {
-                             ++started;
+                             ++ran;
                              if (index == 10) throw std::runtime_error("job 10");
                            }),
                std::runtime_error);
-  EXPECT_LT(started.load(), 100000);  // the rest never started
+  EXPECT_EQ(ran, 11);
+  // Two threads: job 0 fails at once while every other job takes 1 ms, so all 10000 (10 s of
+  // work) could only run if the failure did not stop them.
+  std::atomic<int> started{0};
+  EXPECT_THROW(ParallelFor(10000, 2,
+                           [&](int index, int) {
+                             ++started;
+                             if (index == 0) throw std::runtime_error("job 0");
+                             std::this_thread::sleep_for(std::chrono::milliseconds(1));
+                           }),
+               std::runtime_error);
+  EXPECT_LT(started.load(), 10000);
 }
 
 }  // namespace

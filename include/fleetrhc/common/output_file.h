@@ -1,11 +1,13 @@
 // The one way fleetrhc writes an output file (JSON, CSV, YAML, figures, animations), so that
 // writing a result never destroys what the path named before:
-// - "-" is the process's standard output;
-// - an existing character device or FIFO (e.g. /dev/null), and anything under /dev or /proc
-//   (e.g. /dev/stdout), is written in place and never replaced;
-// - a regular file, existing or new, is replaced atomically: written to a temporary file in the
-//   same directory, fsync'd, renamed over the target, and the directory fsync'd. A crash or a
-//   full disk leaves the earlier file intact, never a half-written one in its place;
+// - "-" is the process's standard output, and so is /dev/stdout (or a link to it);
+// - an existing character device or FIFO (e.g. /dev/null), and a name of one of the process's
+//   descriptors (/dev/stderr, /dev/fd/N, /proc/self/fd/N, or a link through one), is written
+//   in place and never replaced (a FIFO needs a reader within 10 s);
+// - a regular file, existing or new, is replaced atomically: written to a new hidden file in
+//   the same directory (created exclusively, with the target's mode), fsync'd, renamed over the
+//   target, and the directory fsync'd. A crash or a full disk leaves the earlier file intact,
+//   never a half-written one in its place;
 // - a symbolic link is followed and its target replaced that way (the link stays);
 // - a directory, a block device, a socket, a dangling link or a new file whose parent directory
 //   does not exist is refused, so callers check paths with ResolveOutput before any work.
@@ -19,7 +21,7 @@ namespace fleetrhc {
 
 enum class OutputKind {
   kStandardOutput,  // "-"
-  kStream,          // written in place: a character device, a FIFO, a path under /dev or /proc
+  kStream,          // written in place: a character device, a FIFO, a descriptor's name
   kFile,            // a regular file (or a new one): replaced atomically
 };
 
