@@ -87,6 +87,7 @@ sanitize: deps
 	@cmake --preset asan > /dev/null
 	@cmake --build build-asan -j $(JOBS)
 	@cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
+	  LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/sanitizers/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  ctest -j $(JOBS) --timeout 1800 --output-on-failure -E Mpirun
 	@cmake --preset tsan > /dev/null

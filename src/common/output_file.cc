@@ -10,7 +10,6 @@
 #include <iostream>
 #include <mutex>
 #include <random>
-#include <regex>
 #include <thread>
 
 #include <fcntl.h>
@@ -36,15 +35,26 @@ std::string SystemReason(int code) { return std::strerror(code); }
 // /proc/<pid or self>/fd/N. Such a path is written through the descriptor, never replaced.
 // Sets *fd to N when it names a numbered descriptor (1 for /dev/stdout).
 bool IsDescriptorAlias(const fs::path& path, int* fd) {
-  static const std::regex alias(R"(/dev/(stdin|stdout|stderr|fd/([0-9]+))|/proc/[^/]+/fd/([0-9]+))");
-  std::smatch m;
   const std::string p = path.lexically_normal().string();
-  if (!std::regex_match(p, m, alias)) return false;
-  if (m[1] == "stdin") *fd = 0;
-  else if (m[1] == "stdout") *fd = 1;
-  else if (m[1] == "stderr") *fd = 2;
-  else *fd = std::atoi((m[2].matched ? m[2] : m[3]).str().c_str());
-  return true;
+  auto number = [&](const std::string& digits) {
+    if (digits.empty() || digits.size() > 9 ||
+        digits.find_first_not_of("0123456789") != std::string::npos) {
+      return false;
+    }
+    *fd = std::atoi(digits.c_str());
+    return true;
+  };
+  if (p == "/dev/stdin") return *fd = 0, true;
+  if (p == "/dev/stdout") return *fd = 1, true;
+  if (p == "/dev/stderr") return *fd = 2, true;
+  if (p.rfind("/dev/fd/", 0) == 0) return number(p.substr(8));
+  if (p.rfind("/proc/", 0) == 0) {  // /proc/<pid or self>/fd/N
+    const size_t slash = p.find('/', 6);
+    if (slash == std::string::npos || slash == 6) return false;
+    if (p.compare(slash, 4, "/fd/") != 0) return false;
+    return number(p.substr(slash + 4));
+  }
+  return false;
 }
 
 // Whether `path`, or any link it passes through (each hop, and the real directory it lies in),

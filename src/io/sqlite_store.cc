@@ -244,15 +244,31 @@ SqliteEvaluationStore::SqliteEvaluationStore(const std::string& path,
     // The first read fails with SQLITE_NOTADB when the file is not an SQLite database.
     bool created = false;
     if (Query(db_, path, "SELECT count(*) FROM sqlite_master")[0][0] == "0") {
+      // No tables, yet bytes in the file: a damaged database whose schema page reads as
+      // empty (found by fuzz/store_fuzzer) is refused before anything is written to it.
+      std::error_code size_error;
+      if (std::filesystem::file_size(path, size_error) > 0 && !size_error) {
+        const auto check = Query(db_, path, "PRAGMA quick_check");
+        if (check.empty() || check[0][0] != "ok") {
+          throw InputError("database " + path + ": file is corrupt (quick_check: " +
+                           (check.empty() ? std::string("no answer") : check[0][0]) + "): " +
+                           kAdvice);
+        }
+      }
       check_writable();
       Query(db_, path, "PRAGMA journal_mode=WAL");  // persistent; readers never block writers
       Query(db_, path, "BEGIN IMMEDIATE");
       // Another process may have created the store since the count above.
       if (Query(db_, path, "SELECT count(*) FROM sqlite_master")[0][0] == "0") {
         char* error = nullptr;
-        if (sqlite3_exec(db_, kCreateSchema, nullptr, nullptr, &error) != SQLITE_OK) {
+        const int created_rc = sqlite3_exec(db_, kCreateSchema, nullptr, nullptr, &error);
+        if (created_rc != SQLITE_OK) {
           const std::string message = error != nullptr ? error : "unknown error";
           sqlite3_free(error);
+          if ((created_rc & 0xff) == SQLITE_CORRUPT || (created_rc & 0xff) == SQLITE_NOTADB) {
+            throw InputError("database " + path + ": file is corrupt (sqlite: " + message +
+                             "): " + kAdvice);
+          }
           throw OutputError("database " + path + ": creating the tables failed: " + message);
         }
         const char* insert = "INSERT INTO meta(key, value) VALUES(?1, ?2)";

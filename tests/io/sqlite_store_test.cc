@@ -282,6 +282,23 @@ TEST_F(SqliteStoreTest, CorruptPagesAreRejected) {
   EXPECT_EQ(ReadBytes(path), bytes);
 }
 
+// Found by fuzz/store_fuzzer: a damaged file whose schema reads as empty. Opening it was an
+// uncaught "creating the tables failed: database disk image is malformed" after writing the
+// WAL flag into it; it is InputError, and the file is left as it was.
+TEST_F(SqliteStoreTest, DamagedFileWithAnEmptySchemaIsRejectedUntouched) {
+  const std::string bytes =
+      ReadBytes(std::string(FLEETRHC_SOURCE_DIR) + "/tests/io/data/store_fuzz_empty_schema_corrupt.sqlite");
+  ASSERT_GT(bytes.size(), 0u);
+  const std::string path = PathOf("store.db");
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << bytes;
+  }
+  const std::string message = InputErrorOf([&] { SqliteEvaluationStore store(path, "fuzz", "d"); });
+  EXPECT_NE(message.find("database " + path + ": file is corrupt"), std::string::npos) << message;
+  EXPECT_EQ(ReadBytes(path), bytes);
+}
+
 TEST_F(SqliteStoreTest, ConcurrentSavesAndFindsKeepEveryRecord) {
   const std::string path = PathOf("store.db");
   constexpr int kThreads = 4, kPerThread = 200;
