@@ -81,19 +81,21 @@ bench: build
 # any finding fails its test), then ThreadSanitizer on the threaded tests: ParallelFor, the psi
 # engine with 1 and 2 threads (library and CLI) and the Monte-Carlo runs. The mpirun tests are
 # left out of both: OpenMPI's own start-up allocations read as leaks and its shared-memory
-# transport as races.
+# transport as races. FallbackBudgetBoundsTheStep asserts a wall-clock budget, which the
+# sanitizers' 3-5x slowdown breaks by design.
 SAN_TESTS_TSAN := ParallelFor|Determin|Thread|MonteCarlo
+SAN_EXCLUDE := Mpirun|FallbackBudgetBoundsTheStep
 sanitize: deps
 	@cmake --preset asan > /dev/null
 	@cmake --build build-asan -j $(JOBS)
 	@cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
 	  LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/sanitizers/lsan.supp \
 	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-	  ctest -j $(JOBS) --timeout 1800 --output-on-failure -E Mpirun
+	  ctest -j $(JOBS) --timeout 1800 --output-on-failure -E '$(SAN_EXCLUDE)'
 	@cmake --preset tsan > /dev/null
 	@cmake --build build-tsan -j $(JOBS) --target common_test safety_test cli_test fleetrhc
 	@cd build-tsan && TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
-	  ctest -j $(JOBS) --timeout 1800 --output-on-failure -R '$(SAN_TESTS_TSAN)' -E Mpirun
+	  ctest -j $(JOBS) --timeout 1800 --output-on-failure -R '$(SAN_TESTS_TSAN)' -E '$(SAN_EXCLUDE)'
 
 # libFuzzer on every reader of user input (fuzz/): FUZZ_SECONDS per target (default 60);
 # fails on a crash, a sanitizer finding, a leak or a hang (10 s per input). Reports
