@@ -383,8 +383,12 @@ Runner RegisterScenario(CLI::App& app) {
   app.add_option("--r", o->r, "Separation at Delta, m (default 26: certified for the paper's 4 drones in S of radius 150 m; certify other fleets)");
   app.add_option("--formation-radius", o->formation_radius,
                  "r_hat of (55), m (default: 100, larger for big fleets)");
-  app.add_option("--seed", *seed, "Seed of the random placement (default 1)");
-  app.add_option("--out", *out, "Write the scenario here (YAML)")->required();
+  app.add_option("--seed", *seed, "Seed of the random placement and faults (default 1)");
+  app.add_option("--fault-rate", o->fault_rate,
+                 "Fraction of steps whose solve is made to fail (seeded; default 0)");
+  app.add_option("--timeout-rate", o->timeout_rate,
+                 "Fraction of steps whose solve is made to time out (seeded; default 0)");
+  app.add_option("--out", *out, "Write the scenario here (YAML, - for standard output)")->required();
   return [o, out, seed]() {
     if (*seed < 0) throw InputError("--seed: found " + std::to_string(*seed) + ": expected >= 0");
     o->seed = static_cast<uint64_t>(*seed);

@@ -299,6 +299,13 @@ bool HoldingScenarioOptions::Validate(std::string* error) const {
   }
   if (!(r >= 4.0 && r <= 200.0)) return fail("r = " + Num(r) + ": expected 4 to 200 m");
   if (!(formation_radius >= 0.0)) return fail("formation_radius: expected >= 0 m");
+  if (!(fault_rate >= 0.0 && fault_rate <= 1.0)) {
+    return fail("fault_rate = " + Num(fault_rate) + ": expected a fraction of steps in [0, 1]");
+  }
+  if (!(timeout_rate >= 0.0 && timeout_rate <= 1.0 - fault_rate)) {
+    return fail("timeout_rate = " + Num(timeout_rate) + ": expected a fraction in [0, 1 - " +
+                "fault_rate] = [0, " + Num(1.0 - fault_rate) + "]");
+  }
   return true;
 }
 
@@ -379,6 +386,21 @@ std::string GenerateHoldingScenario(const HoldingScenarioOptions& o) {
     begin_events();
     y << "    - type: hold\n      start: " << Num(t0) << "\n      end: " << Num(t0 + 3 * delta)
       << "\n";
+  }
+  if (o.fault_rate > 0.0 || o.timeout_rate > 0.0) {
+    std::mt19937_64 faults(o.seed ^ 0x9e3779b97f4a7c15ULL);  // a stream of their own
+    const int steps = static_cast<int>(std::ceil(o.duration / delta - 1e-9));
+    bool any = false;
+    for (int k = 0; k < steps; ++k) {
+      const double u = unit(faults);
+      const char* kind = u < o.fault_rate                    ? "fail"
+                         : u < o.fault_rate + o.timeout_rate ? "timeout"
+                                                             : nullptr;
+      if (kind == nullptr) continue;
+      if (!any) y << "  faults:\n";
+      any = true;
+      y << "    - {step: " << k << ", kind: " << kind << "}\n";
+    }
   }
   // The chord of a turn between samples: 2 x v_max sigma^2 delta_max / 8 = 0.084 m.
   y << "  controller:\n    separation_margin: 0.1\n";

@@ -751,6 +751,10 @@ TEST_F(CliTest, GeneratedScenarioRuns) {
   const nlohmann::json s = ReadJsonFile((dir_ / "s" / "summary.json").string());
   EXPECT_EQ(s["steps"], 3);
   EXPECT_EQ(s["violations"], 0);
+  const CliRun bad = Cli("scenario --fault-rate 1.5 --out " + file);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("fault_rate = 1.5: expected a fraction of steps in [0, 1]"),
+            std::string::npos) << bad.err;
 }
 
 // Under mpirun the evaluations are spread over the ranks, and the result is identical to

@@ -26,6 +26,45 @@ ScenarioFile ShortHoldingPattern() {
   return file;
 }
 
+// The generator's --fault-rate/--timeout-rate (the soak's faults): seeded, at their rates
+// (10 000 steps: 5 sigma of the binomial counts), and on a stream of their own, so the
+// vehicles do not move when the rates change.
+TEST(GeneratedScenarioTest, FaultsAreSeededAtTheirRatesAndLeaveTheVehicles) {
+  HoldingScenarioOptions o;
+  o.vehicles = 8;
+  o.joins = 2;
+  o.duration = 70000.0;  // 10 000 steps of 7 s
+  o.seed = 5;
+  const Scenario calm = ParseScenario(GenerateHoldingScenario(o), "calm").scenario;
+  EXPECT_TRUE(calm.faults.empty());
+  o.fault_rate = 0.02;
+  o.timeout_rate = 0.01;
+  const Scenario faulty = ParseScenario(GenerateHoldingScenario(o), "faulty").scenario;
+  int fails = 0, timeouts = 0, last = -1;
+  for (const FaultInjection& f : faulty.faults) {
+    EXPECT_GT(f.step, last);  // one per step, in order, inside the run
+    EXPECT_LT(f.step, 10000);
+    last = f.step;
+    (f.fault == InjectedFault::kFail ? fails : timeouts) += 1;
+  }
+  EXPECT_NEAR(fails, 200, 5 * 14.0);     // sqrt(10^4 x 0.02 x 0.98) = 14
+  EXPECT_NEAR(timeouts, 100, 5 * 10.0);  // sqrt(10^4 x 0.01 x 0.99) = 10
+  ASSERT_EQ(faulty.vehicles.size(), calm.vehicles.size());
+  for (size_t i = 0; i < calm.vehicles.size(); ++i) {
+    EXPECT_EQ(faulty.vehicles[i].initial_state, calm.vehicles[i].initial_state) << i;
+  }
+  const Scenario again = ParseScenario(GenerateHoldingScenario(o), "again").scenario;
+  ASSERT_EQ(again.faults.size(), faulty.faults.size());
+  for (size_t k = 0; k < again.faults.size(); ++k) {
+    EXPECT_EQ(again.faults[k].step, faulty.faults[k].step);
+    EXPECT_EQ(again.faults[k].fault, faulty.faults[k].fault);
+  }
+  o.timeout_rate = 0.99;  // with fault_rate 0.02: more than every step
+  std::string error;
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_NE(error.find("timeout_rate = 0.99"), std::string::npos) << error;
+}
+
 TEST(SimulationTest, HoldingPatternWithJoinOverrideHoldAndFaultsStaysSeparated) {
   const ScenarioFile file = ShortHoldingPattern();
   const Config& c = file.config;

@@ -49,6 +49,11 @@ struct HoldingScenarioOptions {
   double r = 26.0;  // m, at Delta: certified for the paper's 4 drones in S of 150 m; others: certify
   double formation_radius = 0.0;  // m, r_hat of (55); 0: chosen for the fleet size
   uint64_t seed = 1;
+  // Injected controller faults (simulation.faults): each step k < ceil(duration / Delta) is a
+  // solver failure with probability fault_rate, else a time-out with timeout_rate; drawn from
+  // a stream of their own, so the rates do not move the vehicles.
+  double fault_rate = 0.0;
+  double timeout_rate = 0.0;
   bool Validate(std::string* error) const;
 };
 std::string GenerateHoldingScenario(const HoldingScenarioOptions& options);
