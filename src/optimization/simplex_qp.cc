@@ -53,7 +53,7 @@ double QpColumns::MaskedDot(int a, int b, const char* mask) const {
 }
 
 SimplexQp::SimplexQp(int max_variables, int max_pieces, const SimplexQpOptions& options)
-    : options_(options), max_variables_(max_variables), max_pieces_(max_pieces) {
+    : options_(options), max_pieces_(max_pieces) {
   mu_.setZero(max_pieces);
   mu_hat_.setZero(max_pieces);
   mu_old_.setZero(max_pieces);

@@ -101,7 +101,7 @@ class SimplexQp {
   void Transpose(const Columns& G, const double* y, Eigen::VectorXd* out);
 
   SimplexQpOptions options_;
-  int max_variables_, max_pieces_;
+  int max_pieces_;  // the variables' buffers are sized once, in the constructor
   // Workspaces.
   Eigen::VectorXd mu_, mu_hat_, mu_old_, dv_, d_, grad_, v_, hv_, bound_value_, pieces_value_;
   std::vector<char> free_, in_support_;
