@@ -33,8 +33,7 @@ void CsvTable::Add(long key, std::string row) {
 void CsvTable::Write() const {
   std::string text = header_;
   for (const auto& [key, row] : rows_) text += row;
-  std::string error;
-  if (!WriteOutputFile(path_, text, &error)) throw OutputError(error);
+  WriteTextFile(path_, text);
 }
 
 double DurationOption(const CLI::Option& option, double value, double fallback) {

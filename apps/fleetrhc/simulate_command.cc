@@ -7,7 +7,6 @@
 #include <numeric>
 
 #include "commands.h"
-#include "fleetrhc/common/output_file.h"
 #include "fleetrhc/io/json_io.h"
 #include "fleetrhc/io/scenario.h"
 #include "fleetrhc/viz/fleet_snapshot.h"
@@ -397,8 +396,7 @@ Runner RegisterScenario(CLI::App& app) {
     const std::string text = GenerateHoldingScenario(*o);
     ParseScenario(text, *out);  // what we write must read back
     CheckWritable(*out, "--out");  // "-": the YAML alone on standard output
-    std::string write_error;
-    if (!WriteOutputFile(*out, text, &write_error)) throw OutputError(write_error);
+    WriteTextFile(*out, text);
     std::printf("wrote %s\n", *out == "-" ? "the scenario to standard output" : out->c_str());
     return 0;
   };

@@ -57,7 +57,10 @@ void CheckWritable(const std::string& path, const std::string& option) {
 void WriteJsonFile(const std::string& path, const json& doc) {
   // Invalid UTF-8 (a Latin-1 comment in config_text, a path) becomes U+FFFD, not an exception
   // at the end of a long run.
-  const std::string text = doc.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+  WriteTextFile(path, doc.dump(2, ' ', false, json::error_handler_t::replace) + "\n");
+}
+
+void WriteTextFile(const std::string& path, const std::string& text) {
   std::string error;
   if (!WriteOutputFile(path, text, &error)) throw OutputError(error);  // checked first: exit 2
 }

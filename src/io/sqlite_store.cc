@@ -240,6 +240,15 @@ SqliteEvaluationStore::SqliteEvaluationStore(const std::string& path,
       }
     };
 
+    const auto check_intact = [&] {
+      const auto check = Query(db_, path, "PRAGMA quick_check");
+      if (check.empty() || check[0][0] != "ok") {
+        throw InputError("database " + path + ": file is corrupt (quick_check: " +
+                         (check.empty() ? std::string("no answer") : check[0][0]) +
+                         "): " + kAdvice);
+      }
+    };
+
     // Until the file has been checked, only read: a foreign or corrupt file stays untouched.
     // The first read fails with SQLITE_NOTADB when the file is not an SQLite database.
     bool created = false;
@@ -247,14 +256,7 @@ SqliteEvaluationStore::SqliteEvaluationStore(const std::string& path,
       // No tables, yet bytes in the file: a damaged database whose schema page reads as
       // empty (found by fuzz/store_fuzzer) is refused before anything is written to it.
       std::error_code size_error;
-      if (std::filesystem::file_size(path, size_error) > 0 && !size_error) {
-        const auto check = Query(db_, path, "PRAGMA quick_check");
-        if (check.empty() || check[0][0] != "ok") {
-          throw InputError("database " + path + ": file is corrupt (quick_check: " +
-                           (check.empty() ? std::string("no answer") : check[0][0]) + "): " +
-                           kAdvice);
-        }
-      }
+      if (std::filesystem::file_size(path, size_error) > 0 && !size_error) check_intact();
       check_writable();
       Query(db_, path, "PRAGMA journal_mode=WAL");  // persistent; readers never block writers
       Query(db_, path, "BEGIN IMMEDIATE");
@@ -281,14 +283,7 @@ SqliteEvaluationStore::SqliteEvaluationStore(const std::string& path,
       Query(db_, path, "COMMIT");
     }
 
-    if (!created) {
-      const auto check = Query(db_, path, "PRAGMA quick_check");
-      if (check.empty() || check[0][0] != "ok") {
-        throw InputError("database " + path + ": file is corrupt (quick_check: " +
-                         (check.empty() ? std::string("no answer") : check[0][0]) +
-                         "): " + kAdvice);
-      }
-    }
+    if (!created) check_intact();
     std::vector<std::string> tables;
     for (const auto& row :
          Query(db_, path, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name")) {

@@ -24,6 +24,9 @@ nlohmann::json ReadJsonFile(const std::string& path);
 // standard output, a device or FIFO is written in place, a regular file replaced atomically.
 // Throws InputError for a path that must not be written, OutputError when the write fails.
 void WriteJsonFile(const std::string& path, const nlohmann::json& doc);
+// `text` as the whole of `path`, by the same rules (a CSV table, a YAML scenario); OutputError
+// when the write fails.
+void WriteTextFile(const std::string& path, const std::string& text);
 // The partial result of a long run, rewritten as it proceeds: written only where it can be
 // replaced (a regular file); a stream or standard output gets the final WriteJsonFile alone.
 void WriteJsonCheckpoint(const std::string& path, const nlohmann::json& doc);
