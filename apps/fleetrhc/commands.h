@@ -58,6 +58,8 @@ double DurationOption(const CLI::Option& option, double value, double fallback);
 
 // The q-quantile of v (linear interpolation); 0 for an empty v.
 double Quantile(std::vector<double> v, double q);
+// This process's resident memory, MB (/proc/self/statm; NaN where that cannot be read).
+double ResidentMemoryMb();
 
 Runner RegisterRollout(CLI::App& app);
 Runner RegisterPhi3(CLI::App& app);

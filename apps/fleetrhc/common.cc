@@ -1,5 +1,7 @@
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <unistd.h>
 #include <string>
 #include <system_error>
 
@@ -43,6 +45,13 @@ double DurationOption(const CLI::Option& option, double value, double fallback) 
                      ": expected a time in (0, 1e7] s");
   }
   return value;
+}
+
+double ResidentMemoryMb() {
+  std::ifstream statm("/proc/self/statm");
+  long long size = 0, resident = 0;
+  if (!(statm >> size >> resident)) return std::nan("");
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1048576.0;
 }
 
 double Quantile(std::vector<double> v, double q) {

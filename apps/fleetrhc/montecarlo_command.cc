@@ -66,7 +66,10 @@ Runner RegisterMonteCarlo(CLI::App& app) {
       throw InputError("--threads: found " + std::to_string(args->threads) +
                        ": expected 0 (all cores) to 1024");
     }
-    base.duration = DurationOption(*duration, args->duration, base.duration);
+    if (duration->count() > 0) {
+      SetScenarioDuration(&base, DurationOption(*duration, args->duration, base.duration),
+                          c.grid.sample_time());
+    }
     // The wall-clock budgets bound a real controller's step; here they would make a run depend
     // on the machine's load and the number of runs at a time. The iteration caps still hold.
     base.controller.time_budget_s = 3600.0;

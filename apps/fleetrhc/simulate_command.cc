@@ -88,7 +88,13 @@ class StepLog {
   int max_n_ = 0, max_m_ = 0;
 };
 
-nlohmann::json Summary(const ScenarioFile& file, const SimulationResult& r, bool complete) {
+struct MemorySample {
+  double time_s;  // simulated
+  double resident_mb;
+};
+
+nlohmann::json Summary(const ScenarioFile& file, const SimulationResult& r,
+                       const std::vector<MemorySample>& memory, bool complete) {
   const Config& c = file.config;
   const auto& names = c.vehicle_names;
   nlohmann::json j;
@@ -164,6 +170,9 @@ nlohmann::json Summary(const ScenarioFile& file, const SimulationResult& r, bool
   j["median_step_s"] = Quantile(step_times, 0.5);
   j["wall_time_s"] = r.wall_time_s;
   j["disturbance_seed"] = file.scenario.disturbances.seed;
+  nlohmann::json rss = nlohmann::json::array();
+  for (const MemorySample& m : memory) rss.push_back({{"time_s", m.time_s}, {"resident_mb", m.resident_mb}});
+  j["resident_memory"] = rss;  // at every simulated hour and at the end
   // How well the formation (55)/(23) settled: each member's |p - c| - r_hat at the end.
   const CostSpec& cost = c.problem.cost;
   if (!r.steps.empty() && !r.trace.empty() &&
@@ -273,7 +282,15 @@ Runner RegisterSimulate(CLI::App& app) {
   return [args, duration]() {
     ScenarioFile file = LoadScenario(args->scenario);
     Scenario& scenario = file.scenario;
-    scenario.duration = DurationOption(*duration, args->duration, scenario.duration);
+    if (duration->count() > 0) {
+      const int dropped = SetScenarioDuration(
+          &scenario, DurationOption(*duration, args->duration, scenario.duration),
+          file.config.grid.sample_time());
+      if (dropped > 0 && !args->quiet) {
+        std::fprintf(stderr, "--duration %g s: %d events and faults after the end left out\n",
+                     scenario.duration, dropped);
+      }
+    }
     const std::string snapshot_source =
         args->snapshots.empty() ? file.config.source + ": simulation.output.snapshots"
                                 : "--snapshots";
@@ -286,7 +303,7 @@ Runner RegisterSimulate(CLI::App& app) {
       }
     }
     {
-      std::string error;  // --duration may have moved faults and events out of the run
+      std::string error;
       if (!ValidateScenario(scenario, *file.config.fleet, file.config.grid, file.config.problem,
                             &error)) {
         throw InputError("--duration: " + error);
@@ -304,11 +321,23 @@ Runner RegisterSimulate(CLI::App& app) {
     StepLog log((out / "steps.csv").string(), file.config);
     const Config& c = file.config;
     const int total = static_cast<int>(std::ceil(scenario.duration / c.grid.sample_time() - 1e-9));
+    // Without figures nothing needs the run's history: the records go to the log and the
+    // summary, and memory stays flat however long the run.
+    scenario.keep_history = !args->no_figures;
     SimulationResult partial;
+    std::vector<MemorySample> memory;
+    const double hour = 3600.0;
     auto on_step = [&](const StepRecord& s) {
       log.Write(s);
-      partial.steps.push_back(s);
-      partial.steps.back().predicted_positions.clear();  // the summary does not need them
+      StepRecord compact = s;  // what the summary reads: no states, no plan
+      compact.predicted_positions = {};
+      compact.measured_state = compact.true_state = compact.applied_inputs = Eigen::VectorXd();
+      partial.steps.push_back(std::move(compact));
+      // Resident memory at every simulated hour, and at the end.
+      const double t_end = s.time + c.grid.sample_time();
+      if (std::floor(t_end / hour) > std::floor(s.time / hour) || s.step + 1 == total) {
+        memory.push_back({t_end, ResidentMemoryMb()});
+      }
       if (!args->quiet) {
         const StepReport& r = s.report;
         std::fprintf(stderr, "step %4d/%d  t = %7.1f s  %-13s %-16s solve %6.1f ms  min %.2f m%s%s\n",
@@ -321,13 +350,13 @@ Runner RegisterSimulate(CLI::App& app) {
       // Keep summary.json current so a killed run leaves a truthful partial one (every 10
       // steps, every 100 in long runs: each rewrite summarises every finished step).
       if (s.step % (s.step < 1000 ? 10 : 100) == 9) {
-        WriteJsonCheckpoint(summary_path, Summary(file, partial, false));
+        WriteJsonCheckpoint(summary_path, Summary(file, partial, memory, false));
       }
       return true;
     };
-    const SimulationResult result =
-        RunSimulation(*c.fleet, c.grid, c.problem, scenario, on_step);
-    WriteJsonFile(summary_path, Summary(file, result, true));
+    SimulationResult result = RunSimulation(*c.fleet, c.grid, c.problem, scenario, on_step);
+    if (!scenario.keep_history) result.steps = std::move(partial.steps);
+    WriteJsonFile(summary_path, Summary(file, result, memory, true));
 
     std::printf("scenario: %s (%s)\n", scenario.name.c_str(), c.source.c_str());
     std::printf("steps: %zu of Delta = %g s (%g s), wall time %.1f s\n", result.steps.size(),
@@ -372,16 +401,30 @@ Runner RegisterScenario(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   auto seed = std::make_shared<int64_t>(1);
   app.add_option("--vehicles", o->vehicles, "Drones in all (default 4)");
-  app.add_option("--joins", o->joins, "Of which start outside S and join (default 1)");
+  app.add_option("--joins", o->joins,
+                 "Joins over the run (default 1); beyond the drones outside, members leave "
+                 "the pattern and fly them");
+  app.add_option("--outside", o->outside,
+                 "Drones outside S at t = 0 (default: every joiner if joins <= min(8, "
+                 "vehicles - 1), else 1: members then leave one at a time to fly the later joins)");
   app.add_option("--duration", o->duration, "Simulated time, s (default 3600)");
   app.add_option("--first-join", o->first_join, "When the first joiner heads in, s (default 30)");
-  app.add_option("--join-interval", o->join_interval, "Between joiners, s (default 300)");
+  app.add_option("--join-interval", o->join_interval,
+                 "Between joins, s (default: the joins spread over the duration)");
   app.add_option("--override-at", o->override_at,
                  "An operator takes drone_0 for 5 Delta from this time, s (default none)");
   app.add_option("--hold-at", o->hold_at, "A hold of 3 Delta from this time, s (default none)");
+  app.add_option("--override-every", o->override_every,
+                 "Repeat the override every this many s (default 0: once)");
+  app.add_option("--hold-every", o->hold_every, "Repeat the hold every this many s (default 0: once)");
   app.add_option("--r", o->r, "Separation at Delta, m (default 26: certified for the paper's 4 drones in S of radius 150 m; certify other fleets)");
   app.add_option("--formation-radius", o->formation_radius,
                  "r_hat of (55), m (default: 100, larger for big fleets)");
+  app.add_option("--gust", o->gust,
+                 "Each drone's unknown gust, at most this, m/s; planned for as the bound's g "
+                 "(default 0; give the robust certificate's --r)");
+  app.add_option("--position-noise", o->position_noise,
+                 "Error of every measured position, at most this, m; the bound's eta (default 0)");
   app.add_option("--seed", *seed, "Seed of the random placement and faults (default 1)");
   app.add_option("--fault-rate", o->fault_rate,
                  "Fraction of steps whose solve is made to fail (seeded; default 0)");

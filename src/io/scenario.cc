@@ -1,6 +1,7 @@
 #include "fleetrhc/io/scenario.h"
 
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -20,6 +21,14 @@ std::string Num(double v) {
   out << std::setprecision(10) << v;
   return out.str();
 }
+
+// A member that leaves the holding pattern (GenerateHoldingScenario) is vectored out: a
+// quarter turn away from the centre, straight out of S, a loiter of whole turns, a
+// procedure turn back onto the straight leg's line; handed back outside S at its join time.
+constexpr double kTurnOutRate = 0.3;    // rad/s
+constexpr double kLoiterRate = 0.2;     // rad/s, at most
+constexpr double kTurnBackRate = 0.5;   // rad/s, below the 30 deg/s bound
+constexpr double kMinTimeAway = 180.0;  // s: room for all four legs in any S the generator makes
 
 int VehicleIndex(const YamlReader& r, const std::string& key, const Config& config) {
   const std::string name = r.String(key);
@@ -287,15 +296,48 @@ bool HoldingScenarioOptions::Validate(std::string* error) const {
   if (vehicles < 2 || vehicles > 64) {
     return fail("vehicles = " + std::to_string(vehicles) + ": expected 2 to 64");
   }
-  if (joins < 0 || joins >= vehicles || joins > 8) {
-    return fail("joins = " + std::to_string(joins) +
-                ": expected 0 to min(8, vehicles - 1) (at least one member at t = 0)");
+  if (joins < 0 || joins > 100000) {
+    return fail("joins = " + std::to_string(joins) + ": expected 0 to 100000");
+  }
+  const int out = OutsideAtStart();
+  if (out < 0 || out > std::min(8, vehicles - 1) || out > joins) {
+    return fail("outside = " + std::to_string(out) + ": expected 0 to min(8, vehicles - 1, joins) " +
+                "(at least one member at t = 0)");
   }
   if (!(duration > 0.0 && duration <= 1e6)) {
     return fail("duration = " + Num(duration) + ": expected a time in (0, 1e6] s");
   }
   if (!(first_join >= 0.0) || !(join_interval >= 0.0)) {
     return fail("first_join and join_interval: expected times >= 0 s");
+  }
+  if (joins > out) {
+    // Members leave to fly the later joins. One drone is away at a time, so that the paths
+    // flown outside the controller never meet; one must be in the pattern besides drone_0;
+    // and the time away, (outside - 1/2) intervals, must hold the flight out of S, a loiter
+    // of at least one turn and the turn back in (kMinTimeAway).
+    if (out != 1 || vehicles - out < 2) {
+      return fail("joins = " + std::to_string(joins) + " with " + std::to_string(out) +
+                  " outside of " + std::to_string(vehicles) + " vehicles: more joins than " +
+                  "drones outside need exactly 1 outside (one away at a time) and 2 members " +
+                  "(drone_0 never leaves)");
+    }
+    const double away = (out - 0.5) * JoinInterval();
+    if (!(away >= kMinTimeAway)) {
+      return fail("join_interval = " + Num(JoinInterval()) + " s with " + std::to_string(out) +
+                  " outside: a member that leaves is away (outside - 1/2) intervals = " +
+                  Num(away) + " s: expected at least " + Num(kMinTimeAway) + " s");
+    }
+  }
+  // Each override lasts 5 Delta and is re-admitted after; each hold lasts 3 Delta.
+  if (!(override_every == 0.0 || override_every >= 70.0) ||
+      !(hold_every == 0.0 || hold_every >= 28.0)) {
+    return fail("override_every = " + Num(override_every) + " s, hold_every = " +
+                Num(hold_every) + " s: expected 0 (once) or at least 70 s and 28 s (10 and 4 " +
+                "Delta: each one over before the next)");
+  }
+  if (!(gust >= 0.0 && gust <= 2.0)) return fail("gust = " + Num(gust) + ": expected 0 to 2 m/s");
+  if (!(position_noise >= 0.0 && position_noise <= 5.0)) {
+    return fail("position_noise = " + Num(position_noise) + ": expected 0 to 5 m");
   }
   if (!(r >= 4.0 && r <= 200.0)) return fail("r = " + Num(r) + ": expected 4 to 200 m");
   if (!(formation_radius >= 0.0)) return fail("formation_radius: expected >= 0 m");
@@ -309,22 +351,36 @@ bool HoldingScenarioOptions::Validate(std::string* error) const {
   return true;
 }
 
+int HoldingScenarioOptions::OutsideAtStart() const {
+  if (outside >= 0) return outside;
+  return joins <= std::min(8, vehicles - 1) ? joins : 1;
+}
+
+double HoldingScenarioOptions::JoinInterval() const {
+  if (join_interval > 0.0 || joins == 0) return join_interval;
+  return std::max(0.0, duration - first_join) / joins;
+}
+
 std::string GenerateHoldingScenario(const HoldingScenarioOptions& o) {
   std::string error;
   if (!o.Validate(&error)) throw std::invalid_argument(error);
   // The paper's drones (Sect. 5); the circle leaves each member at least 1.5 r of arc.
   const double v_min = 13.0, v_max = 16.0, yaw_max = 30.0 * M_PI / 180.0;
-  const int members = o.vehicles - o.joins;
+  const int outside = o.OutsideAtStart();
+  const int members = o.vehicles - outside;
+  const double interval = o.JoinInterval();
   const double r_hat = o.formation_radius > 0.0
                            ? o.formation_radius
                            : std::max(100.0, std::ceil(1.5 * o.vehicles * o.r / (2.0 * M_PI)));
   const double rho = r_hat + 50.0;  // S: room to manoeuvre around the circle
+  const double delta = 7.0;
   std::mt19937_64 rng(o.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const bool disturbed = o.gust > 0.0 || o.position_noise > 0.0;
 
   std::ostringstream y;
-  y << "# Generated by `fleetrhc scenario`: " << o.vehicles << " drones, " << o.joins
-    << " joining, seed " << o.seed << ".\n";
+  y << "# Generated by `fleetrhc scenario`: " << o.vehicles << " drones, " << outside
+    << " outside S at t = 0, " << o.joins << " joins, seed " << o.seed << ".\n";
   y << "name: holding_" << o.vehicles << "_join_" << o.joins << "_seed_" << o.seed << "\n";
   y << "fleet:\n  - model: unicycle\n    name: drone\n    count: " << o.vehicles
     << "\n    v_min: " << v_min << "\n    v_max: " << v_max
@@ -332,6 +388,12 @@ std::string GenerateHoldingScenario(const HoldingScenarioOptions& o) {
   y << "grid:\n  horizon: 7.0\n  steps: 35\n  sample_time: 7.0\n  integrator: rk4\n";
   y << "safety:\n  rho_min: 4.0\n  r: " << Num(o.r)
     << "\n  separation: continuous\n  terminal_set:\n    radius: " << Num(rho) << "\n";
+  if (disturbed) {
+    // The bound the controller plans for; epsilon: the chord of a turn between grid points,
+    // v_max sigma^2 delta_max / 8 = 0.042 m.
+    y << "  disturbance:\n    position_error: " << Num(o.position_noise)
+      << "\n    gust: " << Num(o.gust) << "\n    model_error: 0.05\n";
+  }
   y << "cost:\n  type: formation\n  radius: " << Num(r_hat) << "\n";
   y << "simulation:\n  duration: " << Num(o.duration) << "\n  vehicles:\n";
   const double phase = 2.0 * M_PI * unit(rng);
@@ -344,12 +406,12 @@ std::string GenerateHoldingScenario(const HoldingScenarioOptions& o) {
   // Joiners loiter outside S on a circle through their start, for a whole number of turns
   // (back at the start, facing the centre), then fly straight in.
   const double bearing0 = 2.0 * M_PI * unit(rng);
-  for (int j = 0; j < o.joins; ++j) {
+  for (int j = 0; j < outside; ++j) {
     const int i = members + j;
-    const double bearing = bearing0 + 2.0 * M_PI * j / std::max(1, o.joins) + 0.2 * unit(rng);
+    const double bearing = bearing0 + 2.0 * M_PI * j / std::max(1, outside) + 0.2 * unit(rng);
     const double speed = 13.5 + 2.0 * unit(rng);
-    const double t_in = o.first_join + j * o.join_interval;
-    const int turns = static_cast<int>(std::floor(t_in * 0.2 / (2.0 * M_PI)));
+    const double t_in = o.first_join + j * interval;
+    const int turns = static_cast<int>(std::floor(t_in * kLoiterRate / (2.0 * M_PI)));
     const double omega = turns > 0 ? 2.0 * M_PI * turns / t_in : 0.0;
     const double loiter_radius = turns > 0 ? speed / omega : 0.0;
     // Far enough that the loiter circle stays 20 m outside S.
@@ -365,14 +427,26 @@ std::string GenerateHoldingScenario(const HoldingScenarioOptions& o) {
       y << "        - {at: 0.0, input: [0.0, 0.0]}\n";
     }
   }
-  const double delta = 7.0;
+  if (disturbed) {
+    y << "  disturbances:\n    gust_max: " << Num(o.gust)
+      << "\n    gust_period: 1.0\n    position_noise_max: " << Num(o.position_noise)
+      << "\n    seed: " << o.seed << "\n";
+  }
   bool events = false;
   auto begin_events = [&]() {
     if (!events) y << "  events:\n";
     events = true;
   };
-  if (o.override_at >= 0.0 && o.override_at < o.duration) {
-    const double t0 = delta * std::round(o.override_at / delta);
+  // The operator's interventions, once or every override_every / hold_every seconds.
+  auto times = [&](double first, double every) {
+    std::vector<double> t;
+    for (double at = first; at >= 0.0 && at < o.duration; at += every) {
+      t.push_back(delta * std::round(at / delta));
+      if (!(every > 0.0)) break;
+    }
+    return t;
+  };
+  for (double t0 : times(o.override_at, o.override_every)) {
     begin_events();
     // The operator turns drone_0 tightly inwards, then back onto a wide orbit (held after
     // the hand-back until it is re-admitted).
@@ -381,11 +455,57 @@ std::string GenerateHoldingScenario(const HoldingScenarioOptions& o) {
       << "        - {at: " << Num(t0) << ", input: [0.0, 0.25]}\n"
       << "        - {at: " << Num(t0 + 2 * delta) << ", input: [0.0, 0.14]}\n";
   }
-  if (o.hold_at >= 0.0 && o.hold_at < o.duration) {
-    const double t0 = delta * std::round(o.hold_at / delta);
+  for (double t0 : times(o.hold_at, o.hold_every)) {
     begin_events();
     y << "    - type: hold\n      start: " << Num(t0) << "\n      end: " << Num(t0 + 3 * delta)
       << "\n";
+  }
+  // Joins beyond the drones outside: the member longest in the pattern leaves half an
+  // interval after join d and flies join d + outside. Its commands are relative to wherever
+  // the controller left it; the legs assume only that it is within 30 m of the circle.
+  std::deque<int> pattern;  // members by time in the pattern, drone_0 never leaves
+  for (int i = 1; i < members; ++i) pattern.push_back(i);
+  std::vector<int> flown_by(o.joins, -1);
+  for (int j = 0; j < outside; ++j) flown_by[j] = members + j;
+  int next_in = 0;  // joins that have happened by the departure being planned
+  for (int d = 0; d + outside < o.joins; ++d) {
+    const int j = d + outside;
+    const double t_out = delta * std::ceil((o.first_join + d * interval + 0.5 * interval) / delta);
+    const double t_back = delta * std::round((o.first_join + j * interval) / delta);
+    if (t_out >= o.duration) break;
+    for (; next_in <= d; ++next_in) pattern.push_back(flown_by[next_in]);
+    const int i = pattern.front();
+    pattern.pop_front();
+    flown_by[j] = i;
+    // Legs: a quarter turn out at kTurnOutRate; straight until a loiter circle of radius at
+    // most v_max / (kLoiterRate / 2) is 20 m outside S; whole turns; a procedure turn (90
+    // degrees right, 270 left at kTurnBackRate: for any speed it ends on the straight leg's
+    // line, reversed), so the drone flies back towards where it left S whatever its heading
+    // when it left.
+    const double quarter = 0.5 * M_PI / kTurnOutRate, half = 2.0 * M_PI / kTurnBackRate;
+    const double loiter_radius_max = v_max / (0.5 * kLoiterRate);
+    double reach = rho + 20.0;
+    while (std::hypot(reach, loiter_radius_max) - loiter_radius_max < rho + 20.0) reach += 5.0;
+    const double straight = (reach - (r_hat - 30.0)) / v_min;
+    const double loiter = t_back - t_out - quarter - straight - half;
+    const int turns = static_cast<int>(std::floor(loiter * kLoiterRate / (2.0 * M_PI)));
+    if (turns < 1) {
+      throw std::logic_error("GenerateHoldingScenario: a member away for " +
+                             Num(t_back - t_out) + " s has no time to loiter (Validate)");
+    }
+    const double omega = 2.0 * M_PI * turns / loiter;  // in [kLoiterRate / 2, kLoiterRate]
+    const double t1 = t_out + quarter, t2 = t1 + straight, t3 = t2 + loiter;
+    begin_events();
+    y << "    - type: manual  # drone_" << i << " leaves the pattern; join " << j << "\n"
+      << "      vehicle: drone_" << i << "\n      start: " << Num(t_out)
+      << "\n      end: " << Num(t_back) << "\n      commands:\n"
+      << "        - {at: " << Num(t_out) << ", input: [0.0, " << Num(-kTurnOutRate) << "]}\n"
+      << "        - {at: " << Num(t1) << ", input: [0.0, 0.0]}\n"
+      << "        - {at: " << Num(t2) << ", input: [0.0, " << Num(omega) << "]}\n"
+      << "        - {at: " << Num(t3) << ", input: [0.0, " << Num(-kTurnBackRate) << "]}\n"
+      << "        - {at: " << Num(t3 + 0.25 * half) << ", input: [0.0, " << Num(kTurnBackRate)
+      << "]}\n"
+      << "        - {at: " << Num(t3 + half) << ", input: [0.0, 0.0]}\n";
   }
   if (o.fault_rate > 0.0 || o.timeout_rate > 0.0) {
     std::mt19937_64 faults(o.seed ^ 0x9e3779b97f4a7c15ULL);  // a stream of their own

@@ -226,12 +226,39 @@ Eigen::VectorXd RhcController::SafestPlan(Problems& problems, const Eigen::Vecto
   return best;
 }
 
+double RhcController::BoundExcess(OcpProblem& problem, const Eigen::VectorXd& plan) {
+  double excess = 0.0;
+  for (const Violation& v : problem.Check(plan, options_.feasibility_tolerance)) {
+    if (v.kind != "min_separation" && v.kind != "terminal_separation" &&
+        v.kind != "terminal_region") {
+      excess += v.value;
+    }
+  }
+  return excess;
+}
+
 Eigen::VectorXd RhcController::EmergencyPlan(OcpProblem& problem,
                                              const std::vector<int>& commanded,
                                              const Eigen::VectorXd& warm) {
   const int N = grid_.steps();
+  const double rho_min = spec_.safety.rho_min;
+  // Safety first (rho_min over [0, Delta]); among safe plans the one nearest the model's
+  // state bounds, so that a vehicle pushed outside them (a speed below v_min) is steered
+  // back rather than held there; among unsafe ones the largest separation.
+  struct Score {
+    double separation, excess;
+    bool BetterThan(const Score& o, double rho) const {
+      const bool safe = separation >= rho, other_safe = o.separation >= rho;
+      if (safe != other_safe) return safe;
+      if (safe && excess != o.excess) return excess < o.excess;
+      return separation > o.separation;
+    }
+  };
+  auto score = [&](const Eigen::VectorXd& p) {
+    return Score{problem.SeparationsOf(p).min_distance, BoundExcess(problem, p)};
+  };
   Eigen::VectorXd plan = warm;
-  double best = problem.SeparationsOf(plan).min_distance;
+  Score best = score(plan);
   // Greedy coordinate ascent over each vehicle's constant inputs: its last input, or each
   // input at its lower bound, zero or upper bound.
   for (int sweep = 0; sweep < 2; ++sweep) {
@@ -252,9 +279,9 @@ Eigen::VectorXd RhcController::EmergencyPlan(OcpProblem& problem,
       for (const Eigen::VectorXd& u : candidates) {
         Eigen::VectorXd trial = plan;
         for (int k = 0; k < N; ++k) trial.segment(offset + k * m, m) = u;
-        const double separation = problem.SeparationsOf(trial).min_distance;
-        if (separation > best) {
-          best = separation;
+        const Score trial_score = score(trial);
+        if (trial_score.BetterThan(best, rho_min)) {
+          best = trial_score;
           plan = trial;
         }
       }
@@ -341,17 +368,24 @@ StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<in
     }
   }
   if (!have_plan) {
-    // (b) the previous plan's tail if it keeps rho_min over [0, Delta]; else (c).
+    // (b) the previous plan's tail if it keeps rho_min over [0, Delta] inside the model's
+    // state bounds; else (c), which keeps the tail unless it finds better.
     const OcpProblem::Separations tail = ocp.SeparationsOf(warm);
-    if (tail.min_distance >= spec_.safety.rho_min) {
+    const double tail_excess = BoundExcess(ocp, warm);
+    if (tail.min_distance >= spec_.safety.rho_min && tail_excess == 0.0) {
       *plan = warm;
       report.source = PlanSource::kPreviousPlan;
       report.cause += "; fallback (b): previous plan keeps " + Num(tail.min_distance) + " m";
     } else {
       *plan = EmergencyPlan(ocp, commanded, warm);
       report.source = PlanSource::kEmergency;
-      report.cause += "; fallback (c): previous plan keeps only " + Num(tail.min_distance) +
-                      " m, emergency manoeuvre keeps " +
+      report.cause += "; fallback (c): previous plan keeps " +
+                      std::string(tail.min_distance >= spec_.safety.rho_min ? "" : "only ") +
+                      Num(tail.min_distance) + " m" +
+                      (tail_excess > 0.0 ? " outside the state bounds (excess " +
+                                               Num(tail_excess) + ")"
+                                         : "") +
+                      ", emergency manoeuvre keeps " +
                       Num(ocp.SeparationsOf(*plan).min_distance) + " m";
     }
   }

@@ -198,6 +198,16 @@ bool ValidateScenario(const Scenario& s, const Fleet& fleet, const TimeGrid& gri
   return true;
 }
 
+int SetScenarioDuration(Scenario* scenario, double duration, double sample_time) {
+  scenario->duration = duration;
+  const int steps = static_cast<int>(std::ceil(duration / sample_time - kTimeEps));
+  const size_t before = scenario->events.size() + scenario->faults.size();
+  std::erase_if(scenario->events,
+                [&](const OperatorEvent& ev) { return ev.start >= duration - kTimeEps; });
+  std::erase_if(scenario->faults, [&](const FaultInjection& f) { return f.step >= steps; });
+  return static_cast<int>(before - scenario->events.size() - scenario->faults.size());
+}
+
 SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                                const Scenario& scenario,
                                const std::function<bool(const StepRecord&)>& on_step) {
@@ -382,9 +392,15 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
       if (j == 0) record.applied_inputs = inputs;
       plant.Advance(inputs, [&](double time, const Eigen::VectorXd& state) {
         monitor.Observe(time, state, mask);
-        if (++substep_count % trace_stride == 0) result.trace.push_back({time, state, roles});
+        if (++substep_count % trace_stride != 0) return;
+        if (scenario.keep_history || result.trace.empty()) {
+          result.trace.push_back({time, state, roles});
+        } else {
+          result.trace.back() = {time, state, roles};
+        }
       });
     }
+    if (!scenario.keep_history) result.steps.clear();
     result.steps.push_back(std::move(record));
     if (on_step && !on_step(result.steps.back())) {
       result.interrupted = true;

@@ -141,6 +141,31 @@ TEST(ControllerTest, LastResortsWhenNoPlanIsFeasible) {
   }
 }
 
+// A vehicle pushed below v_min (by an earlier emergency manoeuvre, or a gust) is outside
+// the model's bounds: the solve and phi3 cannot start from it, and the previous plan
+// (braking) would hold it there. The fallback steers it back: it accelerates.
+TEST(ControllerTest, FallbackSteersAVehicleBackIntoItsSpeedBounds) {
+  const Fleet fleet = test::MakePaperFleet(2);
+  const TimeGrid grid(7.0, 35, 7.0);
+  const ProblemSpec spec = FormationSpec();
+  RhcController controller(fleet, grid, spec, {});
+  Eigen::VectorXd zeta(8);
+  zeta << test::UnicycleState(100.0, 0.0, 12.0, M_PI / 2.0),
+      test::UnicycleState(-100.0, 0.0, 14.0, -M_PI / 2.0);
+  Eigen::VectorXd braking = Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()));
+  for (int k = 0; k < grid.steps(); ++k) braking(2 * k) = -0.5;  // vehicle 0's acceleration
+  StepRequest fail;
+  fail.fault = InjectedFault::kFail;
+  Eigen::VectorXd plan;
+  // Seed the previous plan with the braking one: a first step whose plan is then replaced.
+  controller.Step(zeta, {0, 1}, braking, fail, &plan);
+  const StepReport r = controller.Step(zeta, {0, 1}, braking, fail, &plan);
+  EXPECT_TRUE(r.fallback);
+  EXPECT_NE(r.source, PlanSource::kPreviousPlan) << r.cause;
+  EXPECT_GT(plan(0), 0.0) << r.cause;  // vehicle 0 speeds up
+  EXPECT_GE(r.predicted_min_distance, spec.safety.rho_min);
+}
+
 // The budgets bound a step: with the primary solve timed out, the fallback chain of 16
 // drones stays within its budget (without one it took 7.6 s here).
 TEST(ControllerTest, FallbackBudgetBoundsTheStep) {

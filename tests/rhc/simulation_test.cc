@@ -2,6 +2,8 @@
 // injected faults (the short version of the one-hour run), and determinism.
 #include "fleetrhc/rhc/simulation.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "fleetrhc/io/scenario.h"
@@ -109,6 +111,110 @@ TEST(SimulationTest, HoldingPatternWithJoinOverrideHoldAndFaultsStaysSeparated) 
     EXPECT_GE(s.min_member_distance_at_sample, c.problem.safety.r - 0.05) << "step " << s.step;
   }
   EXPECT_EQ(r.steps[7].report.source, PlanSource::kSolve);  // recovered after the faults
+}
+
+// Joins beyond the drones outside (the soak day's): a member other than drone_0 leaves half
+// an interval after each join, one away at a time, flies out of S under the operator's
+// commands, and comes back to be re-admitted; under a disturbance inside the bound it plans
+// for. Memory-flat runs (keep_history off) give the same steps.
+TEST(GeneratedScenarioTest, MembersLeaveOneAtATimeAndRejoinUnderTheBound) {
+  HoldingScenarioOptions o;
+  o.vehicles = 4;
+  o.joins = 3;
+  o.outside = 1;  // joins 1 and 2 by members that leave
+  o.first_join = 0.0;
+  o.join_interval = 378.0;  // away (1 - 1/2) x 378 = 189 s
+  o.duration = 840.0;       // past the second return (at 756 s) and its admission
+  o.gust = 0.1;
+  o.position_noise = 0.25;
+  o.r = 31.5;
+  o.seed = 2;
+  std::string error;
+  ASSERT_TRUE(o.Validate(&error)) << error;
+  const ScenarioFile file = ParseScenario(GenerateHoldingScenario(o), "<generated>");
+  const Scenario& sc = file.scenario;
+  EXPECT_EQ(file.config.problem.safety.disturbance.position_error, 0.25);
+  EXPECT_EQ(sc.disturbances.gust_max, 0.1);
+  ASSERT_EQ(sc.events.size(), 2u);  // joins 1 and 2 are flown by members that left
+  for (size_t k = 0; k < sc.events.size(); ++k) {
+    EXPECT_EQ(sc.events[k].type, OperatorEvent::Type::kManual);
+    EXPECT_NE(sc.events[k].vehicle, 0);
+    if (k > 0) {
+      EXPECT_GE(sc.events[k].start, sc.events[k - 1].end);  // one away at a time
+    }
+  }
+  const Config& c = file.config;
+  std::vector<std::string> notes;
+  const SimulationResult r =
+      RunSimulation(*c.fleet, c.grid, c.problem, sc, [&](const StepRecord& s) {
+        for (const std::string& n : s.notes) notes.push_back(n);
+        return true;
+      });
+  EXPECT_TRUE(r.violations.empty());
+  EXPECT_GE(r.min_distance, c.problem.safety.rho_min);
+  for (const OperatorEvent& ev : sc.events) {
+    const std::string i = std::to_string(ev.vehicle);
+    const auto taken = std::find(notes.begin(), notes.end(), "operator takes " + i + " (was member)");
+    ASSERT_NE(taken, notes.end()) << i;
+    const auto back = std::find_if(taken, notes.end(), [&](const std::string& n) {
+      return n.rfind("operator hands " + i + " back", 0) == 0;
+    });
+    ASSERT_NE(back, notes.end()) << i;
+    EXPECT_NE(std::find(back, notes.end(), "admitted " + i), notes.end()) << i;
+  }
+  // Outside the controller the leaving drone was out of S: > rho + 20 m from the centre.
+  double farthest = 0.0;
+  for (const TraceSample& t : r.trace) {
+    farthest = std::max(farthest, c.fleet->PositionOf(t.state, sc.events[0].vehicle).norm());
+  }
+  EXPECT_GT(farthest, c.problem.safety.terminal_set.radius + 20.0);
+
+  Scenario flat = sc;
+  flat.keep_history = false;
+  SetScenarioDuration(&flat, 140.0, c.grid.sample_time());
+  Scenario full = flat;
+  full.keep_history = true;
+  const SimulationResult a = RunSimulation(*c.fleet, c.grid, c.problem, flat);
+  const SimulationResult b = RunSimulation(*c.fleet, c.grid, c.problem, full);
+  ASSERT_EQ(a.steps.size(), 1u);
+  ASSERT_EQ(a.trace.size(), 1u);
+  EXPECT_EQ(a.steps.back().true_state, b.steps.back().true_state);
+  EXPECT_EQ(a.trace.back().state, b.trace.back().state);
+  EXPECT_EQ(a.min_distance, b.min_distance);
+}
+
+// The generator refuses what it cannot fly safely: more joins than drones outside need
+// exactly one outside, and time away for the legs.
+TEST(GeneratedScenarioTest, RefusesRecyclingItCannotFly) {
+  HoldingScenarioOptions o;
+  o.vehicles = 6;
+  o.joins = 10;
+  o.outside = 2;
+  std::string error;
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_NE(error.find("need exactly 1 outside"), std::string::npos) << error;
+  o.outside = -1;
+  o.join_interval = 400.0;  // away 200 s
+  EXPECT_TRUE(o.Validate(&error)) << error;
+  o.join_interval = 300.0;  // away 150 s
+  EXPECT_FALSE(o.Validate(&error));
+  EXPECT_NE(error.find("expected at least 180 s"), std::string::npos) << error;
+}
+
+// --duration shortens a day's scenario: its later events and faults are left out.
+TEST(SimulationTest, ShorterDurationDropsTheLaterEventsAndFaults) {
+  ScenarioFile file = ShortHoldingPattern();
+  const size_t events = file.scenario.events.size(), faults = file.scenario.faults.size();
+  ASSERT_EQ(events, 2u);  // override at 42 s, hold at 98 s
+  EXPECT_EQ(SetScenarioDuration(&file.scenario, 98.0, 7.0), 1);
+  EXPECT_EQ(file.scenario.events.size(), 1u);
+  EXPECT_EQ(file.scenario.faults.size(), faults);
+  EXPECT_EQ(SetScenarioDuration(&file.scenario, 42.0, 7.0), 2);  // the override, fault 6
+  EXPECT_TRUE(file.scenario.events.empty());
+  EXPECT_EQ(file.scenario.faults.size(), 1u);
+  const Config& c = file.config;
+  std::string error;
+  EXPECT_TRUE(ValidateScenario(file.scenario, *c.fleet, c.grid, c.problem, &error)) << error;
 }
 
 TEST(SimulationTest, SameScenarioSameRun) {

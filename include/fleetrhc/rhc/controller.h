@@ -7,9 +7,12 @@
 //   (a) the phi3 maximiser (42) from the measured state: feasible whenever the commanded
 //       vehicles are in I(r) and r is certified (Prop. 3.2); polished on the cost when it
 //       is feasible;
-//   (b) the previous plan's tail, if it keeps rho_min over [0, Delta];
+//   (b) the previous plan's tail, if it keeps rho_min over [0, Delta] within the state
+//       bounds;
 //   (c) an emergency manoeuvre: the candidate inputs (each vehicle holding its last input
-//       or an input at its bounds) that maximise the minimum separation over [0, Delta].
+//       or an input at its bounds) that keep rho_min over [0, Delta] nearest the state
+//       bounds (a vehicle pushed out of them is steered back), else maximise the minimum
+//       separation.
 // The next step warm-starts from whatever plan was applied, so one failure never carries
 // over. Solves are deterministic for given inputs unless a wall-clock limit binds (reported
 // as a time-out).
@@ -121,6 +124,9 @@ class RhcController {
                              std::string* note);
   Eigen::VectorXd EmergencyPlan(OcpProblem& problem, const std::vector<int>& commanded,
                                 const Eigen::VectorXd& warm);
+  // Sum of the plan's violations of every constraint but the separations and S: the state
+  // (speed) and input bounds.
+  double BoundExcess(OcpProblem& problem, const Eigen::VectorXd& plan);
   bool Usable(OcpProblem& problem, const Eigen::VectorXd& controls,
               std::vector<Violation>* violations);
 

@@ -65,6 +65,9 @@ struct Scenario {
   int plant_substeps = 10;        // RK4 steps per sigma
   double trace_step = 0.1;        // s between recorded samples (a multiple of sigma/substeps)
   ControllerOptions controller;
+  // false: each step's record goes only to on_step and the trace keeps its last sample, so a
+  // long run's memory stays flat (a day is 12 343 steps of 7 s and 864 000 trace samples).
+  bool keep_history = true;
 };
 
 // Checks a scenario against its fleet and problem: sizes, times, states inside the
@@ -72,6 +75,11 @@ struct Scenario {
 // message naming the field ("vehicles[3].state: ...").
 bool ValidateScenario(const Scenario& scenario, const Fleet& fleet, const TimeGrid& grid,
                       const ProblemSpec& spec, std::string* error);
+
+// Shortens (or lengthens) a scenario to `duration` s: the operator events that start at or
+// after it and the faults of steps past its last are dropped (a day's scenario run for its
+// first hour). Returns how many were dropped.
+int SetScenarioDuration(Scenario* scenario, double duration, double sample_time);
 
 // One controller step, as logged.
 struct StepRecord {
