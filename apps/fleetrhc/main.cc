@@ -84,7 +84,7 @@ int main(int argc, char** argv) {
       fleetrhc::cli::RegisterSweep);
   add("montecarlo", "Seeded closed-loop runs from random initial states of I(r) with random "
       "disturbances: the check of a (robust) certificate.", fleetrhc::cli::RegisterMonteCarlo);
-  add("validate", "Read and validate a config; print what it describes.",
+  add("validate", "Read and validate a config, scenario or sweep file; print what it describes.",
       fleetrhc::cli::RegisterValidate);
   add("models", "List the built-in vehicle models with their states, inputs and bounds.",
       fleetrhc::cli::RegisterModels);

@@ -5,6 +5,8 @@
 #include "commands.h"
 #include "fleetrhc/io/config.h"
 #include "fleetrhc/io/json_io.h"
+#include "fleetrhc/io/scenario.h"
+#include "fleetrhc/io/sweep.h"
 #include "fleetrhc/models/builtin_models.h"
 
 namespace fleetrhc::cli {
@@ -118,7 +120,37 @@ Runner RegisterValidate(CLI::App& app) {
   auto config = std::make_shared<std::string>();
   app.add_option("config", *config, "Config file (YAML)")->required();
   return [config]() {
-    PrintConfigSummary(LoadConfig(*config));
+    switch (DetectInputKind(*config)) {
+      case InputKind::kScenario: {
+        const ScenarioFile file = LoadScenario(*config);
+        PrintConfigSummary(file.config);
+        const Scenario& s = file.scenario;
+        int members = 0;
+        for (const ScenarioVehicle& v : s.vehicles) members += v.member ? 1 : 0;
+        std::printf("scenario: %s, %g s; %d members and %zu outside at t = 0, %zu operator "
+                    "events, %zu injected faults (fleetrhc simulate)\n",
+                    s.name.c_str(), s.duration, members, s.vehicles.size() - members,
+                    s.events.size(), s.faults.size());
+        break;
+      }
+      case InputKind::kSweep: {
+        const SweepSpec sweep = LoadSweep(*config);
+        size_t conditions = 1;
+        std::string axes;
+        for (const SweepAxis& a : sweep.axes) {
+          conditions *= a.values.size();
+          axes += (axes.empty() ? "" : " x ") + a.key + " (" + std::to_string(a.values.size()) + ")";
+        }
+        std::printf("sweep: %s over %s: %zu conditions on %s, certify r in [%g, %g] m by %g m "
+                    "(fleetrhc sweep)\n",
+                    sweep.source.c_str(), axes.c_str(), conditions, sweep.config_path.c_str(),
+                    sweep.r_min, sweep.r_max, sweep.resolution);
+        break;
+      }
+      case InputKind::kConfig:
+        PrintConfigSummary(LoadConfig(*config));
+        break;
+    }
     std::printf("ok\n");
     return 0;
   };

@@ -356,4 +356,17 @@ Config LoadConfig(const std::string& path) {
   return ParseConfig(buffer.str(), path);
 }
 
+InputKind DetectInputKind(const std::string& path) {
+  try {
+    const YAML::Node root = YAML::LoadFile(path);
+    if (root.IsMap()) {
+      if (root["simulation"]) return InputKind::kScenario;
+      if (root["axes"]) return InputKind::kSweep;
+    }
+  } catch (const YAML::Exception&) {
+    // Unreadable or malformed: the config loader reports it with the file and line.
+  }
+  return InputKind::kConfig;
+}
+
 }  // namespace fleetrhc

@@ -122,6 +122,17 @@ RhcController::RhcController(const Fleet& fleet, const TimeGrid& grid, const Pro
 }
 
 RhcController::Problems& RhcController::ProblemsFor(const std::vector<int>& commanded) {
+  // The caches hold the few commanded sets in use (each join or departure makes a new one);
+  // the least recently used beyond kCachedSets are dropped, so memory stays flat over a day.
+  constexpr size_t kCachedSets = 4;
+  last_used_[commanded] = ++use_clock_;
+  while (last_used_.size() > kCachedSets) {
+    auto oldest = std::min_element(last_used_.begin(), last_used_.end(),
+                                   [](const auto& a, const auto& b) { return a.second < b.second; });
+    problems_.erase(oldest->first);
+    phi3_.erase(oldest->first);
+    last_used_.erase(oldest);
+  }
   auto it = problems_.find(commanded);
   if (it != problems_.end()) return it->second;
   Problems p;
@@ -229,8 +240,7 @@ Eigen::VectorXd RhcController::SafestPlan(Problems& problems, const Eigen::Vecto
 double RhcController::BoundExcess(OcpProblem& problem, const Eigen::VectorXd& plan) {
   double excess = 0.0;
   for (const Violation& v : problem.Check(plan, options_.feasibility_tolerance)) {
-    if (v.kind != "min_separation" && v.kind != "terminal_separation" &&
-        v.kind != "terminal_region") {
+    if (v.kind != "min_separation" && v.kind != "terminal_separation") {
       excess += v.value;
     }
   }
@@ -368,21 +378,23 @@ StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<in
     }
   }
   if (!have_plan) {
-    // (b) the previous plan's tail if it keeps rho_min over [0, Delta] inside the model's
-    // state bounds; else (c), which keeps the tail unless it finds better.
+    // (b) the previous plan's tail, unless (c) finds constant inputs that are safer, or as
+    // safe and nearer the state bounds and S (a tail that leaves S is never kept when a
+    // turn keeps the fleet in it: a fleet outside S has no certificate to come back to).
     const OcpProblem::Separations tail = ocp.SeparationsOf(warm);
     const double tail_excess = BoundExcess(ocp, warm);
-    if (tail.min_distance >= spec_.safety.rho_min && tail_excess == 0.0) {
+    Eigen::VectorXd emergency = EmergencyPlan(ocp, commanded, warm);
+    if (emergency == warm) {
       *plan = warm;
       report.source = PlanSource::kPreviousPlan;
       report.cause += "; fallback (b): previous plan keeps " + Num(tail.min_distance) + " m";
     } else {
-      *plan = EmergencyPlan(ocp, commanded, warm);
+      *plan = std::move(emergency);
       report.source = PlanSource::kEmergency;
       report.cause += "; fallback (c): previous plan keeps " +
                       std::string(tail.min_distance >= spec_.safety.rho_min ? "" : "only ") +
                       Num(tail.min_distance) + " m" +
-                      (tail_excess > 0.0 ? " outside the state bounds (excess " +
+                      (tail_excess > 0.0 ? " outside the state bounds or S (excess " +
                                                Num(tail_excess) + ")"
                                          : "") +
                       ", emergency manoeuvre keeps " +

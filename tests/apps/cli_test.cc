@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <iterator>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -122,6 +123,29 @@ TEST_F(CliTest, EveryBadConfigExitsTwoWithOneClearMessage) {
   const CliRun missing = Cli("validate " + (dir_ / "nope.yaml").string());
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("nope.yaml"), std::string::npos);
+}
+
+// `validate` reads every shipped example, whatever its kind (config, scenario or sweep),
+// and a broken scenario is reported by the scenario loader, not as an unknown config key.
+TEST_F(CliTest, ValidateReadsEveryShippedExampleByItsKind) {
+  int scenarios = 0, sweeps = 0;
+  for (const auto& entry : fs::directory_iterator(std::string(FLEETRHC_SOURCE_DIR) + "/examples")) {
+    if (entry.path().extension() != ".yaml") continue;
+    const CliRun r = Cli("validate " + entry.path().string());
+    EXPECT_EQ(r.code, 0) << entry.path() << "\n" << r.err;
+    EXPECT_NE(r.out.find("\nok\n"), std::string::npos) << r.out;
+    scenarios += r.out.find("\nscenario: ") != std::string::npos ? 1 : 0;
+    sweeps += r.out.rfind("sweep: ", 0) == 0 ? 1 : 0;
+  }
+  EXPECT_GE(scenarios, 4);
+  EXPECT_GE(sweeps, 1);
+  std::ifstream in(Example("paper_join.yaml"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  text.replace(text.find("duration:"), 9, "duraton:");
+  const CliRun bad = Cli("validate " + Write("bad_scenario.yaml", text));
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("simulation"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("duraton"), std::string::npos) << bad.err;
 }
 
 TEST_F(CliTest, BadJsonInputsExitTwo) {

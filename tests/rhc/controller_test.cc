@@ -97,8 +97,8 @@ TEST(ControllerTest, InjectedFaultsFallBackToPhi3AndRecover) {
 }
 
 // Where nothing satisfies (17)-(18) (an S too small for r), the chain ends at (b) or (c) with
-// its cause, and the emergency manoeuvre separates a head-on pair that straight flight
-// would collide.
+// its cause; the emergency manoeuvre keeps a pair in S that the previous plan would fly
+// out of, and separates a head-on pair that straight flight would collide.
 TEST(ControllerTest, LastResortsWhenNoPlanIsFeasible) {
   const Fleet fleet = test::MakePaperFleet(2);
   const TimeGrid grid(7.0, 35, 7.0);
@@ -109,18 +109,31 @@ TEST(ControllerTest, LastResortsWhenNoPlanIsFeasible) {
   ControllerOptions options;
   options.phi3.max_combinations = 2000;
   const Eigen::VectorXd straight = Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()));
-  {  // Parallel, 10 m apart: the previous plan (straight on) keeps 10 m: fallback (b).
+  {  // Parallel, 10 m apart: the previous plan (straight on) keeps 10 m but leaves S by
+     // 78 m; constant turns keep them as safe and nearer S: fallback (c), not (b).
     RhcController controller(fleet, grid, spec, options);
     Eigen::VectorXd zeta(8);
     zeta << test::UnicycleState(0.0, 0.0, 14.0, 0.0), test::UnicycleState(0.0, 10.0, 14.0, 0.0);
     Eigen::VectorXd plan;
     const StepReport r = controller.Step(zeta, {0, 1}, straight, {}, &plan);
-    EXPECT_EQ(r.source, PlanSource::kPreviousPlan) << r.cause;
+    EXPECT_EQ(r.source, PlanSource::kEmergency) << r.cause;
     EXPECT_TRUE(r.fallback);
     EXPECT_FALSE(r.feasible);
     EXPECT_FALSE(r.violations.empty());
-    EXPECT_NE(r.cause.find("fallback (b)"), std::string::npos) << r.cause;
-    EXPECT_NEAR(r.predicted_min_distance, 10.0, 1e-9);
+    EXPECT_NE(r.cause.find("fallback (c): previous plan keeps 10 m outside the state bounds or S"),
+              std::string::npos) << r.cause;
+    EXPECT_GE(r.predicted_min_distance, spec.safety.rho_min);
+    RolloutOptions ro;
+    ro.control_sensitivities = false;
+    FleetTrajectory t(fleet, grid, ro), s(fleet, grid, ro);
+    t.Compute(zeta, plan);
+    s.Compute(zeta, straight);
+    const int last = grid.sample_steps();
+    for (int i = 0; i < 2; ++i) {
+      const double planned = std::hypot(t.Position(i, last, 0), t.Position(i, last, 1));
+      const double tail = std::hypot(s.Position(i, last, 0), s.Position(i, last, 1));
+      EXPECT_LT(planned, tail - 20.0) << i;
+    }
   }
   {  // Head-on, 60 m apart at 14 m/s: straight on they meet at 2.1 s: fallback (c).
     RhcController controller(fleet, grid, spec, options);
@@ -161,8 +174,7 @@ TEST(ControllerTest, FallbackSteersAVehicleBackIntoItsSpeedBounds) {
   controller.Step(zeta, {0, 1}, braking, fail, &plan);
   const StepReport r = controller.Step(zeta, {0, 1}, braking, fail, &plan);
   EXPECT_TRUE(r.fallback);
-  EXPECT_NE(r.source, PlanSource::kPreviousPlan) << r.cause;
-  EXPECT_GT(plan(0), 0.0) << r.cause;  // vehicle 0 speeds up
+  EXPECT_GT(plan(0), 0.0) << ToString(r.source) << ": " << r.cause;  // speeds up
   EXPECT_GE(r.predicted_min_distance, spec.safety.rho_min);
 }
 

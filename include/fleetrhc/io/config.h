@@ -29,6 +29,11 @@ Config LoadConfig(const std::string& path);
 // Same, from text; `source` names it in messages.
 Config ParseConfig(const std::string& text, const std::string& source);
 
+// What a YAML input file is, from its top-level keys: a scenario has `simulation`, a sweep
+// has `axes`, anything else is read as a config (whose loader then names what is wrong).
+enum class InputKind { kConfig, kScenario, kSweep };
+InputKind DetectInputKind(const std::string& path);
+
 }  // namespace fleetrhc
 
 #endif  // FLEETRHC_IO_CONFIG_H_

@@ -7,18 +7,18 @@
 //   (a) the phi3 maximiser (42) from the measured state: feasible whenever the commanded
 //       vehicles are in I(r) and r is certified (Prop. 3.2); polished on the cost when it
 //       is feasible;
-//   (b) the previous plan's tail, if it keeps rho_min over [0, Delta] within the state
-//       bounds;
+//   (b) the previous plan's tail, unless (c) finds a better plan;
 //   (c) an emergency manoeuvre: the candidate inputs (each vehicle holding its last input
 //       or an input at its bounds) that keep rho_min over [0, Delta] nearest the state
-//       bounds (a vehicle pushed out of them is steered back), else maximise the minimum
-//       separation.
+//       bounds and S (a vehicle pushed out of them is steered back, not held there), else
+//       maximise the minimum separation.
 // The next step warm-starts from whatever plan was applied, so one failure never carries
 // over. Solves are deterministic for given inputs unless a wall-clock limit binds (reported
 // as a time-out).
 #ifndef FLEETRHC_RHC_CONTROLLER_H_
 #define FLEETRHC_RHC_CONTROLLER_H_
 
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
@@ -124,8 +124,8 @@ class RhcController {
                              std::string* note);
   Eigen::VectorXd EmergencyPlan(OcpProblem& problem, const std::vector<int>& commanded,
                                 const Eigen::VectorXd& warm);
-  // Sum of the plan's violations of every constraint but the separations and S: the state
-  // (speed) and input bounds.
+  // Sum of the plan's violations of every constraint but the separations: the state (speed)
+  // and input bounds and S at Delta.
   double BoundExcess(OcpProblem& problem, const Eigen::VectorXd& plan);
   bool Usable(OcpProblem& problem, const Eigen::VectorXd& controls,
               std::vector<Violation>* violations);
@@ -135,6 +135,8 @@ class RhcController {
   ProblemSpec spec_;
   ControllerOptions options_;
   std::map<std::vector<int>, Problems> problems_;
+  std::map<std::vector<int>, uint64_t> last_used_;  // of each cached commanded set
+  uint64_t use_clock_ = 0;
   // Sub-fleets of the commanded vehicles and their phi3 solvers (when no obstacle is near).
   std::map<std::vector<int>, std::pair<std::unique_ptr<Fleet>, std::unique_ptr<Phi3Solver>>>
       phi3_;
