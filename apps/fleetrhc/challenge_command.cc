@@ -70,11 +70,8 @@ Runner RegisterChallenge(CLI::App& app) {
     // The challenge is about configurations of I(r*) (measured ones under a disturbance bound).
     const InitialStateDomain domain(fleet, config.problem, r);
     if (!domain.Contains(zeta.zeta)) {
-      const InitialRegion region = InitialRegionOf(config.problem, r);
-      ProblemSpec spec = config.problem;
-      spec.safety.terminal_set = region.region;
       std::string error, note;
-      CheckInitialState(fleet, spec, zeta.zeta, region.separation, &error, &note);
+      CheckInitialState(fleet, InitialRegionOf(config.problem, r), zeta.zeta, &error, &note);
       throw InputError(args->zeta + ": not a configuration of I(r*) for r* = " +
                        std::to_string(r) + " m: " + (error.empty() ? note : error));
     }

@@ -85,24 +85,21 @@ Runner RegisterPhi3(CLI::App& app) {
     const double r = ApplyTerminalSeparation(*app_r, args->r, zeta, args->zeta, args->separation, &config);
     // Under a disturbance bound zeta is a measured state (of InitialRegionOf) and phi3 the
     // robust one (PlanningSpec), as in psi.
-    ProblemSpec domain = config.problem;
-    const InitialRegion region = InitialRegionOf(config.problem, r);
-    domain.safety.terminal_set = region.region;
     std::string error;
-    if (!CheckInitialState(fleet, domain, zeta.zeta, region.separation, &error, nullptr)) {
+    if (!CheckInitialState(fleet, InitialRegionOf(config.problem, r), zeta.zeta, &error, nullptr)) {
       throw InputError(args->zeta + ": " + error);
     }
     CheckWritable(args->json, "--json");
-    Phi3Solver solver(fleet, config.grid, PlanningSpec(config.problem, config.grid.sample_time()),
-                      options);
+    const PlanningSpec planning(config.problem, config.grid.sample_time());
+    Phi3Solver solver(fleet, config.grid, planning, options);
     const Phi3Result result = solver.Solve(zeta.zeta);
     const DisturbanceBound& bound = config.problem.safety.disturbance;
     if (bound.active()) {
-      const ProblemSpec planning = PlanningSpec(config.problem, config.grid.sample_time());
+      const ProblemSpec& planned = planning.problem();
       std::printf("robust phi3 (docs/robust.md): e = %g m; rho_min + 2e = %g m over [0, Delta], "
                   "r + 2e = %g m at Delta, S shrunk to %g m\n",
-                  bound.Deviation(config.grid.sample_time()), planning.safety.rho_min,
-                  planning.safety.r, planning.safety.terminal_set.radius);
+                  bound.Deviation(config.grid.sample_time()), planned.safety.rho_min,
+                  planned.safety.r, planned.safety.terminal_set.radius);
     }
     std::printf("phi3(r = %g m) = %.6f m^2 -> min distance %.4f m (%s separation), status %s%s\n",
                 r, result.phi3, std::sqrt(result.phi3),

@@ -354,7 +354,7 @@ nlohmann::json RunHeader(const Search& s, const SearchArgs& args) {
   if (b.active()) {
     // The robust certificate (docs/robust.md): what phi3 was solved with.
     const double delta = s.config.grid.sample_time();
-    const ProblemSpec planning = PlanningSpec(s.config.problem, delta);
+    const ProblemSpec planning = PlanningSpec(s.config.problem, delta).problem();
     doc["disturbance"] = {{"position_error", b.position_error},
                           {"gust", b.gust},
                           {"model_error", b.model_error},

@@ -482,12 +482,14 @@ std::string GenerateHoldingScenario(const HoldingScenarioOptions& o) {
     // degrees right, 270 left at kTurnBackRate: for any speed it ends on the straight leg's
     // line, reversed), so the drone flies back towards where it left S whatever its heading
     // when it left.
-    const double quarter = 0.5 * M_PI / kTurnOutRate, half = 2.0 * M_PI / kTurnBackRate;
+    // Durations (s): the quarter turn out, and the procedure turn (360 degrees in all).
+    const double quarter = 0.5 * M_PI / kTurnOutRate;
+    const double procedure_turn = 2.0 * M_PI / kTurnBackRate;
     const double loiter_radius_max = v_max / (0.5 * kLoiterRate);
     double reach = rho + 20.0;
     while (std::hypot(reach, loiter_radius_max) - loiter_radius_max < rho + 20.0) reach += 5.0;
     const double straight = (reach - (r_hat - 30.0)) / v_min;
-    const double loiter = t_back - t_out - quarter - straight - half;
+    const double loiter = t_back - t_out - quarter - straight - procedure_turn;
     const int turns = static_cast<int>(std::floor(loiter * kLoiterRate / (2.0 * M_PI)));
     if (turns < 1) {
       throw std::logic_error("GenerateHoldingScenario: a member away for " +
@@ -503,9 +505,9 @@ std::string GenerateHoldingScenario(const HoldingScenarioOptions& o) {
       << "        - {at: " << Num(t1) << ", input: [0.0, 0.0]}\n"
       << "        - {at: " << Num(t2) << ", input: [0.0, " << Num(omega) << "]}\n"
       << "        - {at: " << Num(t3) << ", input: [0.0, " << Num(-kTurnBackRate) << "]}\n"
-      << "        - {at: " << Num(t3 + 0.25 * half) << ", input: [0.0, " << Num(kTurnBackRate)
+      << "        - {at: " << Num(t3 + 0.25 * procedure_turn) << ", input: [0.0, " << Num(kTurnBackRate)
       << "]}\n"
-      << "        - {at: " << Num(t3 + half) << ", input: [0.0, 0.0]}\n";
+      << "        - {at: " << Num(t3 + procedure_turn) << ", input: [0.0, 0.0]}\n";
   }
   if (o.fault_rate > 0.0 || o.timeout_rate > 0.0) {
     std::mt19937_64 faults(o.seed ^ 0x9e3779b97f4a7c15ULL);  // a stream of their own

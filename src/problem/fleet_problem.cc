@@ -45,24 +45,30 @@ bool FromString(const std::string& name, CostType* type) {
   return false;
 }
 
-ProblemSpec PlanningSpec(const ProblemSpec& spec, double delta) {
-  ProblemSpec out = spec;
+PlanningSpec::PlanningSpec(const ProblemSpec& spec, double delta) : problem_(spec) {
   const DisturbanceBound& b = spec.safety.disturbance;
-  if (!b.active()) return out;
+  if (!b.active()) return;
   const double e = b.Deviation(delta);
-  out.safety.rho_min += 2.0 * e;
-  out.safety.r += 2.0 * e;
-  out.safety.terminal_set.radius -= e;
-  if (out.holding_pattern) out.holding_pattern->radius -= e;  // (38) holds for the truth too
-  out.safety.initial_region_slack = spec.safety.initial_region_slack + e + b.position_error;
-  out.safety.disturbance = DisturbanceBound{};  // the planning problem is a nominal one
+  robust_ = true;
+  slack_ = e + b.position_error;
+  problem_.safety.rho_min += 2.0 * e;
+  problem_.safety.r += 2.0 * e;
+  problem_.safety.terminal_set.radius -= e;
+  if (problem_.holding_pattern) problem_.holding_pattern->radius -= e;  // (38) holds for the truth too
+  problem_.safety.disturbance = DisturbanceBound{};  // the planning problem is a nominal one
+}
+
+InitialRegion PlanningSpec::InitialRegionFor(double planned_r) const {
+  // r + 2e - 2(e + eta) = r - 2 eta; (R - e) + (e + eta) = R + eta.
+  InitialRegion out{planned_r - 2.0 * slack_, problem_.safety.terminal_set, robust_};
+  out.region.radius += slack_;
   return out;
 }
 
 InitialRegion InitialRegionOf(const ProblemSpec& spec, double r) {
-  const double eta = spec.safety.disturbance.position_error;
-  InitialRegion out{r - 2.0 * eta, spec.safety.terminal_set};
-  out.region.radius += eta + spec.safety.initial_region_slack;
+  const DisturbanceBound& b = spec.safety.disturbance;
+  InitialRegion out{r - 2.0 * b.position_error, spec.safety.terminal_set, b.active()};
+  out.region.radius += b.position_error;
   return out;
 }
 

@@ -115,7 +115,7 @@ RhcController::RhcController(const Fleet& fleet, const TimeGrid& grid, const Pro
                              const ControllerOptions& options)
     : fleet_(&fleet),
       grid_(grid),
-      spec_(PlanningSpec(spec, grid.sample_time())),
+      planning_(spec, grid.sample_time()),
       options_(options) {
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("controller: " + error);
@@ -136,9 +136,9 @@ RhcController::Problems& RhcController::ProblemsFor(const std::vector<int>& comm
   auto it = problems_.find(commanded);
   if (it != problems_.end()) return it->second;
   Problems p;
-  p.cost = std::make_unique<OcpProblem>(*fleet_, grid_, spec_, commanded, OcpObjective::kCost,
+  p.cost = std::make_unique<OcpProblem>(*fleet_, grid_, spec(), commanded, OcpObjective::kCost,
                                         options_.separation_margin);
-  p.max_separation = std::make_unique<OcpProblem>(*fleet_, grid_, spec_, commanded,
+  p.max_separation = std::make_unique<OcpProblem>(*fleet_, grid_, spec(), commanded,
                                                   OcpObjective::kMaxSeparation);
   return problems_.emplace(commanded, std::move(p)).first->second;
 }
@@ -187,7 +187,7 @@ Eigen::VectorXd RhcController::SafestPlan(Problems& problems, const Eigen::Vecto
       phi3.random_starts = 0;
       phi3.max_time_s = options_.fallback_budget_s;
       phi3.polak_he.max_time_s = options_.fallback_budget_s / 4.0;
-      auto solver = std::make_unique<Phi3Solver>(*sub, grid_, spec_, phi3);
+      auto solver = std::make_unique<Phi3Solver>(*sub, grid_, planning_, phi3);
       it = phi3_.emplace(commanded, std::make_pair(std::move(sub), std::move(solver))).first;
     }
     const Fleet& sub = *it->second.first;
@@ -251,7 +251,7 @@ Eigen::VectorXd RhcController::EmergencyPlan(OcpProblem& problem,
                                              const std::vector<int>& commanded,
                                              const Eigen::VectorXd& warm) {
   const int N = grid_.steps();
-  const double rho_min = spec_.safety.rho_min;
+  const double rho_min = spec().safety.rho_min;
   // Safety first (rho_min over [0, Delta]); among safe plans the one nearest the model's
   // state bounds, so that a vehicle pushed outside them (a speed below v_min) is steered
   // back rather than held there; among unsafe ones the largest separation.
@@ -392,7 +392,7 @@ StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<in
       *plan = std::move(emergency);
       report.source = PlanSource::kEmergency;
       report.cause += "; fallback (c): previous plan keeps " +
-                      std::string(tail.min_distance >= spec_.safety.rho_min ? "" : "only ") +
+                      std::string(tail.min_distance >= spec().safety.rho_min ? "" : "only ") +
                       Num(tail.min_distance) + " m" +
                       (tail_excess > 0.0 ? " outside the state bounds or S (excess " +
                                                Num(tail_excess) + ")"

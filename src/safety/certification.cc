@@ -49,7 +49,7 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
   const std::vector<Phi3Verifier> verifiers =
       verifiers_in.empty() ? DefaultVerifiers(search.options()) : verifiers_in;
   CertifyResult out;
-  const double rho = search.planning_spec().safety.rho_min;
+  const double rho = search.planning().problem().safety.rho_min;
   // psi(r), seeded with the given seeds and with the worst cases of the larger r already
   // evaluated (in I(r) since I(r) grows as r shrinks), then verified unless refuted.
   auto evaluate = [&](double r) -> const PsiResult& {
@@ -159,27 +159,28 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
 ChallengeResult Challenge(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                           double r, const Eigen::VectorXd& zeta, const Phi3Options& options) {
   ChallengeResult out;
-  const ProblemSpec planning = PlanningSpec(spec, grid.sample_time());
-  const double phi3_r = r + (planning.safety.r - spec.safety.r);
+  const PlanningSpec planning(spec, grid.sample_time());
+  const ProblemSpec& planned = planning.problem();
+  const double phi3_r = r + (planned.safety.r - spec.safety.r);
   Phi3Options thorough = options;
   thorough.local_solves = std::max(64, options.local_solves);
   thorough.random_starts = std::max(64, options.random_starts);
   thorough.adaptive = false;
   thorough.prove = true;
-  thorough.refutation_threshold = planning.safety.rho_min * planning.safety.rho_min;
+  thorough.refutation_threshold = planned.safety.rho_min * planned.safety.rho_min;
   Phi3Solver solver(fleet, grid, planning, thorough);
   out.phi3 = solver.Solve(zeta, phi3_r);
-  out.threshold = planning.safety.rho_min * planning.safety.rho_min;
+  out.threshold = planned.safety.rho_min * planned.safety.rho_min;
   const Phi3Result& p = out.phi3;
   std::ostringstream m;
   if ((p.status == Phi3Status::kOptimal || p.status == Phi3Status::kLocal) &&
       p.phi3 >= out.threshold) {
     out.verdict = "holds";
     m << "a verified control keeps " << std::sqrt(p.phi3) << " m >= rho_min = "
-      << planning.safety.rho_min << " m: this configuration does not refute r = " << r << " m";
+      << planned.safety.rho_min << " m: this configuration does not refute r = " << r << " m";
   } else if (p.upper_bound < out.threshold) {
     out.verdict = "refuted";
-    m << "no control keeps rho_min = " << planning.safety.rho_min << " m: phi3 <= "
+    m << "no control keeps rho_min = " << planned.safety.rho_min << " m: phi3 <= "
       << p.upper_bound << " m^2 (" << std::sqrt(std::max(0.0, p.upper_bound))
       << " m), proven by the " << p.bound.method << " bound: r = " << r << " m is refuted";
   } else {
@@ -188,7 +189,7 @@ ChallengeResult Challenge(const Fleet& fleet, const TimeGrid& grid, const Proble
       << (p.status == Phi3Status::kOptimal || p.status == Phi3Status::kLocal
               ? std::to_string(std::sqrt(p.phi3)) + " m"
               : std::string("nothing (") + ToString(p.status) + ")")
-      << " < rho_min = " << planning.safety.rho_min
+      << " < rho_min = " << planned.safety.rho_min
       << " m, but no upper bound proves that no control does better";
   }
   out.message = m.str();

@@ -15,9 +15,7 @@ constexpr uint64_t kScaleSeed = 0x5ca1e5ULL;
 }  // namespace
 
 InitialStateDomain::InitialStateDomain(const Fleet& fleet, const ProblemSpec& spec, double r)
-    : fleet_(&fleet), spec_(spec), r_(InitialRegionOf(spec, r).separation) {
-  spec_.safety.terminal_set = InitialRegionOf(spec, r).region;
-  spec_.safety.initial_region_slack = 0.0;  // folded into the region above
+    : fleet_(&fleet), region_(InitialRegionOf(spec, r)) {
   const int n = fleet.total_state_dim();
   std::vector<bool> is_position(n, false);
   for (int i = 0; i < fleet.size(); ++i) {
@@ -44,15 +42,15 @@ InitialStateDomain::InitialStateDomain(const Fleet& fleet, const ProblemSpec& sp
 
 bool InitialStateDomain::Contains(const Eigen::VectorXd& zeta) const {
   std::string error, note;
-  return CheckInitialState(*fleet_, spec_, zeta, r_, &error, &note) && note.empty();
+  return CheckInitialState(*fleet_, region_, zeta, &error, &note) && note.empty();
 }
 
 bool InitialStateDomain::Repair(Eigen::VectorXd* zeta) const {
   if (zeta->size() != fleet_->total_state_dim() || !zeta->allFinite()) return false;
   const int nv = fleet_->size(), d = fleet_->position_dim();
-  const TerminalSet& set = spec_.safety.terminal_set;
+  const TerminalSet& set = region_.region;
   // Aim a hair inside every bound so that rounding cannot leave the point just outside.
-  const double margin = 1e-9 * (1.0 + r_);
+  const double margin = 1e-9 * (1.0 + region_.separation);
   auto position = [&](int i) { return fleet_->PositionOf(*zeta, i); };
   auto set_position = [&](int i, const Eigen::VectorXd& p) { fleet_->SetPositionOf(i, p, zeta); };
   for (int i = 0; i < nv; ++i) {
@@ -91,13 +89,13 @@ bool InitialStateDomain::Repair(Eigen::VectorXd* zeta) const {
         const Eigen::VectorXd pi = position(i), pj = position(j);
         Eigen::VectorXd axis = pj - pi;
         const double distance = axis.norm();
-        if (distance >= r_) continue;
+        if (distance >= region_.separation) continue;
         if (distance > 0.0) {
           axis /= distance;
         } else {
           axis = Eigen::VectorXd::Unit(d, 0);
         }
-        const double push = 0.5 * (r_ - distance) + margin;
+        const double push = 0.5 * (region_.separation - distance) + margin;
         set_position(i, pi - push * axis);
         set_position(j, pj + push * axis);
         moved = true;

@@ -46,16 +46,13 @@ void DrawConfiguration(const Fleet& fleet, const TerminalSet& set, Uniform& unif
 InitialStateSampler::InitialStateSampler(const Fleet& fleet, const ProblemSpec& spec, double r,
                                          uint64_t seed, int max_attempts)
     : fleet_(&fleet),
-      spec_(spec),
-      r_(InitialRegionOf(spec, r).separation),
+      region_(InitialRegionOf(spec, r)),
       seed_(seed),
       max_attempts_(max_attempts) {
-  if (!(r_ > 0.0) || !std::isfinite(r_)) {
+  if (!(region_.separation > 0.0) || !std::isfinite(region_.separation)) {
     throw std::invalid_argument("InitialStateSampler: r = " + std::to_string(r) +
                                 ": expected a finite distance > 2 position_error m");
   }
-  spec_.safety.terminal_set = InitialRegionOf(spec, r).region;
-  spec_.safety.initial_region_slack = 0.0;  // folded into the region above
   if (max_attempts < 1) throw std::invalid_argument("InitialStateSampler: max_attempts < 1");
 }
 
@@ -64,8 +61,8 @@ bool InitialStateSampler::Sample(uint64_t index, Eigen::VectorXd* zeta) const {
   Uniform uniform(SplitMix64(SplitMix64(seed_) ^ index));
   std::string error, note;
   for (int attempt = 0; attempt < max_attempts_; ++attempt) {
-    DrawConfiguration(*fleet_, spec_.safety.terminal_set, uniform, zeta);
-    if (CheckInitialState(*fleet_, spec_, *zeta, r_, &error, &note) && note.empty()) return true;
+    DrawConfiguration(*fleet_, region_.region, uniform, zeta);
+    if (CheckInitialState(*fleet_, region_, *zeta, &error, &note) && note.empty()) return true;
   }
   return false;
 }
@@ -73,7 +70,7 @@ bool InitialStateSampler::Sample(uint64_t index, Eigen::VectorXd* zeta) const {
 bool InitialStateSampler::EdgeSample(uint64_t index, uint64_t count, Eigen::VectorXd* zeta) const {
   if (count == 0 || !Sample(SplitMix64(index ^ 0xed9e5ULL), zeta)) return false;
   const Fleet& fleet = *fleet_;
-  const TerminalSet& set = spec_.safety.terminal_set;
+  const TerminalSet& set = region_.region;
   const int i = static_cast<int>(index % static_cast<uint64_t>(fleet.size()));
   const int d = fleet.position_dim();
   const double bearing = 2.0 * M_PI * static_cast<double>(index) / static_cast<double>(count);
@@ -109,8 +106,8 @@ double InitialStateSampler::EstimateAcceptance(int draws) const {
   std::string error, note;
   int accepted = 0;
   for (int k = 0; k < draws; ++k) {
-    DrawConfiguration(*fleet_, spec_.safety.terminal_set, uniform, &zeta);
-    accepted += CheckInitialState(*fleet_, spec_, zeta, r_, &error, &note) && note.empty();
+    DrawConfiguration(*fleet_, region_.region, uniform, &zeta);
+    accepted += CheckInitialState(*fleet_, region_, zeta, &error, &note) && note.empty();
   }
   return draws > 0 ? static_cast<double>(accepted) / draws : 0.0;
 }
@@ -118,18 +115,19 @@ double InitialStateSampler::EstimateAcceptance(int draws) const {
 std::string InitialStateSampler::Diagnose() const {
   const int nv = fleet_->size();
   const int d = fleet_->position_dim();
-  const double rho = spec_.safety.terminal_set.radius;
+  const double rho = region_.region.radius;
+  const double r = region_.separation;
   std::ostringstream out;
   // Disjoint balls of radius r/2 centred in the ball of radius rho lie in the ball of radius
   // rho + r/2: a volume bound.
-  if (nv * std::pow(r_ / 2.0, d) > std::pow(rho + r_ / 2.0, d)) {
-    out << "I(r) is empty for r = " << r_ << " m: " << nv << " vehicles at least r apart do not "
+  if (nv * std::pow(r / 2.0, d) > std::pow(rho + r / 2.0, d)) {
+    out << "I(r) is empty for r = " << r << " m: " << nv << " vehicles at least r apart do not "
         << "fit in the region of radius " << rho << " m (volume bound)";
     return out.str();
   }
   const double acceptance = EstimateAcceptance(20000);
   if (acceptance < 1e-4) {
-    out << "I(r) is nearly empty for r = " << r_ << " m: " << acceptance
+    out << "I(r) is nearly empty for r = " << r << " m: " << acceptance
         << " of 20000 uniform configurations of S lie in it";
   }
   return out.str();

@@ -99,8 +99,8 @@ bool Phi3Options::Validate(std::string* error) const {
   return true;
 }
 
-bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen::VectorXd& zeta,
-                       double r, std::string* error, std::string* note) {
+bool CheckInitialState(const Fleet& fleet, const InitialRegion& region, const Eigen::VectorXd& zeta,
+                       std::string* error, std::string* note) {
   auto fail = [&](const std::string& m) {
     if (error != nullptr) *error = m;
     return false;
@@ -110,18 +110,19 @@ bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen:
                 std::to_string(zeta.size()));
   }
   if (!zeta.allFinite()) return fail("expected finite states");
-  const TerminalSet& set = spec.safety.terminal_set;
+  const TerminalSet& set = region.region;
+  const double r = region.separation;
   auto position = [&](int i) { return fleet.PositionOf(zeta, i); };
   for (int i = 0; i < fleet.size(); ++i) {
     const double distance = (position(i) - set.center).norm();
-    const double allowed = set.radius + spec.safety.initial_region_slack;
-    // Relative slack for rounding: S grown by eta is R + eta here, (R - e) + (e + eta) in the
+    const double allowed = set.radius;
+    // Relative slack for rounding: S grown by eta is R + eta, or (R - e) + (e + eta) from a
     // planning spec.
     if (distance > allowed * (1.0 + 1e-12)) {
       std::ostringstream out;
       out << "vehicle " << i << " is " << distance << " m from the centre of S: expected <= "
           << allowed << " m (zeta must lie in S"
-          << (spec.safety.initial_region_slack > 0.0 ? " grown by the measurement error)" : ")");
+          << (region.measured ? " grown by the measurement error)" : ")");
       return fail(out.str());
     }
     const VehicleModel& model = fleet.model(i);
@@ -143,7 +144,7 @@ bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen:
       const double d = (position(i) - position(j)).norm();
       if (d < r) {
         std::ostringstream out;
-        const bool measured = spec.safety.initial_region_slack > 0.0;
+        const bool measured = region.measured;
         out << (measured ? "zeta is not a measured state of I(r): vehicles "
                          : "zeta is not in I(r): vehicles ")
             << i << " and " << j << " are " << d << " m apart, less than "
@@ -159,7 +160,11 @@ bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen:
 
 Phi3Solver::Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
                        const Phi3Options& options)
-    : fleet_(&fleet), grid_(grid), spec_(spec), options_(options) {
+    : Phi3Solver(fleet, grid, PlanningSpec(spec, grid.sample_time()), options) {}
+
+Phi3Solver::Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const PlanningSpec& planning,
+                       const Phi3Options& options)
+    : fleet_(&fleet), grid_(grid), planning_(planning), options_(options) {
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("phi3 options: " + error);
   if (fleet.size() < 2) {
@@ -174,9 +179,9 @@ Phi3Solver::~Phi3Solver() = default;
 Phi3Problem& Phi3Solver::ProblemFor(double r) {
   auto it = problems_.find(r);
   if (it == problems_.end()) {
-    ProblemSpec spec = spec_;
-    spec.safety.r = r;
-    it = problems_.emplace(r, std::make_unique<Phi3Problem>(*fleet_, grid_, spec)).first;
+    ProblemSpec at_r = spec();
+    at_r.safety.r = r;
+    it = problems_.emplace(r, std::make_unique<Phi3Problem>(*fleet_, grid_, at_r)).first;
   }
   return *it->second;
 }
@@ -184,9 +189,9 @@ Phi3Problem& Phi3Solver::ProblemFor(double r) {
 Phi3BoundSolver& Phi3Solver::BoundFor(double r) {
   auto it = bounds_.find(r);
   if (it == bounds_.end()) {
-    ProblemSpec spec = spec_;
-    spec.safety.r = r;
-    it = bounds_.emplace(r, std::make_unique<Phi3BoundSolver>(*fleet_, grid_, spec,
+    ProblemSpec at_r = spec();
+    at_r.safety.r = r;
+    it = bounds_.emplace(r, std::make_unique<Phi3BoundSolver>(*fleet_, grid_, at_r,
                                                               options_.bound)).first;
   }
   return *it->second;
@@ -194,7 +199,7 @@ Phi3BoundSolver& Phi3Solver::BoundFor(double r) {
 
 MinimaxResult Phi3Solver::SolveLocal(const Eigen::VectorXd& zeta, const Eigen::VectorXd& u0,
                                      double r) {
-  Phi3Problem& problem = ProblemFor(r > 0.0 ? r : spec_.safety.r);
+  Phi3Problem& problem = ProblemFor(r > 0.0 ? r : spec().safety.r);
   problem.SetInitialState(zeta);
   return LocalSolve(problem, u0);
 }
@@ -215,7 +220,7 @@ double Phi3Solver::Seconds() const {
 
 Phi3Bound Phi3Solver::Bound(const Eigen::VectorXd& zeta, const Eigen::VectorXd& controls,
                             double r, double target) {
-  return BoundFor(r > 0.0 ? r : spec_.safety.r).Prove(zeta, controls, target);
+  return BoundFor(r > 0.0 ? r : spec().safety.r).Prove(zeta, controls, target);
 }
 
 void Phi3Solver::RandomControls(int index, Eigen::VectorXd* u) const {
@@ -288,12 +293,11 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
   solve_start_ = start;
   deadline_s_ = options_.max_time_s;
   Phi3Result result;
-  result.r = r_override > 0.0 ? r_override : spec_.safety.r;
+  result.r = r_override > 0.0 ? r_override : spec().safety.r;
   std::string error, note;
-  // Under a planning spec (PlanningSpec) zeta is measured: its pairs may be 2 (e + eta) closer
-  // than the planned r + 2e, i.e. r - 2 eta apart, as InitialRegionOf says.
-  const double initial_separation = result.r - 2.0 * spec_.safety.initial_region_slack;
-  if (!CheckInitialState(*fleet_, spec_, zeta, initial_separation, &error, &note)) {
+  // Under a disturbance bound zeta is measured: its pairs may be 2 (e + eta) closer than the
+  // planned r + 2e, i.e. r - 2 eta apart, as InitialRegionOf says.
+  if (!CheckInitialState(*fleet_, planning_.InitialRegionFor(result.r), zeta, &error, &note)) {
     result.status = Phi3Status::kFailed;
     result.message = "invalid initial state: " + error;
     return result;

@@ -70,7 +70,7 @@ int PsiEngine::remaining() {
     return 0;
   }
   if (left > 0 && options().stop_when_refuted) {
-    const double rho = search_.planning_spec().safety.rho_min;
+    const double rho = search_.planning().problem().safety.rho_min;
     if (result_.unresolved > 0 || (have_best_ && result_.worst.value < rho * rho)) {
       result_.refuted_early = true;
       return 0;
@@ -221,7 +221,7 @@ void PsiEngine::SortPool() {
 // A worst-case candidate per configuration: the best estimate of phi3 there (a higher
 // verified value is the better one; phi3 is a max) and the least upper bound.
 void PsiEngine::Keep(const Phi3Record& record) {
-  const double rho = search_.planning_spec().safety.rho_min;
+  const double rho = search_.planning().problem().safety.rho_min;
   if (record.upper_bound < rho * rho) refutation_proven_ = true;
   if (!Usable(record) && record.controls.size() == 0 && !std::isfinite(record.upper_bound)) return;
   const std::string key = EvaluationKey(r_, record.zeta, nullptr);
@@ -330,7 +330,7 @@ void PsiEngine::Finish() {
   result_.status = PsiStatus::kOk;
   result_.psi = result_.worst.value;
   result_.psi_distance = std::sqrt(std::max(0.0, result_.psi));
-  const double rho = search_.planning_spec().safety.rho_min;
+  const double rho = search_.planning().problem().safety.rho_min;
   result_.psi_upper_bound = kInf;
   for (const Phi3Record& c : result_.candidates) {
     result_.psi_upper_bound = std::min(result_.psi_upper_bound, c.upper_bound);

@@ -215,26 +215,23 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
     : fleet_(&fleet),
       grid_(grid),
       spec_(spec),
-      planning_spec_(PlanningSpec(spec, grid.sample_time())),
+      planning_(spec, grid.sample_time()),
       options_(options) {
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("psi options: " + error);
-  if (spec.safety.initial_region_slack != 0.0) {
-    throw std::invalid_argument("psi: expected the problem with its disturbance bound, not a "
-                                "planning spec (PlanningSpec is applied here)");
-  }
-  if (!(planning_spec_.safety.terminal_set.radius > 0.0)) {
+  if (!(planning_.problem().safety.terminal_set.radius > 0.0)) {
     throw std::invalid_argument("psi: the disturbance bound's deviation leaves no terminal set");
   }
   threads_ = options_.threads > 0 ? options_.threads : HardwareThreads();
   Phi3Options confirm = ConfirmingPhi3Options(options_);
   const Phi3Options settled = confirm;
   // A confirmed value below the planning problem's rho_min^2 is worth a proof.
-  confirm.refutation_threshold = planning_spec_.safety.rho_min * planning_spec_.safety.rho_min;
+  const double rho_planned = planning_.problem().safety.rho_min;
+  confirm.refutation_threshold = rho_planned * rho_planned;
   for (int t = 0; t < threads_; ++t) {
-    solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, options_.phi3));
-    confirm_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, confirm));
-    settled_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_spec_, settled));
+    solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_, options_.phi3));
+    confirm_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_, confirm));
+    settled_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_, settled));
   }
   // The structured stages' sub-fleets: one per kind of pair and one per cluster (their solvers
   // on first use: SubfleetSolver is called from the worker threads, so the slots exist from
@@ -277,7 +274,7 @@ Phi3Solver& PsiSearch::SubfleetSolver(const std::vector<int>& vehicles, int thre
     if (p->models != models) continue;
     std::unique_ptr<Phi3Solver>& solver = (confirm ? p->confirm_solvers : p->solvers).at(thread);
     if (!solver) {
-      solver = std::make_unique<Phi3Solver>(*p->fleet, grid_, planning_spec_,
+      solver = std::make_unique<Phi3Solver>(*p->fleet, grid_, planning_,
                                             confirm ? p->confirm : p->options);
     }
     return *solver;

@@ -36,18 +36,15 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     v.message = "nothing to verify";
     return;
   }
-  if (spec.safety.initial_region_slack != 0.0) {
-    throw std::invalid_argument("VerifyWorstCases: expected the search's spec(), not a planning "
-                                "spec");
-  }
   v.performed = true;
   // phi3's problem, as in PsiSearch: the robust one under a disturbance bound.
-  const ProblemSpec planning = PlanningSpec(spec, grid.sample_time());
-  const double phi3_r = result->r + (planning.safety.r - spec.safety.r);
+  const PlanningSpec planning(spec, grid.sample_time());
+  const ProblemSpec& planned = planning.problem();
+  const double phi3_r = result->r + (planned.safety.r - spec.safety.r);
   std::vector<std::unique_ptr<Phi3Solver>> solvers;
   for (const Phi3Verifier& verifier : verifiers) {
     Phi3Options options = verifier.options;
-    options.refutation_threshold = planning.safety.rho_min * planning.safety.rho_min;
+    options.refutation_threshold = planned.safety.rho_min * planned.safety.rho_min;
     solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning, options));
   }
   const size_t nv = solvers.size();
@@ -103,7 +100,7 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
   v.verified = next[at] >= nv && solved[at] == nv;
   v.verifier_phi3 = verifier_value[at];
   v.relative_excess = excess_at[at];
-  const double rho = planning.safety.rho_min;
+  const double rho = planned.safety.rho_min;
   result->worst = list[at];
   result->psi = list[at].value;
   result->psi_distance = std::sqrt(std::max(0.0, list[at].value));

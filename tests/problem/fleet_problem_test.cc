@@ -34,27 +34,39 @@ ProblemSpec PaperSpec() { return test::PaperSafetySpec(23.0, SeparationKind::kGr
 // Delta = 7 s give e = 1 m.
 TEST(PlanningSpecTest, TightensByTheDeviationAndIsTheIdentityWithoutABound) {
   ProblemSpec spec = test::PaperSafetySpec(30.0, SeparationKind::kGrid);
-  const ProblemSpec same = PlanningSpec(spec, 7.0);
+  const PlanningSpec nominal(spec, 7.0);
+  const ProblemSpec& same = nominal.problem();
+  EXPECT_FALSE(nominal.robust());
   EXPECT_EQ(same.safety.rho_min, 4.0);
   EXPECT_EQ(same.safety.r, 30.0);
   EXPECT_EQ(same.safety.terminal_set.radius, 150.0);
-  EXPECT_EQ(same.safety.initial_region_slack, 0.0);
+  EXPECT_EQ(nominal.initial_region_slack(), 0.0);
   EXPECT_EQ(InitialRegionOf(spec, 30.0).separation, 30.0);
   EXPECT_EQ(InitialRegionOf(spec, 30.0).region.radius, 150.0);
+  EXPECT_FALSE(InitialRegionOf(spec, 30.0).measured);
+  EXPECT_EQ(nominal.InitialRegionFor(30.0).separation, 30.0);
+  EXPECT_EQ(nominal.InitialRegionFor(30.0).region.radius, 150.0);
 
   spec.safety.disturbance = DisturbanceBound{0.25, 0.1, 0.05};
   EXPECT_NEAR(spec.safety.disturbance.Deviation(7.0), 1.0, 1e-15);
-  const ProblemSpec robust = PlanningSpec(spec, 7.0);
+  const PlanningSpec planning(spec, 7.0);
+  const ProblemSpec& robust = planning.problem();
+  EXPECT_TRUE(planning.robust());
   EXPECT_NEAR(robust.safety.rho_min, 6.0, 1e-12);             // rho_min + 2e
   EXPECT_NEAR(robust.safety.r, 32.0, 1e-12);                  // r + 2e
   EXPECT_NEAR(robust.safety.terminal_set.radius, 149.0, 1e-12);  // S shrunk by e
-  EXPECT_NEAR(robust.safety.initial_region_slack, 1.25, 1e-12);  // back out to S grown by eta
+  EXPECT_NEAR(planning.initial_region_slack(), 1.25, 1e-12);  // back out to S grown by eta
   EXPECT_FALSE(robust.safety.disturbance.active());
   const InitialRegion measured = InitialRegionOf(spec, 30.0);
+  EXPECT_TRUE(measured.measured);
   EXPECT_NEAR(measured.separation, 29.5, 1e-12);      // r - 2 eta
   EXPECT_NEAR(measured.region.radius, 150.25, 1e-12);  // S grown by eta
-  // The planning problem's initial region is the same set of measured states.
-  EXPECT_NEAR(InitialRegionOf(robust, 30.0).region.radius, 150.25, 1e-12);
+  // The planning problem's initial region, at the planned r + 2e, is the same set of measured
+  // states.
+  const InitialRegion planned = planning.InitialRegionFor(32.0);
+  EXPECT_TRUE(planned.measured);
+  EXPECT_NEAR(planned.separation, 29.5, 1e-12);
+  EXPECT_NEAR(planned.region.radius, 150.25, 1e-12);
   std::string error;
   EXPECT_TRUE(ValidateProblemSpec(spec, 2, &error)) << error;
   spec.safety.disturbance.position_error = 2.0;

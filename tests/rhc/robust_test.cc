@@ -147,5 +147,29 @@ TEST(RobustCertificateTest, PlansFromMeasuredStatesKeepTheTrueFleetInIr) {
   EXPECT_GT(planners[2].failures, 0) << "of " << planners[2].flown;
 }
 
+// A spec with a bound is solved as its planning spec, from measured states: outside S by up to
+// eta and pairs up to 2 eta closer than r. The nominal problem refuses those states.
+TEST(RobustCertificateTest, ASpecWithABoundIsSolvedAsItsPlanningSpecFromMeasuredStates) {
+  const Fleet fleet = test::MakePaperFleet(3);
+  TimeGrid grid(7.0, 35, 7.0);
+  grid.set_integrator(Integrator::kRk4);
+  const ProblemSpec nominal = test::PaperSafetySpec(30.0, SeparationKind::kContinuous);
+  ProblemSpec robust = nominal;
+  robust.safety.disturbance = DisturbanceBound{1.0, 0.1, 0.05};  // e = 1.75 m
+  // Vehicle 0 is 0.5 m outside S; vehicles 1 and 2 are 29 m apart (>= r - 2 eta = 28 m).
+  Eigen::VectorXd zeta(12);
+  zeta << test::UnicycleState(150.5, 0.0, 14.0, M_PI / 2), test::UnicycleState(0.0, 0.0, 14.0, 0.0),
+      test::UnicycleState(0.0, 29.0, 14.0, M_PI);
+  const Phi3Result from_spec = Phi3Solver(fleet, grid, robust).Solve(zeta);
+  const Phi3Result from_planning = Phi3Solver(fleet, grid, PlanningSpec(robust, 7.0)).Solve(zeta);
+  ASSERT_NE(from_spec.status, Phi3Status::kFailed) << from_spec.message;
+  EXPECT_EQ(from_spec.status, from_planning.status);
+  EXPECT_EQ(from_spec.phi3, from_planning.phi3);
+  EXPECT_NEAR(from_spec.r, 30.0 + 2.0 * 1.75, 1e-12);  // the planned r + 2e
+  const Phi3Result refused = Phi3Solver(fleet, grid, nominal).Solve(zeta);
+  EXPECT_EQ(refused.status, Phi3Status::kFailed);
+  EXPECT_TRUE(test::Contains(refused.message, "vehicle 0 is 150.5 m from the centre of S"));
+}
+
 }  // namespace
 }  // namespace fleetrhc

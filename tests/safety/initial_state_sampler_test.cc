@@ -37,7 +37,8 @@ TEST(InitialStateSamplerTest, EverySampleLiesInIr) {
     for (uint64_t i = 0; i < 200; ++i) {
       ASSERT_TRUE(sampler.Sample(i, &zeta));
       std::string error, note;
-      EXPECT_TRUE(CheckInitialState(*fleet, spec, zeta, 23.0, &error, &note)) << error;
+      EXPECT_TRUE(CheckInitialState(*fleet, InitialRegionOf(spec, 23.0), zeta, &error, &note))
+          << error;
       EXPECT_TRUE(note.empty()) << note;  // pairwise >= r: in I(r), not only in S
     }
   }

@@ -578,7 +578,7 @@ TEST(PsiSearchTest, RobustSearchCoversMeasuredStatesAndDemandsTheTightenedSepara
   p.spec.safety.disturbance = DisturbanceBound{1.5, 0.1, 0.0};  // e = 2.2 m
   const double e = 2.2;
   PsiSearch search(p.fleet, p.grid, p.spec, SmallSearch(PsiMethod::kCombined, 24, 2));
-  EXPECT_NEAR(search.planning_spec().safety.rho_min, 4.0 + 2.0 * e, 1e-12);
+  EXPECT_NEAR(search.planning().problem().safety.rho_min, 4.0 + 2.0 * e, 1e-12);
   EXPECT_NEAR(search.PlanningSeparation(30.0), 30.0 + 2.0 * e, 1e-12);
   RecordingStore store;
   const PsiResult r = search.Run(30.0, &store);

@@ -42,10 +42,6 @@ struct SafetySpec {
   SeparationKind separation = SeparationKind::kGrid;
   TerminalSet terminal_set;
   DisturbanceBound disturbance;  // none by default: the paper's nominal problem
-  // m: initial states may lie this far outside S (0: in S). PlanningSpec sets e + eta: the
-  // measured states whose true states are in S, against S shrunk by e; their pairs may be
-  // 2 x slack closer than the planned r (r + 2e - 2(e + eta) = r - 2 eta).
-  double initial_region_slack = 0.0;
 };
 
 // The holding-pattern constraint (22)/(38), enforced at every grid point when present.
@@ -78,20 +74,44 @@ struct ProblemSpec {
   CostSpec cost;
 };
 
-// The robust problem for a disturbance bound (docs/robust.md). A controller that keeps the
-// true states in I(r) at sampling times plans from measured states, which lie in the
-// initial region below, with the planning spec: rho_min + 2e over [0, Delta], r + 2e at
-// Delta, and S shrunk by e (e = DisturbanceBound::Deviation). Then the true positions keep
-// rho_min over [0, Delta] and return to I(r) at Delta. Without a bound both are the
-// nominal problem.
-ProblemSpec PlanningSpec(const ProblemSpec& spec, double delta);
-// The region of the measured states whose true states are in I(r): pairs at least
-// r - 2 eta apart, positions in S grown by eta (the returned spec's terminal set).
+// Where the initial states of phi3 (42) may lie: positions in `region` (S, or S grown by eta
+// for measured states), pairs at least `separation` apart (I(r) (25), or its measured
+// counterpart), every model state bound satisfied.
 struct InitialRegion {
   double separation = 0.0;  // m
   TerminalSet region;
+  bool measured = false;  // the states are measurements under a disturbance bound
 };
+// The region of the initial states of I(r) for `spec`: without a disturbance bound S and r;
+// with one, the measured states whose true states are in I(r): pairs at least r - 2 eta
+// apart, positions in S grown by eta.
 InitialRegion InitialRegionOf(const ProblemSpec& spec, double r);
+
+// The problem the solvers see (docs/robust.md), a nominal problem with no disturbance bound.
+// For a bound, a controller that keeps the true states in I(r) at sampling times plans from
+// measured states with rho_min + 2e over [0, Delta], r + 2e at Delta and S shrunk by e
+// (e = DisturbanceBound::Deviation); the true positions then keep rho_min over [0, Delta]
+// and return to I(r) at Delta. Without a bound it is the nominal problem itself. Its initial
+// states are those of InitialRegionOf the original spec: the planned S grown by e + eta,
+// pairs 2 (e + eta) closer than the planned r.
+class PlanningSpec {
+ public:
+  PlanningSpec(const ProblemSpec& spec, double delta);
+  // The tightened nominal problem (its disturbance bound inactive).
+  const ProblemSpec& problem() const { return problem_; }
+  // True when the original spec had a disturbance bound.
+  bool robust() const { return robust_; }
+  // m: how far the initial states may lie outside problem()'s S (e + eta; 0 when nominal).
+  double initial_region_slack() const { return slack_; }
+  // The initial states for a planned terminal separation (problem().safety.r, or an
+  // override of it): InitialRegionOf the original spec at the true r.
+  InitialRegion InitialRegionFor(double planned_r) const;
+
+ private:
+  ProblemSpec problem_;
+  bool robust_ = false;
+  double slack_ = 0.0;
+};
 
 // The functions of one problem instance (42)/(44)/(45)/OCP 2.1.
 struct ProblemFunctions {

@@ -129,10 +129,11 @@ class RhcController {
   double BoundExcess(OcpProblem& problem, const Eigen::VectorXd& plan);
   bool Usable(OcpProblem& problem, const Eigen::VectorXd& controls,
               std::vector<Violation>* violations);
+  const ProblemSpec& spec() const { return planning_.problem(); }
 
   const Fleet* fleet_;
   TimeGrid grid_;
-  ProblemSpec spec_;
+  PlanningSpec planning_;  // what it plans with and checks
   ControllerOptions options_;
   std::map<std::vector<int>, Problems> problems_;
   std::map<std::vector<int>, uint64_t> last_used_;  // of each cached commanded set

@@ -32,14 +32,13 @@ class InitialStateDomain {
 
   // The separation its pairs keep (r, or r - 2 eta for measured states) and the region its
   // positions lie in (S, or S grown by eta).
-  double r() const { return r_; }
-  const TerminalSet& region() const { return spec_.safety.terminal_set; }
+  double r() const { return region_.separation; }
+  const TerminalSet& region() const { return region_.region; }
   const Fleet& fleet() const { return *fleet_; }
 
  private:
   const Fleet* fleet_;
-  ProblemSpec spec_;
-  double r_;
+  InitialRegion region_;
   Eigen::VectorXd scales_;
 };
 

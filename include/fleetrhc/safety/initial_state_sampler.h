@@ -47,13 +47,12 @@ class InitialStateSampler {
   // or nearly so (acceptance below 1e-4), with the numbers.
   std::string Diagnose() const;
 
-  double r() const { return r_; }
+  double r() const { return region_.separation; }
   uint64_t seed() const { return seed_; }
 
  private:
   const Fleet* fleet_;
-  ProblemSpec spec_;
-  double r_;
+  InitialRegion region_;
   uint64_t seed_;
   int max_attempts_;
 };

@@ -136,12 +136,13 @@ struct Phi3Result {
   double time_s = 0.0;
 };
 
-// Checks that zeta lies in S^Nv (24), the domain of phi3: finite, every position inside the
-// terminal set's disk/ball (grown by spec.safety.initial_region_slack), every model state
-// bound satisfied. False with a message naming the vehicle, the quantity, its value and the
-// range otherwise. `note` (may be null) is set when zeta is not in I(r) (25) (two vehicles closer than r): phi3 is still defined there.
-bool CheckInitialState(const Fleet& fleet, const ProblemSpec& spec, const Eigen::VectorXd& zeta,
-                       double r, std::string* error, std::string* note);
+// Checks that zeta lies in the domain of phi3, S^Nv (24) (or, for measured states, S grown by
+// eta): finite, every position inside region.region's disk/ball, every model state bound
+// satisfied. False with a message naming the vehicle, the quantity, its value and the range
+// otherwise. `note` (may be null) is set when zeta is not in I(r) (25) (two vehicles closer
+// than region.separation): phi3 is still defined there.
+bool CheckInitialState(const Fleet& fleet, const InitialRegion& region, const Eigen::VectorXd& zeta,
+                       std::string* error, std::string* note);
 
 // Per-thread solver (it owns the problem workspaces). `fleet` must outlive it; it needs at
 // least two vehicles (throws std::invalid_argument otherwise).
@@ -151,6 +152,11 @@ class StartLibrary;
 
 class Phi3Solver {
  public:
+  // phi3 of the problem the solvers see: `planning`'s nominal problem, from initial states of
+  // its InitialRegionFor.
+  Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const PlanningSpec& planning,
+             const Phi3Options& options = {});
+  // phi3 of `spec` with its disturbance bound, if any: of PlanningSpec(spec, Delta).
   Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
              const Phi3Options& options = {});
   ~Phi3Solver();
@@ -178,9 +184,11 @@ class Phi3Solver {
   MinimaxResult LocalSolve(Phi3Problem& problem, const Eigen::VectorXd& u0);
   double Seconds() const;  // since the current Solve started
 
+  const ProblemSpec& spec() const { return planning_.problem(); }
+
   const Fleet* fleet_;
   TimeGrid grid_;
-  ProblemSpec spec_;
+  PlanningSpec planning_;
   Phi3Options options_;
   std::map<double, std::unique_ptr<Phi3Problem>> problems_;
   std::map<double, std::unique_ptr<Phi3BoundSolver>> bounds_;

@@ -239,10 +239,10 @@ class PsiSearch {
   const ProblemSpec& spec() const { return spec_; }
   // The problem phi3 solves: spec() itself, or with a disturbance bound its PlanningSpec
   // (rho_min + 2e, S shrunk by e); certified means psi >= its rho_min^2.
-  const ProblemSpec& planning_spec() const { return planning_spec_; }
+  const PlanningSpec& planning() const { return planning_; }
   // (17)'s separation in phi3 for I(r): r, or r + 2e with a disturbance bound.
   double PlanningSeparation(double r) const {
-    return r + (planning_spec_.safety.r - spec_.safety.r);
+    return r + (planning_.problem().safety.r - spec_.safety.r);
   }
   int threads() const { return threads_; }
 
@@ -276,7 +276,7 @@ class PsiSearch {
   const Fleet* fleet_;
   TimeGrid grid_;
   ProblemSpec spec_;
-  ProblemSpec planning_spec_;
+  PlanningSpec planning_;
   PsiOptions options_;
   int threads_;
   std::vector<std::unique_ptr<Phi3Solver>> solvers_;          // one per thread
