@@ -9,10 +9,18 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(FLEETRHC_BUILD_TESTS "Build the test suite" ON)
-option(FLEETRHC_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
-option(FLEETRHC_WERROR "Treat warnings in fleetrhc's own code as errors" ON)
+# As a subproject (add_subdirectory, FetchContent) fleetrhc builds its libraries and the CLI
+# only: no tests, benchmarks or -Werror unless asked for.
+option(FLEETRHC_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(FLEETRHC_BUILD_BENCHMARKS "Build the benchmarks in bench/" ${PROJECT_IS_TOP_LEVEL})
+option(FLEETRHC_WERROR "Treat warnings in fleetrhc's own code as errors" ${PROJECT_IS_TOP_LEVEL})
 option(FLEETRHC_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; see make fuzz)" OFF)
+option(FLEETRHC_WITH_IPOPT "Build the IPOPT backend when IPOPT is found" ON)
+option(FLEETRHC_WITH_VIZ "Build the figures (fleetrhc::viz) when Cairo and giflib are found" ON)
+option(FLEETRHC_WITH_MPI "Build the MPI task runner when MPI is found" ON)
+# Static libraries that can also go into shared objects (the Python module).
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+include(GNUInstallDirs)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -20,6 +28,46 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+# The optional components: each is dropped (with a message) when its library is missing.
+if(FLEETRHC_WITH_IPOPT)
+  pkg_check_modules(IPOPT IMPORTED_TARGET ipopt)
+endif()
+if(FLEETRHC_WITH_VIZ)
+  pkg_check_modules(CAIRO IMPORTED_TARGET cairo)
+  find_package(GIF)  # no pkg-config file for giflib on Debian bookworm
+endif()
+if(FLEETRHC_WITH_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+set(FLEETRHC_HAVE_IPOPT ${IPOPT_FOUND})
+set(FLEETRHC_HAVE_VIZ OFF)
+if(CAIRO_FOUND AND GIF_FOUND)
+  set(FLEETRHC_HAVE_VIZ ON)
+endif()
+set(FLEETRHC_HAVE_MPI ${MPI_C_FOUND})
+foreach(component IPOPT VIZ MPI)
+  if(NOT FLEETRHC_HAVE_${component})
+    message(STATUS "fleetrhc: component ${component} not built (its library was not found or "
+                   "FLEETRHC_WITH_${component} is OFF)")
+  endif()
+endforeach()
+
+# fleetrhc::<name> for each library, in the build tree as when installed.
+set(FLEETRHC_LIBRARIES)
+function(fleetrhc_library name)
+  add_library(fleetrhc_${name} ${ARGN})
+  add_library(fleetrhc::${name} ALIAS fleetrhc_${name})
+  set_target_properties(fleetrhc_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(fleetrhc_${name}
+    PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  # The warnings are for fleetrhc's own sources, never a consumer's.
+  target_link_libraries(fleetrhc_${name} PRIVATE $<BUILD_INTERFACE:fleetrhc_warnings>)
+  set(FLEETRHC_LIBRARIES ${FLEETRHC_LIBRARIES} fleetrhc_${name} PARENT_SCOPE)
+endfunction()
 
 # Warnings for our own targets only; third-party headers come in as SYSTEM.
 add_library(fleetrhc_warnings INTERFACE)
@@ -34,7 +82,7 @@ if(FLEETRHC_WERROR)
 endif()
 
 # Core library: models, discretization, problem. No I/O, no global state.
-add_library(fleetrhc_core
+fleetrhc_library(core
   src/models/vehicle_model.cc
   src/models/unicycle.cc
   src/models/double_integrator.cc
@@ -53,32 +101,28 @@ add_library(fleetrhc_core
   src/common/parallel_for.cc
   src/common/output_file.cc
 )
-target_include_directories(fleetrhc_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_include_directories(fleetrhc_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE fleetrhc_warnings)
+target_link_libraries(fleetrhc_core PUBLIC Eigen3::Eigen Threads::Threads)
 
 # Problem-independent min-max solvers.
-add_library(fleetrhc_optimization
+fleetrhc_library(optimization
   src/optimization/solver.cc
   src/optimization/simplex_qp.cc
   src/optimization/polak_he.cc
 )
-target_include_directories(fleetrhc_optimization PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_include_directories(fleetrhc_optimization PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_optimization PUBLIC Eigen3::Eigen PRIVATE fleetrhc_warnings)
+target_link_libraries(fleetrhc_optimization PUBLIC Eigen3::Eigen)
 
-# The IPOPT backend, in its own target (like ifopt's backends).
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
-add_library(fleetrhc_ipopt src/optimization/ipopt_backend.cc)
-target_include_directories(fleetrhc_ipopt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_ipopt PUBLIC fleetrhc_optimization PRIVATE PkgConfig::IPOPT
-                      fleetrhc_warnings)
+# The IPOPT backend, in its own target (like ifopt's backends). Without IPOPT it is a stub
+# whose SolveWithIpopt returns a failed status saying so.
+if(FLEETRHC_HAVE_IPOPT)
+  fleetrhc_library(ipopt src/optimization/ipopt_backend.cc src/optimization/ipopt_options.cc)
+  target_link_libraries(fleetrhc_ipopt PRIVATE PkgConfig::IPOPT)
+else()
+  fleetrhc_library(ipopt src/optimization/ipopt_unavailable.cc src/optimization/ipopt_options.cc)
+endif()
+target_link_libraries(fleetrhc_ipopt PUBLIC fleetrhc_optimization)
 
-# phi3 (42), and later psi (43) and certification: assembles problems from the layers below.
-add_library(fleetrhc_safety
+# phi3 (42), psi (43) and certification: assembles problems from the layers below.
+fleetrhc_library(safety
   src/safety/phi3_problem.cc
   src/safety/phi3.cc
   src/safety/phi3_bound.cc
@@ -94,36 +138,29 @@ add_library(fleetrhc_safety
   src/safety/psi_verification.cc
   src/safety/certification.cc
 )
-target_include_directories(fleetrhc_safety PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fleetrhc_safety PUBLIC fleetrhc_core fleetrhc_optimization fleetrhc_ipopt
-                      Threads::Threads PRIVATE fleetrhc_warnings)
+                      Threads::Threads)
 
 # phi3 evaluations over MPI ranks, when OpenMPI is present (the threaded build stays the
 # default path: without mpirun nothing changes).
-option(FLEETRHC_WITH_MPI "Build the MPI task runner when MPI is found" ON)
-if(FLEETRHC_WITH_MPI)
-  find_package(MPI COMPONENTS C)
-endif()
-if(MPI_C_FOUND)
-  add_library(fleetrhc_mpi src/safety/mpi_task_runner.cc)
-  target_include_directories(fleetrhc_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  target_link_libraries(fleetrhc_mpi PUBLIC fleetrhc_safety PRIVATE MPI::MPI_C fleetrhc_warnings)
+if(FLEETRHC_HAVE_MPI)
+  fleetrhc_library(mpi src/safety/mpi_task_runner.cc)
+  target_link_libraries(fleetrhc_mpi PUBLIC fleetrhc_safety PRIVATE MPI::MPI_C)
   # The C API only (OpenMPI's mpi.h would pull in the removed C++ bindings).
   target_compile_definitions(fleetrhc_mpi PRIVATE OMPI_SKIP_MPICXX=1 MPICH_SKIP_MPICXX=1)
 endif()
 
 # The controller of Algorithm 2.1: OCP 2.1, the fallback chain, the plant, scenarios.
-add_library(fleetrhc_rhc
+fleetrhc_library(rhc
   src/rhc/ocp_problem.cc
   src/rhc/controller.cc
   src/rhc/plant.cc
   src/rhc/simulation.cc
 )
-target_include_directories(fleetrhc_rhc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_rhc PUBLIC fleetrhc_safety PRIVATE fleetrhc_warnings)
+target_link_libraries(fleetrhc_rhc PUBLIC fleetrhc_safety)
 
 # I/O: YAML configs, JSON documents and the SQLite result store.
-add_library(fleetrhc_io
+fleetrhc_library(io
   src/io/yaml_reader.cc
   src/io/config.cc
   src/io/json_io.cc
@@ -131,28 +168,29 @@ add_library(fleetrhc_io
   src/io/scenario.cc
   src/io/sweep.cc
 )
-target_include_directories(fleetrhc_io PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core fleetrhc_safety fleetrhc_rhc
-                      nlohmann_json::nlohmann_json
-                      PRIVATE yaml-cpp SQLite::SQLite3 fleetrhc_warnings)
+                      nlohmann_json::nlohmann_json PRIVATE yaml-cpp SQLite::SQLite3)
 
 # Figures (SVG and PNG) of rollouts, like the paper's Fig. 2, and snapshots and animations
 # (GIF, MP4 through ffmpeg) of closed-loop runs, like Figs. 3-6. Cairo and giflib stay private.
-pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-find_package(GIF REQUIRED)  # no pkg-config file for giflib on Debian bookworm
-add_library(fleetrhc_viz
-  src/viz/figure_common.cc
-  src/viz/trajectory_figure.cc
-  src/viz/fleet_snapshot.cc
-  src/viz/line_plot.cc
-)
-target_include_directories(fleetrhc_viz PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_include_directories(fleetrhc_viz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fleetrhc_viz PUBLIC fleetrhc_core PRIVATE PkgConfig::CAIRO GIF::GIF
-                      fleetrhc_warnings)
+if(FLEETRHC_HAVE_VIZ)
+  fleetrhc_library(viz
+    src/viz/figure_common.cc
+    src/viz/trajectory_figure.cc
+    src/viz/fleet_snapshot.cc
+    src/viz/line_plot.cc
+  )
+  target_link_libraries(fleetrhc_viz PUBLIC fleetrhc_core PRIVATE PkgConfig::CAIRO GIF::GIF)
+endif()
 
-add_subdirectory(apps/fleetrhc)
+# The command-line tool needs the figures.
+if(FLEETRHC_HAVE_VIZ)
+  add_subdirectory(apps/fleetrhc)
+else()
+  message(STATUS "fleetrhc: the command-line tool is not built (it needs the viz component)")
+endif()
+
+include(cmake/FleetrhcPackage.cmake)
 
 if(FLEETRHC_BUILD_TESTS)
   enable_testing()

@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 CLI := $(BUILD_DIR)/apps/fleetrhc/fleetrhc
 DEMO_DIR := $(BUILD_DIR)/demo
 
-.PHONY: all deps configure build demo test bench sanitize fuzz clean
+.PHONY: all deps configure build demo test bench sanitize fuzz install deb clean
 
 all: build
 
@@ -68,6 +68,17 @@ demo: build
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
+# The libraries (fleetrhc::core ... with find_package(fleetrhc)), headers, CLI, pkg-config
+# file and examples, into PREFIX.
+PREFIX ?= /usr/local
+install: build
+	@cmake --install $(BUILD_DIR) --prefix $(PREFIX)
+
+# A Debian package of the same (CPack): $(BUILD_DIR)/fleetrhc_<version>_<arch>.deb.
+deb: build
+	@cd $(BUILD_DIR) && cpack -G DEB > cpack.log 2>&1 || { cat cpack.log; exit 1; }
+	@ls $(BUILD_DIR)/fleetrhc_*.deb
+
 # Benchmarks are built by `make build` and never run by `make test`.
 bench: build
 	@$(BUILD_DIR)/bench/core_benchmark --benchmark_repetitions=10 \
@@ -82,9 +93,10 @@ bench: build
 # engine with 1 and 2 threads (library and CLI) and the Monte-Carlo runs. The mpirun tests are
 # left out of both: OpenMPI's own start-up allocations read as leaks and its shared-memory
 # transport as races. FallbackBudgetBoundsTheStep asserts a wall-clock budget, which the
-# sanitizers' 3-5x slowdown breaks by design.
+# sanitizers' 3-5x slowdown breaks by design. InstallTest builds a consumer without the
+# sanitizers' runtime against the instrumented libraries, which cannot link.
 SAN_TESTS_TSAN := ParallelFor|Determin|Thread|MonteCarlo
-SAN_EXCLUDE := Mpirun|FallbackBudgetBoundsTheStep
+SAN_EXCLUDE := Mpirun|FallbackBudgetBoundsTheStep|InstallTest
 sanitize: deps
 	@cmake --preset asan > /dev/null
 	@cmake --build build-asan -j $(JOBS)

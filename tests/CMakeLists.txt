@@ -1,4 +1,8 @@
 find_package(GTest REQUIRED)
+if(NOT (FLEETRHC_HAVE_IPOPT AND FLEETRHC_HAVE_VIZ))
+  message(FATAL_ERROR "fleetrhc: the test suite needs every component (IPOPT, Cairo and giflib: "
+                      "scripts/install-deps.sh installs them), or FLEETRHC_BUILD_TESTS=OFF")
+endif()
 include(GoogleTest)
 
 # One executable per layer keeps link time low on two cores; one *_test.cc per unit.
@@ -40,3 +44,11 @@ target_link_libraries(viz_test PRIVATE fleetrhc_viz PkgConfig::CAIRO GIF::GIF)  
 fleetrhc_test(rhc_test rhc/ocp_problem_test.cc rhc/plant_test.cc rhc/controller_test.cc rhc/robust_test.cc
               rhc/simulation_test.cc)
 target_link_libraries(rhc_test PRIVATE fleetrhc_rhc)
+
+# The installed package: cmake --install into a temporary prefix, then examples/cpp_consumer
+# built against it with find_package(fleetrhc) gives the CLI's phi3.
+add_test(NAME InstallTest.ConsumerBuildsAgainstTheInstalledPackageAndAgreesWithTheCli
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/consumer_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND})
+set_tests_properties(InstallTest.ConsumerBuildsAgainstTheInstalledPackageAndAgreesWithTheCli
+                     PROPERTIES TIMEOUT 600)

@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "distributed.h"
+#include "suggest.h"
 #include "fleetrhc/io/input_error.h"
 
 namespace {
@@ -94,6 +95,10 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     // Every rank parses the same arguments, so every rank ends here alike.
     const int code = ranks.worker() ? (e.get_exit_code() == 0 ? 0 : 2) : app.exit(e);
+    if (code != 0 && !ranks.worker()) {
+      const std::string hint = fleetrhc::cli::SuggestFor(app, argc, argv);
+      if (!hint.empty()) std::cerr << "fleetrhc: " << hint << "\n";
+    }
     fleetrhc::cli::StopRanks();
     return code == 0 ? 0 : 2;
   }

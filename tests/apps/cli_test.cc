@@ -127,6 +127,25 @@ TEST_F(CliTest, EveryBadConfigExitsTwoWithOneClearMessage) {
 
 // `validate` reads every shipped example, whatever its kind (config, scenario or sweep),
 // and a broken scenario is reported by the scenario loader, not as an unknown config key.
+TEST_F(CliTest, MistypedCommandsAndOptionsSuggestTheNearestValidOne) {
+  CliRun r = Cli("psy " + Example("paper_drones.yaml"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("did you mean 'psi'?"), std::string::npos) << r.err;
+  r = Cli("certfy " + Example("paper_drones.yaml"));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("did you mean 'certify'?"), std::string::npos) << r.err;
+  r = Cli("psi " + Example("paper_drones.yaml") + " --r 23 --sample 10");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("did you mean '--samples'?"), std::string::npos) << r.err;
+  r = Cli("simulate " + Example("paper_join.yaml") + " --no-figure");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("did you mean '--no-figures'?"), std::string::npos) << r.err;
+  // Nothing near: no guess.
+  r = Cli("xyzzy");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.err.find("did you mean"), std::string::npos) << r.err;
+}
+
 TEST_F(CliTest, ValidateReadsEveryShippedExampleByItsKind) {
   int scenarios = 0, sweeps = 0;
   for (const auto& entry : fs::directory_iterator(std::string(FLEETRHC_SOURCE_DIR) + "/examples")) {
