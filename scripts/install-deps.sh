@@ -17,6 +17,7 @@ packages=(
   libopenmpi-dev openmpi-bin  # psi / certify / sweep over MPI ranks (mpirun)
   libcairo2-dev          # SVG/PNG figures
   libgif-dev             # animated GIFs of runs
+  python3                # the install test compares JSON documents (tests/install)
   "$@"                   # extra packages of one make target
 )
 

@@ -269,26 +269,40 @@ Eigen::VectorXd RhcController::EmergencyPlan(OcpProblem& problem,
   };
   Eigen::VectorXd plan = warm;
   Score best = score(plan);
-  // Greedy coordinate ascent over each vehicle's constant inputs: its last input, or each
-  // input at its lower bound, zero or upper bound.
+  // Greedy coordinate ascent over each vehicle's inputs: its last input held, or each input
+  // at its lower bound, neutral (zero, clamped into the bounds) or upper bound, held for the
+  // whole horizon or for its first 1/8, 1/4 or 1/2 and neutral after. The shorter pulses
+  // matter: a speed just outside its bounds needs less than a whole horizon of full
+  // acceleration, which would overshoot the other bound (a soak flew 12.7 <-> 16.2 m/s for
+  // an hour, between v_min = 13 and v_max = 16).
+  std::vector<int> lengths = {N};
+  for (int divisor : {8, 4, 2}) {
+    const int k = std::max(1, N / divisor);
+    if (std::find(lengths.begin(), lengths.end(), k) == lengths.end()) lengths.push_back(k);
+  }
   for (int sweep = 0; sweep < 2; ++sweep) {
     for (int i : commanded) {
       const VehicleModel& model = fleet_->model(i);
       const int m = model.InputDim(), offset = fleet_->control_offset(i, N);
-      std::vector<Eigen::VectorXd> candidates = {warm.segment(offset, m)};
+      const Eigen::VectorXd neutral =
+          Eigen::VectorXd::Zero(m).cwiseMax(model.InputLower()).cwiseMin(model.InputUpper());
+      std::vector<std::pair<Eigen::VectorXd, int>> candidates = {{warm.segment(offset, m), N}};
       int combos = 1;
       for (int c = 0; c < m; ++c) combos *= 3;
       for (int code = 0; code < combos; ++code) {
         Eigen::VectorXd u(m);
         for (int c = 0, rest = code; c < m; ++c, rest /= 3) {
           const int level = rest % 3;
-          u(c) = level == 0 ? model.InputLower()(c) : level == 1 ? 0.0 : model.InputUpper()(c);
+          u(c) = level == 0 ? model.InputLower()(c)
+                            : level == 1 ? neutral(c) : model.InputUpper()(c);
         }
-        candidates.push_back(u);
+        for (int length : lengths) {
+          if (length == N || u != neutral) candidates.emplace_back(u, length);
+        }
       }
-      for (const Eigen::VectorXd& u : candidates) {
+      for (const auto& [u, length] : candidates) {
         Eigen::VectorXd trial = plan;
-        for (int k = 0; k < N; ++k) trial.segment(offset + k * m, m) = u;
+        for (int k = 0; k < N; ++k) trial.segment(offset + k * m, m) = k < length ? u : neutral;
         const Score trial_score = score(trial);
         if (trial_score.BetterThan(best, rho_min)) {
           best = trial_score;

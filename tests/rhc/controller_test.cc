@@ -178,6 +178,33 @@ TEST(ControllerTest, FallbackSteersAVehicleBackIntoItsSpeedBounds) {
   EXPECT_GE(r.predicted_min_distance, spec.safety.rho_min);
 }
 
+// The soak day's limit cycle: a drone just below v_min (12.69 m/s, v_min = 13) whose only
+// emergency options were a whole horizon of full acceleration (16.19 m/s at Delta, above
+// v_max = 16) or none, and back. The fallback now ends each step inside the speed bounds.
+TEST(ControllerTest, FallbackBringsASpeedBackWithoutOvershootingTheOtherBound) {
+  const Fleet fleet = test::MakePaperFleet(2);
+  const TimeGrid grid(7.0, 35, 7.0);
+  const ProblemSpec spec = FormationSpec();
+  for (const double v0 : {12.69, 16.19}) {
+    RhcController controller(fleet, grid, spec, {});
+    Eigen::VectorXd zeta(8);
+    zeta << test::UnicycleState(100.0, 0.0, v0, M_PI / 2.0),
+        test::UnicycleState(-100.0, 0.0, 14.0, -M_PI / 2.0);
+    const Eigen::VectorXd straight = Eigen::VectorXd::Zero(fleet.total_control_dim(grid.steps()));
+    StepRequest fail;
+    fail.fault = InjectedFault::kFail;
+    Eigen::VectorXd plan;
+    const StepReport r = controller.Step(zeta, {0, 1}, straight, fail, &plan);
+    EXPECT_TRUE(r.fallback);
+    // Vehicle 0's speed along the plan (forward Euler, v_{k+1} = v_k + sigma a_k).
+    double v = v0;
+    for (int k = 0; k < grid.sample_steps(); ++k) v += grid.step() * plan(2 * k);
+    EXPECT_GE(v, 13.0) << "v0 = " << v0 << ", " << ToString(r.source) << ": " << r.cause;
+    EXPECT_LE(v, 16.0) << "v0 = " << v0 << ", " << ToString(r.source) << ": " << r.cause;
+    EXPECT_GE(r.predicted_min_distance, spec.safety.rho_min);
+  }
+}
+
 // The budgets bound a step: with the primary solve timed out, the fallback chain of 16
 // drones stays within its budget (without one it took 7.6 s here).
 TEST(ControllerTest, FallbackBudgetBoundsTheStep) {
