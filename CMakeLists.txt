@@ -21,6 +21,9 @@ option(FLEETRHC_WITH_MPI "Build the MPI task runner when MPI is found" ON)
 # Static libraries that can also go into shared objects (the Python module).
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 include(GNUInstallDirs)
+if(FLEETRHC_BUILD_TESTS)
+  enable_testing()
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -190,10 +193,21 @@ else()
   message(STATUS "fleetrhc: the command-line tool is not built (it needs the viz component)")
 endif()
 
+# The Python package (pybind11), next to the CLI whose documents it returns.
+option(FLEETRHC_BUILD_PYTHON "Build the Python package when pybind11 is found" ON)
+if(FLEETRHC_BUILD_PYTHON AND TARGET fleetrhc)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG QUIET)
+  if(pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "fleetrhc: the Python package is not built (pybind11-dev not found)")
+  endif()
+endif()
+
 include(cmake/FleetrhcPackage.cmake)
 
 if(FLEETRHC_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(FLEETRHC_BUILD_BENCHMARKS)

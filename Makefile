@@ -4,6 +4,8 @@ BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 CLI := $(BUILD_DIR)/apps/fleetrhc/fleetrhc
 DEMO_DIR := $(BUILD_DIR)/demo
+# Debian's interpreter (where python3-numpy and python3-pytest are), not one earlier on PATH.
+PYTHON ?= $(shell test -x /usr/bin/python3 && echo /usr/bin/python3 || command -v python3)
 
 .PHONY: all deps configure build demo test bench sanitize fuzz install deb clean
 
@@ -15,7 +17,8 @@ deps:
 configure: deps
 	@mkdir -p $(BUILD_DIR)
 	@cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release -DFLEETRHC_BUILD_TESTS=ON \
-	  -DFLEETRHC_BUILD_BENCHMARKS=ON > $(BUILD_DIR)/configure.log 2>&1 || \
+	  -DFLEETRHC_BUILD_BENCHMARKS=ON -DPython_EXECUTABLE=$(PYTHON) \
+	  > $(BUILD_DIR)/configure.log 2>&1 || \
 	  { cat $(BUILD_DIR)/configure.log; exit 1; }
 
 build: configure
@@ -96,7 +99,7 @@ bench: build
 # sanitizers' 3-5x slowdown breaks by design. InstallTest builds a consumer without the
 # sanitizers' runtime against the instrumented libraries, which cannot link.
 SAN_TESTS_TSAN := ParallelFor|Determin|Thread|MonteCarlo
-SAN_EXCLUDE := Mpirun|FallbackBudgetBoundsTheStep|InstallTest
+SAN_EXCLUDE := Mpirun|FallbackBudgetBoundsTheStep|InstallTest|PythonTest
 sanitize: deps
 	@cmake --preset asan > /dev/null
 	@cmake --build build-asan -j $(JOBS)

@@ -18,6 +18,7 @@ packages=(
   libcairo2-dev          # SVG/PNG figures
   libgif-dev             # animated GIFs of runs
   python3                # the install test compares JSON documents (tests/install)
+  pybind11-dev python3-dev python3-numpy python3-pytest  # the Python package and its tests
   "$@"                   # extra packages of one make target
 )
 

@@ -1,0 +1,245 @@
+// fleetrhc._fleetrhc: the C++ side of the Python package (python/fleetrhc/__init__.py wraps
+// it). Each call returns the JSON document the CLI writes for the same inputs (as text), so
+// that the two cannot drift apart; the package turns arrays in it into numpy arrays. Solves
+// run with the GIL released.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <memory>
+#include <algorithm>
+#include <cstdint>
+#include <optional>
+#include <vector>
+#include <string>
+
+#include "fleetrhc/io/config.h"
+#include "fleetrhc/io/input_error.h"
+#include "fleetrhc/io/json_io.h"
+#include "fleetrhc/problem/fleet_problem.h"
+#include "fleetrhc/discretization/rollout.h"
+#include "fleetrhc/safety/evaluation_store.h"
+#include "fleetrhc/safety/initial_state_sampler.h"
+#include "fleetrhc/safety/phi3.h"
+#include "fleetrhc/safety/psi_search.h"
+#include "fleetrhc/safety/psi_verification.h"
+
+namespace py = pybind11;
+
+namespace fleetrhc::python {
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// (N_v, n) initial states -> the stacked zeta of fleet.h, checked against the fleet.
+Eigen::VectorXd StackStates(const Fleet& fleet, const Array& states) {
+  if (states.ndim() != 2 || states.shape(0) != fleet.size()) {
+    throw InputError("zeta: expected an array of shape (" + std::to_string(fleet.size()) +
+                     ", n), one row of initial state per vehicle");
+  }
+  const int n = static_cast<int>(states.shape(1));
+  Eigen::VectorXd zeta(fleet.total_state_dim());
+  for (int i = 0; i < fleet.size(); ++i) {
+    if (fleet.state_dim(i) != n) {
+      throw InputError("zeta: vehicle " + std::to_string(i) + " has " +
+                       std::to_string(fleet.state_dim(i)) + " state entries, the array " +
+                       std::to_string(n));
+    }
+    for (int c = 0; c < n; ++c) zeta(fleet.state_offset(i) + c) = states.at(i, c);
+  }
+  if (!zeta.allFinite()) throw InputError("zeta: expected finite states");
+  return zeta;
+}
+
+// (N_v, N, m) controls -> the stacked controls of fleet.h.
+Eigen::VectorXd StackControls(const Fleet& fleet, int steps, const Array& controls) {
+  if (controls.ndim() != 3 || controls.shape(0) != fleet.size() || controls.shape(1) != steps) {
+    throw InputError("controls: expected an array of shape (" + std::to_string(fleet.size()) +
+                     ", " + std::to_string(steps) + ", m): per vehicle, per step k = 0..N-1");
+  }
+  const int m = static_cast<int>(controls.shape(2));
+  Eigen::VectorXd u(fleet.total_control_dim(steps));
+  for (int i = 0; i < fleet.size(); ++i) {
+    if (fleet.input_dim(i) != m) {
+      throw InputError("controls: vehicle " + std::to_string(i) + " has " +
+                       std::to_string(fleet.input_dim(i)) + " inputs, the array " +
+                       std::to_string(m));
+    }
+    for (int k = 0; k < steps; ++k) {
+      for (int c = 0; c < m; ++c) u(fleet.control_offset(i, steps) + k * m + c) = controls.at(i, k, c);
+    }
+  }
+  if (!u.allFinite()) throw InputError("controls: expected finite inputs");
+  return u;
+}
+
+// The problem with the terminal separation in force: r= if given, else the config's; checked
+// with every rule on the problem (CheckProblemSpec), as the CLI checks it after its flags.
+ProblemSpec ProblemWith(const Config& config, std::optional<double> r) {
+  ProblemSpec problem = config.problem;
+  if (r) problem.safety.r = *r;
+  if (const auto v = CheckProblemSpec(problem, config.grid, config.fleet->position_dim())) {
+    throw InputError((r ? "r=: " : config.source + ": ") + v->ToString());
+  }
+  return problem;
+}
+
+std::string Phi3(const Config& config, const Array& states, std::optional<double> r,
+                 const std::string& backend, int starts) {
+  Phi3Options options;
+  if (!FromString(backend, &options.backend)) {
+    throw InputError("backend=: found '" + backend + "': expected 'polak-he' or 'ipopt'");
+  }
+  if (starts != -1) {
+    if (starts < 1 || starts > 10000) {
+      throw InputError("starts=: found " + std::to_string(starts) + ": expected 1 to 10000");
+    }
+    options.local_solves = starts;
+    options.adaptive = false;
+  }
+  const Fleet& fleet = *config.fleet;
+  if (fleet.size() < 2) throw InputError(config.source + ": fleet: phi3 needs at least 2 vehicles");
+  const Eigen::VectorXd zeta = StackStates(fleet, states);
+  const ProblemSpec problem = ProblemWith(config, r);
+  std::string error;
+  if (!CheckInitialState(fleet, InitialRegionOf(problem, problem.safety.r), zeta, &error,
+                         nullptr)) {
+    throw InputError("zeta: " + error);
+  }
+  Phi3Result result;
+  {
+    py::gil_scoped_release release;
+    Phi3Solver solver(fleet, config.grid, problem, options);
+    result = solver.Solve(zeta);
+  }
+  return Phi3ResultToJson(fleet, config.grid.steps(), result, options.backend,
+                          problem.safety.separation)
+      .dump();
+}
+
+std::string Rollout(const Config& config, const Array& states, const Array& controls,
+                    std::optional<double> r, double tolerance) {
+  const Fleet& fleet = *config.fleet;
+  if (!(tolerance >= 0.0) || !std::isfinite(tolerance)) {
+    throw InputError("tolerance=: found " + std::to_string(tolerance) +
+                     ": expected a finite number >= 0");
+  }
+  const Eigen::VectorXd zeta = StackStates(fleet, states);
+  const Eigen::VectorXd u = StackControls(fleet, config.grid.steps(), controls);
+  const ProblemSpec problem = ProblemWith(config, r);
+  RolloutOptions options;
+  options.control_sensitivities = false;
+  FleetTrajectory trajectory(fleet, config.grid, options);
+  trajectory.Compute(zeta, u);
+  return RolloutReport(trajectory, problem, config.vehicle_names, tolerance).dump();
+}
+
+
+// psi (43) for each r, as `fleetrhc psi CONFIG --r R,... --samples S --seed SEED --threads T
+// --no-db` computes it (the same options, search and re-verification): the "results" of its
+// JSON. `progress` (may be None) gets a dict per report; Ctrl-C ends the search between
+// batches (KeyboardInterrupt).
+std::string Psi(const Config& config, const std::vector<double>& radii, int samples, int64_t seed,
+                int threads, bool verify, const py::object& progress) {
+  const Fleet& fleet = *config.fleet;
+  if (fleet.size() < 2) throw InputError(config.source + ": fleet: psi needs at least 2 vehicles");
+  if (radii.empty()) throw InputError("r=: expected at least one terminal separation");
+  if (samples < 1 || samples > 10000000) {
+    throw InputError("samples=: found " + std::to_string(samples) + ": expected 1 to 10000000");
+  }
+  if (seed < 0) throw InputError("seed=: found " + std::to_string(seed) + ": expected >= 0");
+  if (threads < 0 || threads > 1024) {
+    throw InputError("threads=: found " + std::to_string(threads) +
+                     ": expected 0 (all cores) to 1024");
+  }
+  PsiOptions options;
+  options.samples = samples;
+  options.seed = static_cast<uint64_t>(seed);
+  options.threads = threads;
+  options.edge_starts = std::min(options.edge_starts, samples);
+  for (double r : radii) {
+    ProblemWith(config, r);
+    InitialStateSampler sampler(fleet, config.problem, r, options.seed, options.sampler_attempts);
+    const std::string diagnosis = sampler.Diagnose();
+    Eigen::VectorXd zeta;
+    if (!diagnosis.empty() || !sampler.Sample(0, &zeta)) {
+      throw InputError(config.source + ": r = " + std::to_string(r) + " m: " +
+                       (diagnosis.empty() ? "no vector of I(r) could be drawn" : diagnosis) +
+                       ": expected a smaller r or a larger terminal set");
+    }
+  }
+  const PsiProgressCallback report = [&progress](const PsiProgress& p) {
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+    if (progress.is_none()) return;
+    py::dict d;
+    d["r"] = p.r;
+    d["done"] = p.done;
+    d["budget"] = p.budget;
+    d["reused"] = p.reused;
+    d["best"] = p.best;
+    d["elapsed_s"] = p.elapsed_s;
+    d["stage"] = p.stage;
+    progress(d);
+  };
+  nlohmann::json results = nlohmann::json::array();
+  py::gil_scoped_release release;
+  PsiSearch search(fleet, config.grid, config.problem, options);
+  MemoryEvaluationStore store;
+  for (double r : radii) {
+    PsiResult result = search.Run(r, &store, report);
+    if (result.status == PsiStatus::kEmptyDomain) {
+      throw InputError(config.source + ": " + result.message);
+    }
+    if (verify) {
+      VerifyWorstCases(fleet, config.grid, config.problem, DefaultVerifiers(options), 64, 1e-3,
+                       &result);
+    }
+    results.push_back(PsiResultToJson(fleet, config.grid.steps(), result));
+  }
+  return results.dump();
+}
+
+}  // namespace
+}  // namespace fleetrhc::python
+
+PYBIND11_MODULE(_fleetrhc, m) {
+  using namespace fleetrhc;
+  using namespace fleetrhc::python;
+  m.doc() = "fleetrhc's C++ core (use the fleetrhc package)";
+  static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      input_error(e.what());
+    }
+  });
+  py::class_<Config, std::shared_ptr<Config>>(m, "Config")
+      .def_readonly("source", &Config::source)
+      .def_readonly("name", &Config::name)
+      .def_readonly("vehicle_names", &Config::vehicle_names)
+      .def_property_readonly("num_vehicles", [](const Config& c) { return c.fleet->size(); })
+      .def_property_readonly("steps", [](const Config& c) { return c.grid.steps(); })
+      .def_property_readonly("sample_steps", [](const Config& c) { return c.grid.sample_steps(); })
+      .def_property_readonly("step", [](const Config& c) { return c.grid.step(); })
+      .def_property_readonly("sample_time", [](const Config& c) { return c.grid.sample_time(); })
+      .def_property_readonly("position_dim", [](const Config& c) { return c.fleet->position_dim(); })
+      .def_property_readonly("r", [](const Config& c) { return c.problem.safety.r; })
+      .def_property_readonly("rho_min", [](const Config& c) { return c.problem.safety.rho_min; })
+      .def("__repr__", [](const Config& c) {
+        return "<fleetrhc.Config '" + c.name + "' from " + c.source + ": " +
+               std::to_string(c.fleet->size()) + " vehicles, N = " +
+               std::to_string(c.grid.steps()) + ">";
+      });
+  m.def("load_config", [](const std::string& path) {
+    return std::make_shared<Config>(LoadConfig(path));
+  }, py::arg("path"));
+  m.def("phi3", &Phi3, py::arg("config"), py::arg("zeta"), py::arg("r") = py::none(),
+        py::arg("backend") = "polak-he", py::arg("starts") = -1);
+  m.def("rollout", &Rollout, py::arg("config"), py::arg("zeta"), py::arg("controls"),
+        py::arg("r") = py::none(), py::arg("tolerance") = 1e-6);
+  m.def("psi", &Psi, py::arg("config"), py::arg("r"), py::arg("samples"), py::arg("seed"),
+        py::arg("threads"), py::arg("verify"), py::arg("progress"));
+}
