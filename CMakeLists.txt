@@ -170,6 +170,7 @@ fleetrhc_library(io
   src/io/sqlite_store.cc
   src/io/scenario.cc
   src/io/sweep.cc
+  src/io/simulation_report.cc
 )
 target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core fleetrhc_safety fleetrhc_rhc
                       nlohmann_json::nlohmann_json PRIVATE yaml-cpp SQLite::SQLite3)

@@ -13,6 +13,7 @@
 
 #include "fleetrhc/io/config.h"
 #include "fleetrhc/io/json_io.h"
+#include "fleetrhc/io/simulation_report.h"
 
 namespace fleetrhc::cli {
 
@@ -56,10 +57,6 @@ class CsvTable {
 // `fallback` (the scenario's) when it was not given.
 double DurationOption(const CLI::Option& option, double value, double fallback);
 
-// The q-quantile of v (linear interpolation); 0 for an empty v.
-double Quantile(std::vector<double> v, double q);
-// This process's resident memory, MB (/proc/self/statm; NaN where that cannot be read).
-double ResidentMemoryMb();
 
 Runner RegisterRollout(CLI::App& app);
 Runner RegisterPhi3(CLI::App& app);

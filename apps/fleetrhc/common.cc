@@ -47,22 +47,6 @@ double DurationOption(const CLI::Option& option, double value, double fallback) 
   return value;
 }
 
-double ResidentMemoryMb() {
-  std::ifstream statm("/proc/self/statm");
-  long long size = 0, resident = 0;
-  if (!(statm >> size >> resident)) return std::nan("");
-  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1048576.0;
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(v.size() - 1, lo + 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
-
 void CheckEffectiveProblem(const Config& config, const std::map<std::string, std::string>& flags,
                            const ProblemSpec* problem) {
   const std::optional<SpecViolation> v = CheckProblemSpec(

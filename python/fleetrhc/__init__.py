@@ -7,6 +7,9 @@
     res = fr.phi3(cfg, z, r=23.0)                        # .phi3 .min_distance .status .controls
     roll = fr.rollout(cfg, z, res.controls)              # .positions .min_distance .feasible
     ps = fr.psi(cfg, r=[23.0], samples=200, seed=1, threads=2)  # [.r .psi .certified .worst_zeta]
+    run = fr.simulate("examples/paper_join.yaml", duration=21.0)  # .summary .steps .states
+    ctl = fr.Controller("examples/paper_join.yaml")      # Algorithm 2.1, one step at a time
+    step = ctl.step(0.0, ctl.initial_states)             # .controls (N_v, N_Delta, m) .source
 
 Every result also has .json, the document `fleetrhc phi3 --json` / `rollout --json` writes.
 """
@@ -17,8 +20,8 @@ import numpy as _np
 from . import _fleetrhc
 from ._fleetrhc import Config, InputError
 
-__all__ = ["Config", "InputError", "Result", "load_config", "load_zeta", "phi3", "psi",
-           "rollout"]
+__all__ = ["Config", "Controller", "InputError", "Result", "Run", "Step", "load_config",
+           "load_zeta", "phi3", "psi", "rollout", "simulate"]
 
 
 class Result:
@@ -97,3 +100,70 @@ def psi(config, r=None, samples=5000, seed=1, threads=0, verify=True, progress=N
                           if isinstance(zeta, dict) and "states" in zeta else None)
         results.append(res)
     return results
+
+
+class Run:
+    """A closed-loop run: .summary (the dict of summary.json), .steps (a dict of numpy
+    columns, one entry per controller step, as in steps.csv), .states (steps, N_v, n): the
+    true states at each step."""
+
+    def __init__(self, summary, steps, states):
+        self.summary = summary
+        self.steps = {k: (_np.asarray(v) if not isinstance(v, list) else v)
+                      for k, v in steps.items()}
+        self.states = _np.asarray(states)
+
+    def __repr__(self):
+        s = self.summary
+        return (f"Run({s['scenario']!r}: {s['steps']} steps, min separation "
+                f"{s['min_separation']} m, {s['violations']} violations)")
+
+
+def simulate(path, duration=None):
+    """Algorithm 2.1 in closed loop on a scenario file, as `fleetrhc simulate PATH
+    --no-figures [--duration D]`: a Run. Ctrl-C stops it after the current step."""
+    summary, steps, states = _fleetrhc.simulate(str(path),
+                                                None if duration is None else float(duration))
+    return Run(_json.loads(summary), steps, states)
+
+
+class Step:
+    """One controller step: .controls (N_v, N_Delta, m): each vehicle's inputs until the next
+    sampling time (the plan's first N_Delta steps; obstacles: their given inputs), .source
+    ('solve' | 'phi3' | 'previous_plan' | 'emergency'), .status (of the primary solve),
+    .fallback, .cause, .feasible, .solve_s, .predicted_min_distance, ..."""
+
+    def __init__(self, d):
+        self.__dict__.update(d)
+
+    def __repr__(self):
+        return (f"Step(t={self.t}, source={self.source!r}, status={self.status!r}, "
+                f"solve_s={self.solve_s:.4f}, predicted_min_distance={self.predicted_min_distance:.4f})")
+
+
+class Controller:
+    """The receding-horizon controller of Algorithm 2.1 for a scenario's fleet, problem and
+    controller options: every Delta, step(t, measured_states) plans for the commanded vehicles
+    (default: the scenario's members at t = 0) around the others, warm-started from the
+    previous plan, with the fallback chain when a solve fails."""
+
+    def __init__(self, path):
+        self._c = _fleetrhc.Controller(str(path))
+
+    @property
+    def members(self):
+        return self._c.members
+
+    @property
+    def config(self):
+        return self._c.config
+
+    @property
+    def initial_states(self):
+        """The scenario's initial states (N_v, n)."""
+        return _np.asarray(self._c.initial_states)
+
+    def step(self, t, measured_states, commanded=None, obstacle_controls=None, hold=False):
+        obstacles = None if obstacle_controls is None else _controls_of(obstacle_controls)
+        return Step(self._c.step(float(t), _np.ascontiguousarray(measured_states, dtype=float),
+                                 commanded, obstacles, bool(hold)))

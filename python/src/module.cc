@@ -4,6 +4,7 @@
 // run with the GIL released.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include <cmath>
@@ -17,7 +18,11 @@
 #include "fleetrhc/io/config.h"
 #include "fleetrhc/io/input_error.h"
 #include "fleetrhc/io/json_io.h"
+#include "fleetrhc/io/scenario.h"
+#include "fleetrhc/io/simulation_report.h"
 #include "fleetrhc/problem/fleet_problem.h"
+#include "fleetrhc/rhc/controller.h"
+#include "fleetrhc/rhc/simulation.h"
 #include "fleetrhc/discretization/rollout.h"
 #include "fleetrhc/safety/evaluation_store.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
@@ -201,6 +206,197 @@ std::string Psi(const Config& config, const std::vector<double>& radii, int samp
   return results.dump();
 }
 
+
+// A scenario as `fleetrhc simulate` reads it, shortened to `duration` (s, when > 0).
+ScenarioFile ReadScenario(const std::string& path, std::optional<double> duration) {
+  ScenarioFile file = LoadScenario(path);
+  if (duration) {
+    if (!(*duration > 0.0 && *duration <= 1e7)) {
+      throw InputError("duration=: found " + std::to_string(*duration) +
+                       ": expected a time in (0, 1e7] s");
+    }
+    SetScenarioDuration(&file.scenario, *duration, file.config.grid.sample_time());
+    std::string error;
+    if (!ValidateScenario(file.scenario, *file.config.fleet, file.config.grid, file.config.problem,
+                          &error)) {
+      throw InputError("duration=: " + error);
+    }
+  }
+  return file;
+}
+
+// Algorithm 2.1 in closed loop, as `fleetrhc simulate SCENARIO --no-figures [--duration D]`:
+// (summary.json as text, per-step columns, per-step true states (steps, N_v, n) when the
+// vehicles share a state dimension). Ctrl-C stops the run after the current step.
+py::tuple Simulate(const std::string& path, std::optional<double> duration) {
+  ScenarioFile file = ReadScenario(path, duration);
+  const Config& c = file.config;
+  const Fleet& fleet = *c.fleet;
+  file.scenario.keep_history = false;
+  std::vector<StepRecord> records;
+  std::vector<ResidentMemorySample> memory;
+  const int total = static_cast<int>(std::ceil(file.scenario.duration / c.grid.sample_time() - 1e-9));
+  bool interrupted = false;
+  SimulationResult result;
+  {
+    py::gil_scoped_release release;
+    result = RunSimulation(fleet, c.grid, c.problem, file.scenario, [&](const StepRecord& s) {
+      StepRecord compact = s;
+      compact.predicted_positions = {};
+      records.push_back(std::move(compact));
+      const double t_end = s.time + c.grid.sample_time();
+      if (std::floor(t_end / 3600.0) > std::floor(s.time / 3600.0) || s.step + 1 == total) {
+        memory.push_back({t_end, ResidentMemoryMb()});
+      }
+      py::gil_scoped_acquire gil;
+      interrupted = PyErr_CheckSignals() != 0;
+      return !interrupted;
+    });
+  }
+  if (interrupted) throw py::error_already_set();
+  result.steps = std::move(records);
+  const nlohmann::json summary = SimulationSummaryToJson(file, result, memory, true);
+  // The per-step columns (the members' plan, as in steps.csv).
+  const size_t n = result.steps.size();
+  py::array_t<int> step(n), iterations(n);
+  py::array_t<double> time(n), solve_s(n), predicted(n), min_member(n);
+  py::array_t<bool> fallback(n), hold(n);
+  py::list source, status;
+  int dim = fleet.state_dim(0);
+  for (int i = 1; i < fleet.size(); ++i) dim = fleet.state_dim(i) == dim ? dim : -1;
+  py::array_t<double> states(dim > 0 ? std::vector<py::ssize_t>{static_cast<py::ssize_t>(n), fleet.size(), dim}
+                                     : std::vector<py::ssize_t>{0});
+  for (size_t k = 0; k < n; ++k) {
+    const StepRecord& s = result.steps[k];
+    step.mutable_at(k) = s.step;
+    time.mutable_at(k) = s.time;
+    solve_s.mutable_at(k) = s.report.solve_time_s;
+    iterations.mutable_at(k) = s.report.iterations;
+    predicted.mutable_at(k) = s.report.predicted_min_distance;
+    min_member.mutable_at(k) = s.min_member_distance_at_sample;
+    fallback.mutable_at(k) = s.report.fallback;
+    hold.mutable_at(k) = s.hold;
+    source.append(ToString(s.report.source));
+    status.append(ToString(s.report.solver_status));
+    for (int i = 0; dim > 0 && i < fleet.size(); ++i) {
+      for (int e = 0; e < dim; ++e) states.mutable_at(k, i, e) = s.true_state(fleet.state_offset(i) + e);
+    }
+  }
+  py::dict columns;
+  columns["step"] = step;
+  columns["time_s"] = time;
+  columns["source"] = source;
+  columns["solver_status"] = status;
+  columns["solve_s"] = solve_s;
+  columns["iterations"] = iterations;
+  columns["fallback"] = fallback;
+  columns["hold"] = hold;
+  columns["predicted_min_distance_m"] = predicted;
+  columns["min_member_distance_m"] = min_member;
+  return py::make_tuple(summary.dump(), columns, states);
+}
+
+// The controller of Algorithm 2.1 on a scenario's fleet, problem and controller options,
+// one step at a time: the caller measures, the controller plans.
+class PyController {
+ public:
+  explicit PyController(const std::string& path) : file_(LoadScenario(path)) {
+    const Config& c = file_.config;
+    controller_ = std::make_unique<RhcController>(*c.fleet, c.grid, c.problem,
+                                                  file_.scenario.controller);
+    for (int i = 0; i < c.fleet->size(); ++i) {
+      if (file_.scenario.vehicles[i].member) members_.push_back(i);
+    }
+  }
+
+  // One step from the measured states (N_v, n) of every vehicle; `commanded` (default: the
+  // scenario's members at t = 0) are planned for, the others are obstacles flying
+  // `obstacle_controls` (N_v, N, m; default zero inputs). Returns the report and the plan.
+  py::dict Step(double t, const Array& measured, std::optional<std::vector<int>> commanded,
+                std::optional<Array> obstacle_controls, bool hold) {
+    const Config& c = file_.config;
+    const Fleet& fleet = *c.fleet;
+    if (!std::isfinite(t)) throw InputError("t: expected a finite time");
+    const Eigen::VectorXd zeta = StackStates(fleet, measured);
+    std::vector<int> who = commanded ? *commanded : members_;
+    std::sort(who.begin(), who.end());
+    if (who.empty() || who.front() < 0 || who.back() >= fleet.size() ||
+        std::adjacent_find(who.begin(), who.end()) != who.end()) {
+      throw InputError("commanded: expected distinct vehicle indices in [0, " +
+                       std::to_string(fleet.size()) + ")");
+    }
+    const int N = c.grid.steps();
+    const Eigen::VectorXd obstacles =
+        obstacle_controls ? StackControls(fleet, N, *obstacle_controls)
+                          : Eigen::VectorXd::Zero(fleet.total_control_dim(N));
+    StepRequest request;
+    request.hold = hold;
+    Eigen::VectorXd plan;
+    StepReport r;
+    {
+      py::gil_scoped_release release;
+      r = controller_->Step(zeta, who, obstacles, request, &plan);
+    }
+    // The plan's first N_Delta steps, per vehicle (the part applied before the next step).
+    const int nd = c.grid.sample_steps();
+    int m = fleet.input_dim(0);
+    for (int i = 1; i < fleet.size(); ++i) m = std::max(m, fleet.input_dim(i));
+    py::array_t<double> controls({static_cast<py::ssize_t>(fleet.size()),
+                                  static_cast<py::ssize_t>(nd), static_cast<py::ssize_t>(m)});
+    for (int i = 0; i < fleet.size(); ++i) {
+      const int mi = fleet.input_dim(i);
+      for (int k = 0; k < nd; ++k) {
+        for (int e = 0; e < m; ++e) {
+          controls.mutable_at(i, k, e) =
+              e < mi && plan.size() > 0 ? plan(fleet.control_offset(i, N) + k * mi + e) : NAN;
+        }
+      }
+    }
+    py::dict d;
+    d["t"] = t;
+    d["controls"] = controls;
+    d["source"] = ToString(r.source);
+    d["status"] = ToString(r.solver_status);
+    d["fallback"] = r.fallback;
+    d["cause"] = r.cause;
+    d["feasible"] = r.feasible;
+    d["violations"] = r.violations;
+    d["solve_s"] = r.solve_time_s;
+    d["total_s"] = r.total_time_s;
+    d["iterations"] = r.iterations;
+    d["cost"] = r.cost;
+    d["predicted_min_distance"] = r.predicted_min_distance;
+    d["predicted_terminal_distance"] = r.predicted_terminal_distance;
+    d["commanded"] = who;
+    return d;
+  }
+  std::vector<int> members() const { return members_; }
+  std::shared_ptr<Config> config() const {
+    auto c = std::make_shared<Config>();
+    c->source = file_.config.source;
+    c->name = file_.config.name;
+    c->vehicle_names = file_.config.vehicle_names;
+    c->fleet = std::make_unique<Fleet>(*file_.config.fleet);
+    c->grid = file_.config.grid;
+    c->problem = file_.config.problem;
+    return c;
+  }
+  Eigen::MatrixXd InitialStates() const {
+    const Fleet& fleet = *file_.config.fleet;
+    Eigen::MatrixXd out(fleet.size(), fleet.state_dim(0));
+    for (int i = 0; i < fleet.size(); ++i) {
+      if (fleet.state_dim(i) != out.cols()) throw InputError("initial_states: mixed state dimensions");
+      out.row(i) = file_.scenario.vehicles[i].initial_state.transpose();
+    }
+    return out;
+  }
+
+ private:
+  ScenarioFile file_;
+  std::unique_ptr<RhcController> controller_;
+  std::vector<int> members_;
+};
+
 }  // namespace
 }  // namespace fleetrhc::python
 
@@ -240,6 +436,15 @@ PYBIND11_MODULE(_fleetrhc, m) {
         py::arg("backend") = "polak-he", py::arg("starts") = -1);
   m.def("rollout", &Rollout, py::arg("config"), py::arg("zeta"), py::arg("controls"),
         py::arg("r") = py::none(), py::arg("tolerance") = 1e-6);
+  m.def("simulate", &Simulate, py::arg("path"), py::arg("duration") = py::none());
+  py::class_<PyController>(m, "Controller")
+      .def(py::init<const std::string&>(), py::arg("path"))
+      .def("step", &PyController::Step, py::arg("t"), py::arg("measured_states"),
+           py::arg("commanded") = py::none(), py::arg("obstacle_controls") = py::none(),
+           py::arg("hold") = false)
+      .def_property_readonly("members", &PyController::members)
+      .def_property_readonly("config", &PyController::config)
+      .def_property_readonly("initial_states", &PyController::InitialStates);
   m.def("psi", &Psi, py::arg("config"), py::arg("r"), py::arg("samples"), py::arg("seed"),
         py::arg("threads"), py::arg("verify"), py::arg("progress"));
 }

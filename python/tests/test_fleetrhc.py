@@ -153,3 +153,45 @@ def test_psi_equals_the_cli_whatever_the_threads(tmp_path):
         fr.psi(cfg, r=23.0, samples=0)
     with pytest.raises(fr.InputError, match="I\\(r\\) is empty|nearly empty"):
         fr.psi(cfg, r=300.0, samples=4)
+
+
+JOIN = os.path.join(SOURCE, "examples", "paper_join.yaml")
+TIMING = ("median_solve_s", "p95_solve_s", "max_solve_s", "median_step_s", "wall_time_s",
+          "resident_memory")
+
+
+def test_simulate_equals_the_cli(tmp_path):
+    run = fr.simulate(JOIN, duration=21.0)
+    subprocess.run([CLI, "simulate", JOIN, "--duration", "21", "--no-figures", "--quiet",
+                    "--out", str(tmp_path / "run")], check=True, stdout=subprocess.DEVNULL)
+    with open(tmp_path / "run" / "summary.json", encoding="utf-8") as f:
+        cli = json.load(f)
+    strip = lambda d: {k: v for k, v in d.items() if k not in TIMING}
+    assert strip(run.summary) == strip(cli)
+    assert run.summary["complete"] and run.summary["violations"] == 0
+    n = run.summary["steps"]
+    assert n == 3 and run.steps["time_s"].tolist() == [0.0, 7.0, 14.0]
+    assert run.states.shape == (n, 4, 4)
+    assert len(run.steps["source"]) == n and run.steps["solve_s"].dtype == np.float64
+    with pytest.raises(fr.InputError, match="duration"):
+        fr.simulate(JOIN, duration=-1.0)
+
+
+def test_controller_steps_like_the_simulation_and_is_deterministic():
+    a, b = fr.Controller(JOIN), fr.Controller(JOIN)
+    z = a.initial_states
+    cfg = a.config
+    assert z.shape == (cfg.num_vehicles, 4) and a.members == [0, 1, 2]
+    sa, sb = a.step(0.0, z), b.step(0.0, z)
+    assert sa.controls.shape == (cfg.num_vehicles, cfg.sample_steps, 2)
+    assert np.array_equal(sa.controls, sb.controls)
+    assert sa.source == "solve" and sa.feasible and not sa.fallback
+    assert sa.predicted_min_distance >= cfg.rho_min
+    assert sa.commanded == [0, 1, 2]
+    # A hold flies the safest plan.
+    h = a.step(7.0, z, hold=True)
+    assert h.source == "phi3"
+    with pytest.raises(fr.InputError, match="commanded"):
+        a.step(0.0, z, commanded=[0, 9])
+    with pytest.raises(fr.InputError, match=r"shape \(4, n\)"):
+        a.step(0.0, z[:2])
