@@ -19,6 +19,7 @@ packages=(
   libgif-dev             # animated GIFs of runs
   python3                # the install test compares JSON documents (tests/install)
   pybind11-dev python3-dev python3-numpy python3-pytest  # the Python package and its tests
+  python3-matplotlib     # examples/python/fig2.py
   "$@"                   # extra packages of one make target
 )
 

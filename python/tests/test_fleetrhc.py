@@ -2,6 +2,7 @@
 import json
 import os
 import subprocess
+import sys
 import tempfile
 
 import numpy as np
@@ -195,3 +196,16 @@ def test_controller_steps_like_the_simulation_and_is_deterministic():
         a.step(0.0, z, commanded=[0, 9])
     with pytest.raises(fr.InputError, match=r"shape \(4, n\)"):
         a.step(0.0, z[:2])
+
+
+def test_the_fig2_example_writes_its_figure(tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "fig2.png"
+    run = subprocess.run([sys.executable, os.path.join(SOURCE, "examples", "python", "fig2.py"),
+                          str(out)], check=True, capture_output=True, text=True,
+                         env={**os.environ})
+    assert out.stat().st_size > 10000
+    with open(out, "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    res = fr.phi3(fr.load_config(CONFIG), fr.load_zeta(ZETA), r=23.0)
+    assert f"phi3 = {res.phi3:.6f} m^2" in run.stdout
