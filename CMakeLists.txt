@@ -183,6 +183,7 @@ if(FLEETRHC_HAVE_VIZ)
     src/viz/trajectory_figure.cc
     src/viz/fleet_snapshot.cc
     src/viz/line_plot.cc
+    src/viz/replay.cc
   )
   target_link_libraries(fleetrhc_viz PUBLIC fleetrhc_core PRIVATE PkgConfig::CAIRO GIF::GIF)
 endif()

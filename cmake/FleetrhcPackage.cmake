@@ -13,8 +13,7 @@ if(TARGET fleetrhc)
   install(TARGETS fleetrhc RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 install(FILES LICENSE README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
-install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fleetrhc/examples
-        PATTERN "python" EXCLUDE)
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fleetrhc/examples)
 
 # The components a consumer may ask for (find_package(fleetrhc COMPONENTS viz mpi)).
 set(FLEETRHC_COMPONENTS)

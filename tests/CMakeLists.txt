@@ -39,7 +39,7 @@ fleetrhc_test(safety_test safety/phi3_test.cc safety/phi3_bound_test.cc safety/i
 target_link_libraries(safety_test PRIVATE fleetrhc_safety)
 target_include_directories(safety_test PRIVATE ${PROJECT_SOURCE_DIR}/src)  # phi3_starts.h
 fleetrhc_test(viz_test viz/trajectory_figure_test.cc viz/fleet_snapshot_test.cc
-              viz/line_plot_test.cc)
+              viz/line_plot_test.cc viz/replay_test.cc)
 target_link_libraries(viz_test PRIVATE fleetrhc_viz PkgConfig::CAIRO GIF::GIF)  # reads back
 fleetrhc_test(rhc_test rhc/ocp_problem_test.cc rhc/plant_test.cc rhc/controller_test.cc rhc/robust_test.cc
               rhc/simulation_test.cc)
@@ -52,3 +52,10 @@ add_test(NAME InstallTest.ConsumerBuildsAgainstTheInstalledPackageAndAgreesWithT
                  ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND})
 set_tests_properties(InstallTest.ConsumerBuildsAgainstTheInstalledPackageAndAgreesWithTheCli
                      PROPERTIES TIMEOUT 600)
+
+# The replay page (DIR/replay.html of simulate) in headless chromium.
+add_test(NAME ReplayTest.PageDrawsInAHeadlessBrowserAndShowsTheSummary
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/viz/replay_browser_test.sh $<TARGET_FILE:fleetrhc>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(ReplayTest.PageDrawsInAHeadlessBrowserAndShowsTheSummary
+                     PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -11,6 +11,7 @@
 #include "fleetrhc/io/scenario.h"
 #include "fleetrhc/io/simulation_report.h"
 #include "fleetrhc/viz/fleet_snapshot.h"
+#include "fleetrhc/viz/replay.h"
 
 namespace fleetrhc::cli {
 
@@ -250,7 +251,8 @@ Runner RegisterSimulate(CLI::App& app) {
     };
     SimulationResult result = RunSimulation(*c.fleet, c.grid, c.problem, scenario, on_step);
     if (!scenario.keep_history) result.steps = std::move(partial.steps);
-    WriteJsonFile(summary_path, SimulationSummaryToJson(file, result, memory, true));
+    const nlohmann::json summary = SimulationSummaryToJson(file, result, memory, true);
+    WriteJsonFile(summary_path, summary);
 
     std::printf("scenario: %s (%s)\n", scenario.name.c_str(), c.source.c_str());
     std::printf("steps: %zu of Delta = %g s (%g s), wall time %.1f s\n", result.steps.size(),
@@ -261,6 +263,9 @@ Runner RegisterSimulate(CLI::App& app) {
                 result.solver_failures, result.fallbacks);
     if (!args->no_figures) {
       const RunTrace trace = MakeRunTrace(file, result);
+      const std::string replay = (out / "replay.html").string();
+      WriteTextFile(replay, ReplayHtml(trace, summary.dump()));
+      std::printf("replay: %s (open in a browser)\n", replay.c_str());
       SnapshotOptions snap;
       snap.view = file.output.view;
       std::string error;
