@@ -264,7 +264,12 @@ Runner RegisterSimulate(CLI::App& app) {
     if (!args->no_figures) {
       const RunTrace trace = MakeRunTrace(file, result);
       const std::string replay = (out / "replay.html").string();
-      WriteTextFile(replay, ReplayHtml(trace, summary.dump()));
+      nlohmann::json numbers = nlohmann::json::object();
+      for (const char* key : {"scenario", "steps", "min_separation", "violations", "fallbacks",
+                              "solver_failures", "rho_min", "r"}) {
+        numbers[key] = summary.value(key, nlohmann::json());
+      }
+      WriteTextFile(replay, ReplayHtml(trace, numbers.dump()));
       std::printf("replay: %s (open in a browser)\n", replay.c_str());
       SnapshotOptions snap;
       snap.view = file.output.view;

@@ -80,7 +80,7 @@ void Array(size_t n, std::string* out, F each) {
 }
 }  // namespace
 
-std::string ReplayHtml(const RunTrace& t, const std::string& summary_json) {
+std::string ReplayHtml(const RunTrace& t, const std::string& numbers_json) {
   const size_t nv = t.names.size();
   const std::vector<size_t> samples = Thinned(t.times.size(), kMaxSamples);
   const std::vector<size_t> plans = Thinned(t.plan_times.size(), kMaxPlans);
@@ -142,15 +142,9 @@ std::string ReplayHtml(const RunTrace& t, const std::string& summary_json) {
   disc(t.circle_center, t.circle_radius);
   d += ",\"rho_min\":";
   Number(t.rho_min, &d);
-  std::string summary;
-  for (size_t q = 0; q < summary_json.size(); ++q) {
-    if (summary_json[q] == '<') {
-      summary += "\\u003c";
-    } else {
-      summary += summary_json[q];
-    }
-  }
-  d += ",\"summary\":" + (summary.empty() ? std::string("{}") : summary) + "}";
+  std::string numbers;
+  for (char c : numbers_json) numbers += c == '<' ? std::string("\\u003c") : std::string(1, c);
+  d += ",\"numbers\":" + (numbers.empty() ? std::string("{}") : numbers) + "}";
   std::string page = internal::kReplayPage;
   const std::string title = HtmlEscaped(t.title.empty() ? "fleetrhc run" : t.title);
   for (size_t at; (at = page.find("@TITLE@")) != std::string::npos;) page.replace(at, 7, title);

@@ -5,6 +5,7 @@
 namespace fleetrhc::internal {
 
 // "@DATA@" is replaced by the run (a JS object literal), "@TITLE@" by the HTML-escaped title.
+// With no plans and a single role the same page shows a worst case of psi.
 inline constexpr const char* kReplayPage = R"PAGE(<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>@TITLE@ - fleetrhc replay</title>
@@ -124,11 +125,8 @@ function show(s) {
   document.getElementById("clock").textContent = "t = " + D.times[s].toFixed(1) + " s, min separation " +
     (Number.isFinite(minsep[s]) ? minsep[s].toFixed(3) + " m" : "-");
 }
-// The summary's numbers, as summary.json has them.
-const rows = [["scenario", D.summary.scenario], ["steps", D.summary.steps],
-  ["min_separation", D.summary.min_separation], ["violations", D.summary.violations],
-  ["fallbacks", D.summary.fallbacks], ["solver_failures", D.summary.solver_failures],
-  ["rho_min", D.summary.rho_min], ["r", D.summary.r]];
+// The run's headline numbers, as its JSON document has them.
+const rows = Object.entries(D.numbers);
 document.getElementById("numbers").innerHTML = rows.map(([k, v]) =>
   `<tr><td>${k}</td><td id="n_${k}">${v === null || v === undefined ? "-" : v}</td></tr>`).join("");
 document.getElementById("vehicles").innerHTML = D.names.map((n, i) =>

@@ -42,6 +42,8 @@ TEST(ReplayHtmlTest, EscapesNamesTitleAndSummary) {
   EXPECT_NE(page.find("run &lt;1&gt; &amp; &quot;2&quot;"), std::string::npos);
   EXPECT_NE(page.find("\"a\\u003c/script>\\u003cb>\""), std::string::npos);
   EXPECT_NE(page.find("\"S\":[0.000,0.000,150.000]"), std::string::npos);
+  EXPECT_NE(page.find("\"numbers\":{\"scenario\": \"x\\u003c/script>y\", \"steps\": 1}"),
+            std::string::npos);
   EXPECT_NE(page.find("\"x\":[[0.000,1.000,2.000],[0.000,1.000,2.000]]"), std::string::npos);
   EXPECT_EQ(page.find("@DATA@"), std::string::npos);
   EXPECT_EQ(page.find("@TITLE@"), std::string::npos);
