@@ -32,8 +32,9 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EX = os.path.join(ROOT, "examples")
 
-# Fields that describe the run, not its result: wall-clock times and the store's bookkeeping.
-VOLATILE = re.compile(r"(^|_)(time|wall|solve|elapsed|eta)(_|$)|_s$|^run$|from_store|saved_at|per_s")
+# Fields that describe the run, not its result: wall-clock times, the store's bookkeeping and
+# the process's resident memory.
+VOLATILE = re.compile(r"(^|_)(time|wall|solve|elapsed|eta)(_|$)|_s$|^run$|from_store|saved_at|per_s|^resident")
 
 
 def normalise(value):
