@@ -119,11 +119,14 @@ class Run:
                 f"{s['min_separation']} m, {s['violations']} violations)")
 
 
-def simulate(path, duration=None):
+def simulate(path, duration=None, progress=None):
     """Algorithm 2.1 in closed loop on a scenario file, as `fleetrhc simulate PATH
-    --no-figures [--duration D]`: a Run. Ctrl-C stops it after the current step."""
+    --no-figures [--duration D]`: a Run. `progress` (optional) is called after every step with
+    a dict (step, steps, time_s, source, fallback, min_member_distance_m); an exception it
+    raises, or Ctrl-C, stops the run after the current step and is raised here."""
     summary, steps, states = _fleetrhc.simulate(str(path),
-                                                None if duration is None else float(duration))
+                                                None if duration is None else float(duration),
+                                                progress)
     return Run(_json.loads(summary), steps, states)
 
 

@@ -228,7 +228,8 @@ ScenarioFile ReadScenario(const std::string& path, std::optional<double> duratio
 // Algorithm 2.1 in closed loop, as `fleetrhc simulate SCENARIO --no-figures [--duration D]`:
 // (summary.json as text, per-step columns, per-step true states (steps, N_v, n) when the
 // vehicles share a state dimension). Ctrl-C stops the run after the current step.
-py::tuple Simulate(const std::string& path, std::optional<double> duration) {
+py::tuple Simulate(const std::string& path, std::optional<double> duration,
+                   const py::object& progress) {
   ScenarioFile file = ReadScenario(path, duration);
   const Config& c = file.config;
   const Fleet& fleet = *c.fleet;
@@ -237,6 +238,7 @@ py::tuple Simulate(const std::string& path, std::optional<double> duration) {
   std::vector<ResidentMemorySample> memory;
   const int total = static_cast<int>(std::ceil(file.scenario.duration / c.grid.sample_time() - 1e-9));
   bool interrupted = false;
+  std::optional<py::error_already_set> raised;  // by the callback: re-raised after the run
   SimulationResult result;
   {
     py::gil_scoped_release release;
@@ -250,9 +252,25 @@ py::tuple Simulate(const std::string& path, std::optional<double> duration) {
       }
       py::gil_scoped_acquire gil;
       interrupted = PyErr_CheckSignals() != 0;
+      if (!interrupted && !progress.is_none()) {
+        py::dict d;
+        d["step"] = s.step;
+        d["steps"] = total;
+        d["time_s"] = s.time;
+        d["source"] = ToString(s.report.source);
+        d["fallback"] = s.report.fallback;
+        d["min_member_distance_m"] = s.min_member_distance_at_sample;
+        try {
+          progress(d);
+        } catch (py::error_already_set& e) {
+          raised.emplace(std::move(e));
+          return false;
+        }
+      }
       return !interrupted;
     });
   }
+  if (raised) throw std::move(*raised);
   if (interrupted) throw py::error_already_set();
   result.steps = std::move(records);
   const nlohmann::json summary = SimulationSummaryToJson(file, result, memory, true);
@@ -436,7 +454,8 @@ PYBIND11_MODULE(_fleetrhc, m) {
         py::arg("backend") = "polak-he", py::arg("starts") = -1);
   m.def("rollout", &Rollout, py::arg("config"), py::arg("zeta"), py::arg("controls"),
         py::arg("r") = py::none(), py::arg("tolerance") = 1e-6);
-  m.def("simulate", &Simulate, py::arg("path"), py::arg("duration") = py::none());
+  m.def("simulate", &Simulate, py::arg("path"), py::arg("duration") = py::none(),
+        py::arg("progress") = py::none());
   py::class_<PyController>(m, "Controller")
       .def(py::init<const std::string&>(), py::arg("path"))
       .def("step", &PyController::Step, py::arg("t"), py::arg("measured_states"),

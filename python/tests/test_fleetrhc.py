@@ -162,7 +162,9 @@ TIMING = ("median_solve_s", "p95_solve_s", "max_solve_s", "median_step_s", "wall
 
 
 def test_simulate_equals_the_cli(tmp_path):
-    run = fr.simulate(JOIN, duration=21.0)
+    seen = []
+    run = fr.simulate(JOIN, duration=21.0, progress=seen.append)
+    assert [p["step"] for p in seen] == [0, 1, 2] and seen[-1]["steps"] == 3
     subprocess.run([CLI, "simulate", JOIN, "--duration", "21", "--no-figures", "--quiet",
                     "--out", str(tmp_path / "run")], check=True, stdout=subprocess.DEVNULL)
     with open(tmp_path / "run" / "summary.json", encoding="utf-8") as f:
@@ -176,6 +178,16 @@ def test_simulate_equals_the_cli(tmp_path):
     assert len(run.steps["source"]) == n and run.steps["solve_s"].dtype == np.float64
     with pytest.raises(fr.InputError, match="duration"):
         fr.simulate(JOIN, duration=-1.0)
+
+    class Stop(Exception):
+        pass
+
+    def stop_at_second(p):
+        if p["step"] == 1:
+            raise Stop()
+
+    with pytest.raises(Stop):  # the callback's exception ends the run and is raised here
+        fr.simulate(JOIN, duration=70.0, progress=stop_at_second)
 
 
 def test_controller_steps_like_the_simulation_and_is_deterministic():
