@@ -14,6 +14,7 @@
 #include "fleetrhc/io/config.h"
 #include "fleetrhc/io/json_io.h"
 #include "fleetrhc/io/simulation_report.h"
+#include "fleetrhc/viz/fleet_snapshot.h"
 
 namespace fleetrhc::cli {
 
@@ -57,6 +58,10 @@ class CsvTable {
 // `fallback` (the scenario's) when it was not given.
 double DurationOption(const CLI::Option& option, double value, double fallback);
 
+
+// A rollout as a replay trace (viz/replay.h): every vehicle at every step of the horizon.
+RunTrace RolloutTrace(const Config& config, const FleetTrajectory& trajectory,
+                      const std::string& title);
 
 Runner RegisterRollout(CLI::App& app);
 Runner RegisterPhi3(CLI::App& app);

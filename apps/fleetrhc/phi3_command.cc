@@ -1,16 +1,18 @@
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include "commands.h"
 #include "fleetrhc/io/config.h"
 #include "fleetrhc/io/json_io.h"
 #include "fleetrhc/safety/phi3.h"
+#include "fleetrhc/viz/replay.h"
 
 namespace fleetrhc::cli {
 
 Runner RegisterPhi3(CLI::App& app) {
   struct Args {
-    std::string config, zeta, json, separation, backend = "polak-he";
+    std::string config, zeta, json, out, separation, backend = "polak-he";
     double r = NAN;
     int starts = -1, random_starts = -1;  // -1: not given
     int combinations = Phi3Options{}.max_combinations;
@@ -39,6 +41,8 @@ Runner RegisterPhi3(CLI::App& app) {
   app.add_option("--combinations", args->combinations,
                  "Nodes of the combination search that picks the starts (default 30000)");
   app.add_option("--json", args->json, "Write the result here (JSON)");
+  app.add_option("--out", args->out,
+                 "Directory for phi3.html: the interactive replay of the solution");
   return [args, app_r]() {
     Config config = LoadConfig(args->config);
     Phi3Options options;
@@ -90,6 +94,8 @@ Runner RegisterPhi3(CLI::App& app) {
       throw InputError(args->zeta + ": " + error);
     }
     CheckWritable(args->json, "--json");
+    const std::filesystem::path out =
+        args->out.empty() ? std::filesystem::path() : CreateOutputDirectory("--out", args->out);
     const PlanningSpec planning(config.problem, config.grid.sample_time());
     Phi3Solver solver(fleet, config.grid, planning, options);
     const Phi3Result result = solver.Solve(zeta.zeta);
@@ -120,10 +126,24 @@ Runner RegisterPhi3(CLI::App& app) {
                 ToString(options.backend).c_str(), result.combinations, result.starts.size(),
                 result.distinct_maxima, result.spread, result.iterations, result.time_s);
     if (!result.message.empty()) std::printf("%s\n", result.message.c_str());
-    if (!args->json.empty()) {
-      WriteJsonFile(args->json, Phi3ResultToJson(fleet, config.grid.steps(), result,
-                                                 options.backend,
-                                                 config.problem.safety.separation));
+    const nlohmann::json doc = Phi3ResultToJson(fleet, config.grid.steps(), result,
+                                                options.backend, config.problem.safety.separation);
+    if (!args->json.empty()) WriteJsonFile(args->json, doc);
+    if (!args->out.empty() && result.controls.size() > 0) {
+      FleetTrajectory trajectory(fleet, config.grid, RolloutOptions{false, false, -1});
+      trajectory.Compute(zeta.zeta, result.controls);
+      char title[96];
+      std::snprintf(title, sizeof title, ": phi3 at r = %g m", r);
+      nlohmann::json numbers = nlohmann::json::object();
+      for (const char* key : {"phi3", "min_distance", "min_distance_grid",
+                              "min_distance_continuous", "status", "upper_bound", "gap"}) {
+        numbers[key] = doc.value(key, nlohmann::json());
+      }
+      numbers["r"] = r;
+      const std::string replay = (out / "phi3.html").string();
+      WriteTextFile(replay, ReplayHtml(RolloutTrace(config, trajectory, config.name + title),
+                                       numbers.dump()));
+      std::printf("replay: %s\n", replay.c_str());
     }
     return 0;
   };

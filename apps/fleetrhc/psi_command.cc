@@ -306,30 +306,9 @@ void WriteWorstFigure(const Search& s, const PsiResult& result, const std::strin
   if (!WriteFigure(figure, out + stem + ".svg", out + stem + ".png", &error)) {
     throw OutputError(error);
   }
-  // The interactive replay of the worst case: the rollout over the horizon, at every step.
-  RunTrace trace;
-  trace.names = c.vehicle_names;
-  trace.title = c.name + ": " + title;
-  const int nv = c.fleet->size(), steps = c.grid.steps();
-  trace.positions.resize(nv);
-  trace.headings.resize(nv);
-  trace.roles.assign(nv, std::vector<VehicleRole>(steps + 1, VehicleRole::kMember));
-  for (int k = 0; k <= steps; ++k) trace.times.push_back(k * c.grid.step());
-  for (int i = 0; i < nv; ++i) {
-    for (int k = 0; k <= steps; ++k) {
-      trace.positions[i].emplace_back(trajectory.Position(i, k, 0), trajectory.Position(i, k, 1));
-    }
-    for (int k = 0; k <= steps; ++k) {  // the direction of travel
-      const int a = k < steps ? k : k - 1;
-      const Eigen::Vector2d d = trace.positions[i][a + 1] - trace.positions[i][a];
-      trace.headings[i].push_back(std::atan2(d.y(), d.x()));
-    }
-  }
-  const TerminalSet& set = c.problem.safety.terminal_set;
-  trace.terminal_set_center = Eigen::Vector2d(set.center(0), set.center(1));
-  trace.terminal_set_radius = set.radius;
-  trace.rho_min = c.problem.safety.rho_min;
-  const nlohmann::json doc = PsiResultToJson(*c.fleet, steps, result);
+  // The interactive replay of the worst case.
+  const RunTrace trace = RolloutTrace(c, trajectory, c.name + ": " + title);
+  const nlohmann::json doc = PsiResultToJson(*c.fleet, c.grid.steps(), result);
   nlohmann::json numbers = nlohmann::json::object();
   for (const char* key : {"r", "psi", "psi_distance", "certified", "verdict",
                           "worst_min_distance_grid", "worst_min_distance_continuous",

@@ -127,6 +127,23 @@ TEST_F(CliTest, EveryBadConfigExitsTwoWithOneClearMessage) {
 
 // `validate` reads every shipped example, whatever its kind (config, scenario or sweep),
 // and a broken scenario is reported by the scenario loader, not as an unknown config key.
+TEST_F(CliTest, Phi3OutWritesTheReplayOfItsSolution) {
+  const std::string json = (dir_ / "phi3.json").string(), out = (dir_ / "replay").string();
+  const CliRun r = Cli("phi3 " + Example("paper_drones.yaml") + " --zeta " +
+                       Example("paper_zeta.json") + " --json " + json + " --out " + out);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json doc = ReadJsonFile(json);
+  const std::string page = Slurp(fs::path(out) / "phi3.html");
+  // The page shows the document's numbers as they are, and draws the four drones.
+  EXPECT_NE(page.find("\"phi3\":" + doc["phi3"].dump()), std::string::npos);
+  EXPECT_NE(page.find("\"status\":" + doc["status"].dump()), std::string::npos);
+  EXPECT_NE(page.find("\"names\":[\"drone_0\",\"drone_1\",\"drone_2\",\"drone_3\"]"),
+            std::string::npos);
+  EXPECT_EQ(Cli("phi3 " + Example("paper_drones.yaml") + " --zeta " + Example("paper_zeta.json") +
+                " --out " + json).code,
+            2);  // --out must be a directory
+}
+
 TEST_F(CliTest, MistypedCommandsAndOptionsSuggestTheNearestValidOne) {
   CliRun r = Cli("psy " + Example("paper_drones.yaml"));
   EXPECT_EQ(r.code, 2);
