@@ -231,7 +231,7 @@ Runner RegisterSimulate(CLI::App& app) {
       // Resident memory at every simulated hour, and at the end.
       const double t_end = s.time + c.grid.sample_time();
       if (std::floor(t_end / hour) > std::floor(s.time / hour) || s.step + 1 == total) {
-        memory.push_back({t_end, ResidentMemoryMb()});
+        memory.push_back({t_end, ResidentMemoryMb(), HeapInUseMb()});
       }
       if (!args->quiet) {
         const StepReport& r = s.report;

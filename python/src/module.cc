@@ -248,7 +248,7 @@ py::tuple Simulate(const std::string& path, std::optional<double> duration,
       records.push_back(std::move(compact));
       const double t_end = s.time + c.grid.sample_time();
       if (std::floor(t_end / 3600.0) > std::floor(s.time / 3600.0) || s.step + 1 == total) {
-        memory.push_back({t_end, ResidentMemoryMb()});
+        memory.push_back({t_end, ResidentMemoryMb(), HeapInUseMb()});
       }
       py::gil_scoped_acquire gil;
       interrupted = PyErr_CheckSignals() != 0;

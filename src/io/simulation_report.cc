@@ -1,5 +1,6 @@
 #include "fleetrhc/io/simulation_report.h"
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -21,6 +22,11 @@ double ResidentMemoryMb() {
   long long size = 0, resident = 0;
   if (!(statm >> size >> resident)) return std::nan("");
   return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1048576.0;
+}
+
+double HeapInUseMb() {
+  const struct mallinfo2 info = mallinfo2();
+  return static_cast<double>(info.uordblks + info.hblkhd) / 1048576.0;
 }
 
 double Quantile(std::vector<double> v, double q) {
@@ -111,7 +117,10 @@ nlohmann::json SimulationSummaryToJson(const ScenarioFile& file, const Simulatio
   j["wall_time_s"] = r.wall_time_s;
   j["disturbance_seed"] = file.scenario.disturbances.seed;
   nlohmann::json rss = nlohmann::json::array();
-  for (const ResidentMemorySample& m : memory) rss.push_back({{"time_s", m.time_s}, {"resident_mb", m.resident_mb}});
+  for (const ResidentMemorySample& m : memory) {
+    rss.push_back({{"time_s", m.time_s}, {"resident_mb", m.resident_mb},
+                   {"heap_in_use_mb", m.heap_in_use_mb}});
+  }
   j["resident_memory"] = rss;  // at every simulated hour and at the end
   // How well the formation (55)/(23) settled: each member's |p - c| - r_hat at the end.
   const CostSpec& cost = c.problem.cost;

@@ -16,9 +16,13 @@ namespace fleetrhc {
 struct ResidentMemorySample {
   double time_s = 0.0;  // simulated
   double resident_mb = 0.0;
+  double heap_in_use_mb = 0.0;  // of it, what malloc has handed out and not had back
 };
 // This process's resident set (MB, from /proc/self/statm); NaN when unknown.
 double ResidentMemoryMb();
+// The bytes malloc has allocated and not had freed (MB, mallinfo2): beside the resident set it
+// tells live data from the allocator's free but unreturned memory.
+double HeapInUseMb();
 
 // The q-quantile of v (linear between order statistics); 0 for an empty v.
 double Quantile(std::vector<double> v, double q);
