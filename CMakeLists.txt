@@ -18,6 +18,7 @@ option(FLEETRHC_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; see 
 option(FLEETRHC_WITH_IPOPT "Build the IPOPT backend when IPOPT is found" ON)
 option(FLEETRHC_WITH_VIZ "Build the figures (fleetrhc::viz) when Cairo and giflib are found" ON)
 option(FLEETRHC_WITH_MPI "Build the MPI task runner when MPI is found" ON)
+option(FLEETRHC_WITH_SQLITE "Build the SQLite result store (fleetrhc::sqlite) when SQLite is found" ON)
 # Static libraries that can also go into shared objects (the Python module).
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 include(GNUInstallDirs)
@@ -30,7 +31,6 @@ find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
-find_package(SQLite3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 
 # The optional components: each is dropped (with a message) when its library is missing.
@@ -44,13 +44,17 @@ endif()
 if(FLEETRHC_WITH_MPI)
   find_package(MPI COMPONENTS C)
 endif()
+if(FLEETRHC_WITH_SQLITE)
+  find_package(SQLite3)
+endif()
 set(FLEETRHC_HAVE_IPOPT ${IPOPT_FOUND})
 set(FLEETRHC_HAVE_VIZ OFF)
 if(CAIRO_FOUND AND GIF_FOUND)
   set(FLEETRHC_HAVE_VIZ ON)
 endif()
 set(FLEETRHC_HAVE_MPI ${MPI_C_FOUND})
-foreach(component IPOPT VIZ MPI)
+set(FLEETRHC_HAVE_SQLITE ${SQLite3_FOUND})
+foreach(component IPOPT VIZ MPI SQLITE)
   if(NOT FLEETRHC_HAVE_${component})
     message(STATUS "fleetrhc: component ${component} not built (its library was not found or "
                    "FLEETRHC_WITH_${component} is OFF)")
@@ -162,18 +166,23 @@ fleetrhc_library(rhc
 )
 target_link_libraries(fleetrhc_rhc PUBLIC fleetrhc_safety)
 
-# I/O: YAML configs, JSON documents and the SQLite result store.
+# I/O: YAML configs and JSON documents.
 fleetrhc_library(io
   src/io/yaml_reader.cc
   src/io/config.cc
   src/io/json_io.cc
-  src/io/sqlite_store.cc
   src/io/scenario.cc
   src/io/sweep.cc
   src/io/simulation_report.cc
 )
 target_link_libraries(fleetrhc_io PUBLIC fleetrhc_core fleetrhc_safety fleetrhc_rhc
-                      nlohmann_json::nlohmann_json PRIVATE yaml-cpp SQLite::SQLite3)
+                      nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
+
+# The SQLite result store (psi/certify --db): a search killed and rerun reuses its work.
+if(FLEETRHC_HAVE_SQLITE)
+  fleetrhc_library(sqlite src/io/sqlite_store.cc)
+  target_link_libraries(fleetrhc_sqlite PUBLIC fleetrhc_io PRIVATE SQLite::SQLite3)
+endif()
 
 # Figures (SVG and PNG) of rollouts, like the paper's Fig. 2, and snapshots and animations
 # (GIF, MP4 through ffmpeg) of closed-loop runs, like Figs. 3-6. Cairo and giflib stay private.
@@ -188,11 +197,12 @@ if(FLEETRHC_HAVE_VIZ)
   target_link_libraries(fleetrhc_viz PUBLIC fleetrhc_core PRIVATE PkgConfig::CAIRO GIF::GIF)
 endif()
 
-# The command-line tool needs the figures.
-if(FLEETRHC_HAVE_VIZ)
+# The command-line tool needs the figures and the result store.
+if(FLEETRHC_HAVE_VIZ AND FLEETRHC_HAVE_SQLITE)
   add_subdirectory(apps/fleetrhc)
 else()
-  message(STATUS "fleetrhc: the command-line tool is not built (it needs the viz component)")
+  message(STATUS "fleetrhc: the command-line tool is not built (it needs the viz and sqlite "
+                 "components)")
 endif()
 
 # The Python package (pybind11), next to the CLI whose documents it returns.

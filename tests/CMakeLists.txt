@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
-if(NOT (FLEETRHC_HAVE_IPOPT AND FLEETRHC_HAVE_VIZ))
-  message(FATAL_ERROR "fleetrhc: the test suite needs every component (IPOPT, Cairo and giflib: "
+if(NOT (FLEETRHC_HAVE_IPOPT AND FLEETRHC_HAVE_VIZ AND FLEETRHC_HAVE_SQLITE))
+  message(FATAL_ERROR "fleetrhc: the test suite needs every component (IPOPT, Cairo, giflib, SQLite: "
                       "scripts/install-deps.sh installs them), or FLEETRHC_BUILD_TESTS=OFF")
 endif()
 include(GoogleTest)
@@ -19,8 +19,9 @@ fleetrhc_test(discretization_test discretization/time_grid_test.cc discretizatio
               discretization/interval_rollout_test.cc)
 fleetrhc_test(problem_test problem/separation_test.cc problem/constraints_test.cc
               problem/costs_test.cc problem/fleet_problem_test.cc)
-fleetrhc_test(io_test io/config_test.cc io/json_io_test.cc io/sqlite_store_test.cc io/sweep_test.cc)
-target_link_libraries(io_test PRIVATE SQLite::SQLite3)  # the tests write foreign databases
+fleetrhc_test(io_test io/config_test.cc io/json_io_test.cc io/sqlite_store_test.cc io/sweep_test.cc
+              io/simulation_report_test.cc)
+target_link_libraries(io_test PRIVATE fleetrhc_sqlite SQLite::SQLite3)  # and write foreign databases
 fleetrhc_test(cli_test apps/cli_test.cc)
 target_compile_definitions(cli_test PRIVATE
   FLEETRHC_CLI="$<TARGET_FILE:fleetrhc>"
@@ -52,6 +53,16 @@ add_test(NAME InstallTest.ConsumerBuildsAgainstTheInstalledPackageAndAgreesWithT
                  ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND})
 set_tests_properties(InstallTest.ConsumerBuildsAgainstTheInstalledPackageAndAgreesWithTheCli
                      PROPERTIES TIMEOUT 600)
+
+# The Debian package (make deb): its fields and files, and a consumer of the unpacked tree.
+find_program(FLEETRHC_DPKG_DEB dpkg-deb)
+if(FLEETRHC_DPKG_DEB)
+  add_test(NAME InstallTest.DebianPackageHasItsFieldsAndFilesAndWorksUnpacked
+           COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/deb_test.sh ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND} ${CMAKE_CPACK_COMMAND})
+  set_tests_properties(InstallTest.DebianPackageHasItsFieldsAndFilesAndWorksUnpacked
+                       PROPERTIES TIMEOUT 600)
+endif()
 
 # The replay page (DIR/replay.html of simulate) in headless chromium.
 add_test(NAME ReplayTest.PageDrawsInAHeadlessBrowserAndShowsTheSummary

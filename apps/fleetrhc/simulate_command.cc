@@ -1,4 +1,6 @@
 // fleetrhc simulate / scenario: closed-loop runs of Algorithm 2.1 and the scenario generator.
+#include <malloc.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -219,20 +221,14 @@ Runner RegisterSimulate(CLI::App& app) {
     // Without figures nothing needs the run's history: the records go to the log and the
     // summary, and memory stays flat however long the run.
     scenario.keep_history = !args->no_figures;
-    SimulationResult partial;
-    std::vector<ResidentMemorySample> memory;
-    const double hour = 3600.0;
+    SimulationSummary running(file);
     auto on_step = [&](const StepRecord& s) {
       log.Write(s);
-      StepRecord compact = s;  // what the summary reads: no states, no plan
-      compact.predicted_positions = {};
-      compact.measured_state = compact.true_state = compact.applied_inputs = Eigen::VectorXd();
-      partial.steps.push_back(std::move(compact));
-      // Resident memory at every simulated hour, and at the end.
-      const double t_end = s.time + c.grid.sample_time();
-      if (std::floor(t_end / hour) > std::floor(s.time / hour) || s.step + 1 == total) {
-        memory.push_back({t_end, ResidentMemoryMb(), HeapInUseMb()});
-      }
+      // A step's solves (phi3's multi-start above all) allocate and free megabytes; glibc
+      // keeps freed pages below the top of the heap, so without this the resident set of a
+      // day-long run would follow its largest step, not its live data.
+      malloc_trim(0);
+      running.Add(s);
       if (!args->quiet) {
         const StepReport& r = s.report;
         std::fprintf(stderr, "step %4d/%d  t = %7.1f s  %-13s %-16s solve %6.1f ms  min %.2f m%s%s\n",
@@ -245,18 +241,17 @@ Runner RegisterSimulate(CLI::App& app) {
       // Keep summary.json current so a killed run leaves a truthful partial one (every 10
       // steps, every 100 in long runs: each rewrite summarises every finished step).
       if (s.step % (s.step < 1000 ? 10 : 100) == 9) {
-        WriteJsonCheckpoint(summary_path, SimulationSummaryToJson(file, partial, memory, false));
+        WriteJsonCheckpoint(summary_path, running.ToJson(nullptr));
       }
       return true;
     };
     SimulationResult result = RunSimulation(*c.fleet, c.grid, c.problem, scenario, on_step);
-    if (!scenario.keep_history) result.steps = std::move(partial.steps);
-    const nlohmann::json summary = SimulationSummaryToJson(file, result, memory, true);
+    const nlohmann::json summary = running.ToJson(&result);
     WriteJsonFile(summary_path, summary);
 
     std::printf("scenario: %s (%s)\n", scenario.name.c_str(), c.source.c_str());
-    std::printf("steps: %zu of Delta = %g s (%g s), wall time %.1f s\n", result.steps.size(),
-                c.grid.sample_time(), result.steps.size() * c.grid.sample_time(), result.wall_time_s);
+    std::printf("steps: %d of Delta = %g s (%g s), wall time %.1f s\n", running.steps(),
+                c.grid.sample_time(), running.steps() * c.grid.sample_time(), result.wall_time_s);
     std::printf("min separation (continuous plant trajectory): %.3f m (members %.3f m), rho_min = %g m\n",
                 result.min_distance, result.min_distance_members, c.problem.safety.rho_min);
     std::printf("violations: %zu, solver failures: %d, fallbacks: %d\n", result.violations.size(),

@@ -67,18 +67,23 @@ def phi3(config, zeta, r=None, backend="polak-he", starts=None):
     """phi3(r, zeta) (42): the best minimum squared separation (m^2) the fleet can keep over
     [0, Delta] from zeta, with its controls (N_v, N, m), status ('optimal' when a proven upper
     bound meets the value, 'local', 'infeasible', 'failed'), upper_bound and gap."""
-    doc = _json.loads(_fleetrhc.phi3(config, _np.ascontiguousarray(zeta, dtype=float), r,
-                                     backend, -1 if starts is None else int(starts)))
-    return Result(doc, arrays=("controls",))
+    text, controls = _fleetrhc.phi3(config, _np.ascontiguousarray(zeta, dtype=float), r,
+                                    backend, -1 if starts is None else int(starts))
+    res = Result(_json.loads(text), arrays=() if controls is not None else ("controls",))
+    if controls is not None:
+        res.controls = controls
+    return res
 
 
 def rollout(config, zeta, controls, r=None, tolerance=1e-6):
     """The independent checker: simulates the controls (N_v, N, m), or a phi3 Result, from
     zeta and checks every constraint on [0, Delta]: positions (N_v, N+1, d), min_distance,
     feasible, violations."""
-    doc = _json.loads(_fleetrhc.rollout(config, _np.ascontiguousarray(zeta, dtype=float),
-                                        _controls_of(controls), r, float(tolerance)))
-    return Result(doc, arrays=("positions", "states"))
+    text, positions, states = _fleetrhc.rollout(config, _np.ascontiguousarray(zeta, dtype=float),
+                                                _controls_of(controls), r, float(tolerance))
+    res = Result(_json.loads(text))
+    res.positions, res.states = positions, states
+    return res
 
 
 def psi(config, r=None, samples=5000, seed=1, threads=0, verify=True, progress=None):
@@ -109,9 +114,8 @@ class Run:
 
     def __init__(self, summary, steps, states):
         self.summary = summary
-        self.steps = {k: (_np.asarray(v) if not isinstance(v, list) else v)
-                      for k, v in steps.items()}
-        self.states = _np.asarray(states)
+        self.steps = steps
+        self.states = states
 
     def __repr__(self):
         s = self.summary

@@ -1,7 +1,8 @@
 // fleetrhc._fleetrhc: the C++ side of the Python package (python/fleetrhc/__init__.py wraps
 // it). Each call returns the JSON document the CLI writes for the same inputs (as text), so
-// that the two cannot drift apart; the package turns arrays in it into numpy arrays. Solves
-// run with the GIL released.
+// that the two cannot drift apart, and its large arrays (controls, positions, states, the
+// run's columns) as numpy arrays that own the C++ buffers (moved, not copied). Input arrays
+// are read in place when C-contiguous float64. Solves run with the GIL released.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/eigen.h>
@@ -12,6 +13,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <optional>
+#include <type_traits>
 #include <vector>
 #include <string>
 
@@ -37,6 +39,27 @@ namespace {
 
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+// A numpy array of `shape` that takes over `values` (moved, not copied): numpy frees them
+// with the array.
+template <typename Values>
+py::array Adopt(Values&& values, std::vector<py::ssize_t> shape) {
+  using T = typename std::decay_t<Values>::value_type;
+  using Element = std::conditional_t<std::is_same_v<T, std::uint8_t>, bool, T>;  // bool columns
+  auto* owned = new std::decay_t<Values>(std::forward<Values>(values));
+  py::capsule free_when_done(owned, [](void* p) { delete static_cast<std::decay_t<Values>*>(p); });
+  return py::array(py::dtype::of<Element>(), std::move(shape), {}, owned->data(), free_when_done);
+}
+
+// The stacked controls of fleet.h as (N_v, N, m): a view of them (no copy) when every vehicle
+// has m inputs, since then the stacking is row-major; null when the input dimensions differ.
+py::object ControlsArray(const Fleet& fleet, int steps, Eigen::VectorXd&& u) {
+  for (int i = 1; i < fleet.size(); ++i) {
+    if (fleet.input_dim(i) != fleet.input_dim(0)) return py::none();
+  }
+  if (u.size() != fleet.total_control_dim(steps)) return py::none();
+  return Adopt(std::move(u), {fleet.size(), steps, fleet.input_dim(0)});
+}
+
 // (N_v, n) initial states -> the stacked zeta of fleet.h, checked against the fleet.
 Eigen::VectorXd StackStates(const Fleet& fleet, const Array& states) {
   if (states.ndim() != 2 || states.shape(0) != fleet.size()) {
@@ -51,8 +74,9 @@ Eigen::VectorXd StackStates(const Fleet& fleet, const Array& states) {
                        std::to_string(fleet.state_dim(i)) + " state entries, the array " +
                        std::to_string(n));
     }
-    for (int c = 0; c < n; ++c) zeta(fleet.state_offset(i) + c) = states.at(i, c);
   }
+  // The stacking of fleet.h is row-major (N_v, n): one copy out of numpy's buffer.
+  zeta = Eigen::Map<const Eigen::VectorXd>(states.data(), zeta.size());
   if (!zeta.allFinite()) throw InputError("zeta: expected finite states");
   return zeta;
 }
@@ -71,10 +95,9 @@ Eigen::VectorXd StackControls(const Fleet& fleet, int steps, const Array& contro
                        std::to_string(fleet.input_dim(i)) + " inputs, the array " +
                        std::to_string(m));
     }
-    for (int k = 0; k < steps; ++k) {
-      for (int c = 0; c < m; ++c) u(fleet.control_offset(i, steps) + k * m + c) = controls.at(i, k, c);
-    }
   }
+  // With every vehicle's m equal the stacking is row-major (N_v, N, m).
+  u = Eigen::Map<const Eigen::VectorXd>(controls.data(), u.size());
   if (!u.allFinite()) throw InputError("controls: expected finite inputs");
   return u;
 }
@@ -90,8 +113,9 @@ ProblemSpec ProblemWith(const Config& config, std::optional<double> r) {
   return problem;
 }
 
-std::string Phi3(const Config& config, const Array& states, std::optional<double> r,
-                 const std::string& backend, int starts) {
+// (the phi3 document of `fleetrhc phi3 --json` as text, its controls (N_v, N, m) or None).
+py::tuple Phi3(const Config& config, const Array& states, std::optional<double> r,
+               const std::string& backend, int starts) {
   Phi3Options options;
   if (!FromString(backend, &options.backend)) {
     throw InputError("backend=: found '" + backend + "': expected 'polak-he' or 'ipopt'");
@@ -118,13 +142,15 @@ std::string Phi3(const Config& config, const Array& states, std::optional<double
     Phi3Solver solver(fleet, config.grid, problem, options);
     result = solver.Solve(zeta);
   }
-  return Phi3ResultToJson(fleet, config.grid.steps(), result, options.backend,
-                          problem.safety.separation)
-      .dump();
+  const std::string doc = Phi3ResultToJson(fleet, config.grid.steps(), result, options.backend,
+                                            problem.safety.separation)
+                              .dump();
+  return py::make_tuple(doc, ControlsArray(fleet, config.grid.steps(), std::move(result.controls)));
 }
 
-std::string Rollout(const Config& config, const Array& states, const Array& controls,
-                    std::optional<double> r, double tolerance) {
+// (the rollout document as text, positions (N_v, N+1, d), states (N_v, N+1, n) or None).
+py::tuple Rollout(const Config& config, const Array& states, const Array& controls,
+                  std::optional<double> r, double tolerance) {
   const Fleet& fleet = *config.fleet;
   if (!(tolerance >= 0.0) || !std::isfinite(tolerance)) {
     throw InputError("tolerance=: found " + std::to_string(tolerance) +
@@ -137,7 +163,21 @@ std::string Rollout(const Config& config, const Array& states, const Array& cont
   options.control_sensitivities = false;
   FleetTrajectory trajectory(fleet, config.grid, options);
   trajectory.Compute(zeta, u);
-  return RolloutReport(trajectory, problem, config.vehicle_names, tolerance).dump();
+  const int N = config.grid.steps(), d = fleet.position_dim(), n = fleet.state_dim(0);
+  std::vector<double> positions, trajectory_states;
+  positions.reserve(static_cast<size_t>(fleet.size()) * (N + 1) * d);
+  trajectory_states.reserve(static_cast<size_t>(fleet.size()) * (N + 1) * n);
+  for (int i = 0; i < fleet.size(); ++i) {
+    for (int k = 0; k <= N; ++k) {
+      for (int a = 0; a < d; ++a) positions.push_back(trajectory.Position(i, k, a));
+      const auto x = trajectory.State(i, k);
+      trajectory_states.insert(trajectory_states.end(), x.data(), x.data() + x.size());
+    }
+  }
+  // StackStates has checked that every vehicle has n states.
+  return py::make_tuple(RolloutReport(trajectory, problem, config.vehicle_names, tolerance).dump(),
+                        Adopt(std::move(positions), {fleet.size(), N + 1, d}),
+                        Adopt(std::move(trajectory_states), {fleet.size(), N + 1, n}));
 }
 
 
@@ -234,8 +274,15 @@ py::tuple Simulate(const std::string& path, std::optional<double> duration,
   const Config& c = file.config;
   const Fleet& fleet = *c.fleet;
   file.scenario.keep_history = false;
-  std::vector<StepRecord> records;
-  std::vector<ResidentMemorySample> memory;
+  SimulationSummary summary(file);
+  // The per-step columns (the members' plan, as in steps.csv), grown as the run goes and
+  // handed to numpy without a copy.
+  std::vector<int> step, iterations;
+  std::vector<double> time, solve_s, predicted, min_member, true_states;
+  std::vector<std::uint8_t> fallback, hold;
+  std::vector<std::string> source, status;
+  int dim = fleet.state_dim(0);
+  for (int i = 1; i < fleet.size(); ++i) dim = fleet.state_dim(i) == dim ? dim : -1;
   const int total = static_cast<int>(std::ceil(file.scenario.duration / c.grid.sample_time() - 1e-9));
   bool interrupted = false;
   std::optional<py::error_already_set> raised;  // by the callback: re-raised after the run
@@ -243,13 +290,19 @@ py::tuple Simulate(const std::string& path, std::optional<double> duration,
   {
     py::gil_scoped_release release;
     result = RunSimulation(fleet, c.grid, c.problem, file.scenario, [&](const StepRecord& s) {
-      StepRecord compact = s;
-      compact.predicted_positions = {};
-      records.push_back(std::move(compact));
-      const double t_end = s.time + c.grid.sample_time();
-      if (std::floor(t_end / 3600.0) > std::floor(s.time / 3600.0) || s.step + 1 == total) {
-        memory.push_back({t_end, ResidentMemoryMb(), HeapInUseMb()});
-      }
+      summary.Add(s);
+      step.push_back(s.step);
+      time.push_back(s.time);
+      solve_s.push_back(s.report.solve_time_s);
+      iterations.push_back(s.report.iterations);
+      predicted.push_back(s.report.predicted_min_distance);
+      min_member.push_back(s.min_member_distance_at_sample);
+      fallback.push_back(s.report.fallback);
+      hold.push_back(s.hold);
+      source.push_back(ToString(s.report.source));
+      status.push_back(ToString(s.report.solver_status));
+      // The stacking of fleet.h is row-major (N_v, n) when the dimensions agree.
+      if (dim > 0) true_states.insert(true_states.end(), s.true_state.data(), s.true_state.data() + s.true_state.size());
       py::gil_scoped_acquire gil;
       interrupted = PyErr_CheckSignals() != 0;
       if (!interrupted && !progress.is_none()) {
@@ -272,46 +325,21 @@ py::tuple Simulate(const std::string& path, std::optional<double> duration,
   }
   if (raised) throw std::move(*raised);
   if (interrupted) throw py::error_already_set();
-  result.steps = std::move(records);
-  const nlohmann::json summary = SimulationSummaryToJson(file, result, memory, true);
-  // The per-step columns (the members' plan, as in steps.csv).
-  const size_t n = result.steps.size();
-  py::array_t<int> step(n), iterations(n);
-  py::array_t<double> time(n), solve_s(n), predicted(n), min_member(n);
-  py::array_t<bool> fallback(n), hold(n);
-  py::list source, status;
-  int dim = fleet.state_dim(0);
-  for (int i = 1; i < fleet.size(); ++i) dim = fleet.state_dim(i) == dim ? dim : -1;
-  py::array_t<double> states(dim > 0 ? std::vector<py::ssize_t>{static_cast<py::ssize_t>(n), fleet.size(), dim}
-                                     : std::vector<py::ssize_t>{0});
-  for (size_t k = 0; k < n; ++k) {
-    const StepRecord& s = result.steps[k];
-    step.mutable_at(k) = s.step;
-    time.mutable_at(k) = s.time;
-    solve_s.mutable_at(k) = s.report.solve_time_s;
-    iterations.mutable_at(k) = s.report.iterations;
-    predicted.mutable_at(k) = s.report.predicted_min_distance;
-    min_member.mutable_at(k) = s.min_member_distance_at_sample;
-    fallback.mutable_at(k) = s.report.fallback;
-    hold.mutable_at(k) = s.hold;
-    source.append(ToString(s.report.source));
-    status.append(ToString(s.report.solver_status));
-    for (int i = 0; dim > 0 && i < fleet.size(); ++i) {
-      for (int e = 0; e < dim; ++e) states.mutable_at(k, i, e) = s.true_state(fleet.state_offset(i) + e);
-    }
-  }
+  const py::ssize_t n = static_cast<py::ssize_t>(step.size());
   py::dict columns;
-  columns["step"] = step;
-  columns["time_s"] = time;
+  columns["step"] = Adopt(std::move(step), {n});
+  columns["time_s"] = Adopt(std::move(time), {n});
   columns["source"] = source;
   columns["solver_status"] = status;
-  columns["solve_s"] = solve_s;
-  columns["iterations"] = iterations;
-  columns["fallback"] = fallback;
-  columns["hold"] = hold;
-  columns["predicted_min_distance_m"] = predicted;
-  columns["min_member_distance_m"] = min_member;
-  return py::make_tuple(summary.dump(), columns, states);
+  columns["solve_s"] = Adopt(std::move(solve_s), {n});
+  columns["iterations"] = Adopt(std::move(iterations), {n});
+  columns["fallback"] = Adopt(std::move(fallback), {n});
+  columns["hold"] = Adopt(std::move(hold), {n});
+  columns["predicted_min_distance_m"] = Adopt(std::move(predicted), {n});
+  columns["min_member_distance_m"] = Adopt(std::move(min_member), {n});
+  const py::array states = dim > 0 ? Adopt(std::move(true_states), {n, fleet.size(), dim})
+                                   : Adopt(std::vector<double>(), {0});
+  return py::make_tuple(summary.ToJson(&result).dump(), columns, states);
 }
 
 // The controller of Algorithm 2.1 on a scenario's fleet, problem and controller options,

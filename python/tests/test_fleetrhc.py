@@ -52,6 +52,10 @@ def test_phi3_equals_the_cli():
     cli = cli_json("phi3", CONFIG, "--zeta", ZETA, "--r", "23")
     assert without_times(res.json) == without_times(cli)
     assert res.controls.shape == (4, cfg.steps, 2)
+    # The array is the solver's own buffer handed to numpy (not rebuilt from the JSON), and
+    # holds exactly the document's numbers.
+    assert not res.controls.flags.owndata and res.controls.base is not None
+    assert np.array_equal(res.controls, np.asarray(cli["controls"]))
     assert res.status in ("optimal", "local")
     assert res.min_distance == pytest.approx(np.sqrt(res.phi3), rel=1e-12)
     # The other backend, as the CLI's --backend ipopt --starts 1.
@@ -69,6 +73,12 @@ def test_rollout_equals_the_cli_and_checks_the_phi3_solution():
     cli = cli_json("rollout", CONFIG, "--zeta", ZETA, "--controls", CONTROLS)
     assert roll.json == cli
     assert roll.positions.shape == (4, cfg.steps + 1, 2)
+    assert np.array_equal(roll.positions, np.asarray(cli["positions"]))
+    assert np.array_equal(roll.states, np.asarray(cli["states"]))
+    # A non-contiguous view in is the same as its contiguous copy.
+    wide = np.zeros((4, cfg.steps, 4))
+    wide[:, :, ::2] = u
+    assert fr.rollout(cfg, z, wide[:, :, ::2]).json == cli
     # The rollout's first positions are zeta's.
     assert np.array_equal(roll.positions[:, 0, :], z[:, :2])
     # phi3's solution, re-checked by the independent checker: feasible, the same distance.
@@ -176,6 +186,10 @@ def test_simulate_equals_the_cli(tmp_path):
     assert n == 3 and run.steps["time_s"].tolist() == [0.0, 7.0, 14.0]
     assert run.states.shape == (n, 4, 4)
     assert len(run.steps["source"]) == n and run.steps["solve_s"].dtype == np.float64
+    assert run.steps["fallback"].dtype == np.bool_ and run.steps["step"].tolist() == [0, 1, 2]
+    assert not run.states.flags.owndata  # the run's buffer, not a copy
+    # The first true states are the scenario's initial states (no noise on the truth).
+    assert np.array_equal(run.states[0], fr.Controller(JOIN).initial_states)
     with pytest.raises(fr.InputError, match="duration"):
         fr.simulate(JOIN, duration=-1.0)
 

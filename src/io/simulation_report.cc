@@ -38,95 +38,109 @@ double Quantile(std::vector<double> v, double q) {
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
 
-nlohmann::json SimulationSummaryToJson(const ScenarioFile& file, const SimulationResult& r,
-                                       const std::vector<ResidentMemorySample>& memory,
-                                       bool complete) {
-  const Config& c = file.config;
+SimulationSummary::SimulationSummary(const ScenarioFile& file)
+    : file_(file),
+      total_steps_(static_cast<int>(
+          std::ceil(file.scenario.duration / file.config.grid.sample_time() - 1e-9))) {}
+
+void SimulationSummary::Add(const StepRecord& s) {
+  ++steps_;
+  min_sample_ = std::min(min_sample_, s.min_member_distance_at_sample);
+  for (const std::string& n : s.notes) events_.push_back({s.step, s.time, n});
+  if (s.hold) ++holds_;
+  const StepReport& rep = s.report;
+  solver_failures_ += rep.solver_failed ? 1 : 0;
+  fallback_count_ += rep.fallback ? 1 : 0;
+  const bool commanded = std::any_of(s.roles.begin(), s.roles.end(),
+                                     [](Role role) { return role == Role::kMember; });
+  if (commanded) {
+    ++sources_[ToString(rep.source)];
+    if (!s.hold) solve_times_.push_back(rep.solve_time_s);
+    step_times_.push_back(rep.total_time_s);
+    if (!rep.feasible) ++infeasible_;
+    if (rep.fallback || s.hold) {
+      fallbacks_.push_back(
+          {s.step, s.time, rep.source, rep.cause, rep.feasible, s.hold, s.fault, rep.violations});
+    }
+  }
+  // Resident memory at every simulated hour, and at the end.
+  const double hour = 3600.0, t_end = s.time + file_.config.grid.sample_time();
+  if (std::floor(t_end / hour) > std::floor(s.time / hour) || s.step + 1 == total_steps_) {
+    memory_.push_back({t_end, ResidentMemoryMb(), HeapInUseMb()});
+  }
+}
+
+nlohmann::json SimulationSummary::ToJson(const SimulationResult* finished) const {
+  const Config& c = file_.config;
   const auto& names = c.vehicle_names;
+  const bool complete = finished != nullptr;
   nlohmann::json j;
-  j["scenario"] = file.scenario.name;
+  j["scenario"] = file_.scenario.name;
   j["source"] = c.source;
-  j["complete"] = complete && !r.interrupted;
-  j["duration_s"] = file.scenario.duration;
-  j["steps"] = static_cast<int>(r.steps.size());
+  j["complete"] = complete && !finished->interrupted;
+  j["duration_s"] = file_.scenario.duration;
+  j["steps"] = steps_;
   j["delta_s"] = c.grid.sample_time();
   j["horizon_s"] = c.grid.horizon();
   j["r"] = c.problem.safety.r;
   j["rho_min"] = c.problem.safety.rho_min;
   j["separation"] = ToString(c.problem.safety.separation);
   // A partial summary (a run still going, or killed) has no monitor totals yet: null.
-  j["min_separation"] = complete ? Distance(r.min_distance) : nlohmann::json();
-  j["min_separation_members"] = complete ? Distance(r.min_distance_members) : nlohmann::json();
-  if (complete && r.min_pair_i >= 0) {
-    j["min_separation_pair"] = {names[r.min_pair_i], names[r.min_pair_j]};
-    j["min_separation_time_s"] = r.min_time;
+  j["min_separation"] = complete ? Distance(finished->min_distance) : nlohmann::json();
+  j["min_separation_members"] = complete ? Distance(finished->min_distance_members) : nlohmann::json();
+  if (complete && finished->min_pair_i >= 0) {
+    j["min_separation_pair"] = {names[finished->min_pair_i], names[finished->min_pair_j]};
+    j["min_separation_time_s"] = finished->min_time;
   }
-  double min_sample = INFINITY;
-  std::vector<double> solve_times, step_times;
-  nlohmann::json fallbacks = nlohmann::json::array(), notes = nlohmann::json::array();
-  std::map<std::string, int> sources;
-  int infeasible = 0, holds = 0;
-  for (const StepRecord& s : r.steps) {
-    min_sample = std::min(min_sample, s.min_member_distance_at_sample);
-    for (const std::string& n : s.notes) notes.push_back({{"step", s.step}, {"time_s", s.time}, {"event", n}});
-    if (s.hold) ++holds;
-    const bool commanded = std::any_of(s.roles.begin(), s.roles.end(),
-                                       [](Role role) { return role == Role::kMember; });
-    if (!commanded) continue;
-    const StepReport& rep = s.report;
-    ++sources[ToString(rep.source)];
-    if (!s.hold) solve_times.push_back(rep.solve_time_s);
-    step_times.push_back(rep.total_time_s);
-    if (!rep.feasible) ++infeasible;
-    if (rep.fallback || s.hold) {
-      nlohmann::json f = {{"step", s.step},           {"time_s", s.time},
-                          {"source", ToString(rep.source)}, {"cause", rep.cause},
-                          {"feasible", rep.feasible}, {"hold", s.hold}};
-      if (s.fault != InjectedFault::kNone) f["injected"] = ToString(s.fault);
-      if (!rep.violations.empty()) f["violates"] = rep.violations;
-      fallbacks.push_back(f);
-    }
-  }
-  j["min_sample_separation_members"] = Distance(min_sample);
-  j["violations"] = complete ? nlohmann::json(r.violations.size()) : nlohmann::json();
+  j["min_sample_separation_members"] = Distance(min_sample_);
+  j["violations"] = complete ? nlohmann::json(finished->violations.size()) : nlohmann::json();
   nlohmann::json vl = nlohmann::json::array();
-  for (const auto& v : r.violations) {
-    vl.push_back({{"pair", {names[v.vehicle_i], names[v.vehicle_j]}},
-                  {"start_s", v.start},
-                  {"end_s", v.end},
-                  {"min_distance", v.min_distance}});
+  if (complete) {
+    for (const auto& v : finished->violations) {
+      vl.push_back({{"pair", {names[v.vehicle_i], names[v.vehicle_j]}},
+                    {"start_s", v.start},
+                    {"end_s", v.end},
+                    {"min_distance", v.min_distance}});
+    }
   }
   j["violation_list"] = vl;
   // Counted from the steps, so a partial summary is as true as the final one.
-  int solver_failures = 0, fallback_count = 0;
-  for (const StepRecord& step : r.steps) {
-    solver_failures += step.report.solver_failed ? 1 : 0;
-    fallback_count += step.report.fallback ? 1 : 0;
+  j["solver_failures"] = solver_failures_;
+  j["fallbacks"] = fallback_count_;
+  j["plan_sources"] = sources_;
+  j["infeasible_plans"] = infeasible_;
+  j["hold_steps"] = holds_;
+  nlohmann::json fallbacks = nlohmann::json::array(), events = nlohmann::json::array();
+  for (const Fallback& f : fallbacks_) {
+    nlohmann::json e = {{"step", f.step},     {"time_s", f.time},         {"source", ToString(f.source)},
+                        {"cause", f.cause},   {"feasible", f.feasible},   {"hold", f.hold}};
+    if (f.fault != InjectedFault::kNone) e["injected"] = ToString(f.fault);
+    if (!f.violations.empty()) e["violates"] = f.violations;
+    fallbacks.push_back(std::move(e));
   }
-  j["solver_failures"] = solver_failures;
-  j["fallbacks"] = fallback_count;
-  j["plan_sources"] = sources;
-  j["infeasible_plans"] = infeasible;
-  j["hold_steps"] = holds;
-  j["fallback_log"] = fallbacks;
-  j["events"] = notes;
-  j["median_solve_s"] = Quantile(solve_times, 0.5);
-  j["p95_solve_s"] = Quantile(solve_times, 0.95);
-  j["max_solve_s"] = solve_times.empty() ? 0.0 : *std::max_element(solve_times.begin(), solve_times.end());
-  j["median_step_s"] = Quantile(step_times, 0.5);
-  j["wall_time_s"] = r.wall_time_s;
-  j["disturbance_seed"] = file.scenario.disturbances.seed;
+  for (const Event& e : events_) {
+    events.push_back({{"step", e.step}, {"time_s", e.time}, {"event", e.note}});
+  }
+  j["fallback_log"] = std::move(fallbacks);
+  j["events"] = std::move(events);
+  j["median_solve_s"] = Quantile(solve_times_, 0.5);
+  j["p95_solve_s"] = Quantile(solve_times_, 0.95);
+  j["max_solve_s"] =
+      solve_times_.empty() ? 0.0 : *std::max_element(solve_times_.begin(), solve_times_.end());
+  j["median_step_s"] = Quantile(step_times_, 0.5);
+  j["wall_time_s"] = complete ? finished->wall_time_s : 0.0;
+  j["disturbance_seed"] = file_.scenario.disturbances.seed;
   nlohmann::json rss = nlohmann::json::array();
-  for (const ResidentMemorySample& m : memory) {
+  for (const ResidentMemorySample& m : memory_) {
     rss.push_back({{"time_s", m.time_s}, {"resident_mb", m.resident_mb},
                    {"heap_in_use_mb", m.heap_in_use_mb}});
   }
   j["resident_memory"] = rss;  // at every simulated hour and at the end
   // How well the formation (55)/(23) settled: each member's |p - c| - r_hat at the end.
   const CostSpec& cost = c.problem.cost;
-  if (!r.steps.empty() && !r.trace.empty() &&
+  if (complete && steps_ > 0 && !finished->trace.empty() &&
       (cost.type == CostType::kFormation || cost.type == CostType::kJoinHolding)) {
-    const TraceSample& last = r.trace.back();
+    const TraceSample& last = finished->trace.back();
     const Eigen::VectorXd center = cost.type == CostType::kFormation
                                        ? Eigen::VectorXd::Zero(c.fleet->position_dim())
                                        : cost.center;
