@@ -1,6 +1,4 @@
 // fleetrhc simulate / scenario: closed-loop runs of Algorithm 2.1 and the scenario generator.
-#include <malloc.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -224,10 +222,6 @@ Runner RegisterSimulate(CLI::App& app) {
     SimulationSummary running(file);
     auto on_step = [&](const StepRecord& s) {
       log.Write(s);
-      // A step's solves (phi3's multi-start above all) allocate and free megabytes; glibc
-      // keeps freed pages below the top of the heap, so without this the resident set of a
-      // day-long run would follow its largest step, not its live data.
-      malloc_trim(0);
       running.Add(s);
       if (!args->quiet) {
         const StepReport& r = s.report;

@@ -63,9 +63,14 @@ void SimulationSummary::Add(const StepRecord& s) {
           {s.step, s.time, rep.source, rep.cause, rep.feasible, s.hold, s.fault, rep.violations});
     }
   }
-  // Resident memory at every simulated hour, and at the end.
+  // Resident memory at every simulated hour, and at the end. A step's solves (phi3's
+  // multi-start above all) allocate and free megabytes, and glibc keeps freed pages below the
+  // top of its heap: without handing them back first, the resident set would be the
+  // high-water mark of the largest step so far, not what the run holds. (Once an hour: after
+  // every step it would cost the next step's solves their page faults, +28 % median.)
   const double hour = 3600.0, t_end = s.time + file_.config.grid.sample_time();
   if (std::floor(t_end / hour) > std::floor(s.time / hour) || s.step + 1 == total_steps_) {
+    malloc_trim(0);
     memory_.push_back({t_end, ResidentMemoryMb(), HeapInUseMb()});
   }
 }

@@ -41,7 +41,8 @@ class SimulationSummary {
   explicit SimulationSummary(const ScenarioFile& file);
 
   // Adds a finished step (in order). Samples resident memory at every simulated hour and
-  // after the last step.
+  // after the last step, each time after handing freed heap pages back to the system
+  // (malloc_trim), so that the samples follow the memory the process holds.
   void Add(const StepRecord& step);
   int steps() const { return steps_; }
 
