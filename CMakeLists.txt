@@ -205,9 +205,9 @@ else()
                  "components)")
 endif()
 
-# The Python package (pybind11), next to the CLI whose documents it returns.
+# The Python package (pybind11): the CLI's documents from the core, safety, rhc and io.
 option(FLEETRHC_BUILD_PYTHON "Build the Python package when pybind11 is found" ON)
-if(FLEETRHC_BUILD_PYTHON AND TARGET fleetrhc)
+if(FLEETRHC_BUILD_PYTHON)
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 CONFIG QUIET)
   if(pybind11_FOUND)

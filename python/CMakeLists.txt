@@ -11,13 +11,14 @@ add_custom_command(OUTPUT ${FLEETRHC_PYTHON_DIR}/__init__.py
 add_custom_target(fleetrhc_python_files ALL DEPENDS ${FLEETRHC_PYTHON_DIR}/__init__.py)
 add_dependencies(_fleetrhc fleetrhc_python_files)
 
+# Debian's site directory for packages, under any prefix (not the multiarch libdir).
 if(NOT DEFINED FLEETRHC_PYTHON_INSTALL_DIR)
-  set(FLEETRHC_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages)
+  set(FLEETRHC_PYTHON_INSTALL_DIR lib/python3/dist-packages)
 endif()
 install(TARGETS _fleetrhc LIBRARY DESTINATION ${FLEETRHC_PYTHON_INSTALL_DIR}/fleetrhc)
 install(FILES fleetrhc/__init__.py DESTINATION ${FLEETRHC_PYTHON_INSTALL_DIR}/fleetrhc)
 
-if(FLEETRHC_BUILD_TESTS)
+if(FLEETRHC_BUILD_TESTS AND TARGET fleetrhc)  # the tests compare with the CLI
   add_test(NAME PythonTest.PackageAgreesWithTheCli
            COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests)

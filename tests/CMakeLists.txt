@@ -52,7 +52,7 @@ add_test(NAME InstallTest.ConsumerBuildsAgainstTheInstalledPackageAndAgreesWithT
          COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/consumer_test.sh ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND})
 set_tests_properties(InstallTest.ConsumerBuildsAgainstTheInstalledPackageAndAgreesWithTheCli
-                     PROPERTIES TIMEOUT 600)
+                     PROPERTIES TIMEOUT 600 RESOURCE_LOCK fleetrhc_install)
 
 # The Debian package (make deb): its fields and files, and a consumer of the unpacked tree.
 find_program(FLEETRHC_DPKG_DEB dpkg-deb)
@@ -60,8 +60,14 @@ if(FLEETRHC_DPKG_DEB)
   add_test(NAME InstallTest.DebianPackageHasItsFieldsAndFilesAndWorksUnpacked
            COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/deb_test.sh ${PROJECT_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR} ${CMAKE_COMMAND} ${CMAKE_CPACK_COMMAND})
-  set_tests_properties(InstallTest.DebianPackageHasItsFieldsAndFilesAndWorksUnpacked
-                       PROPERTIES TIMEOUT 600)
+  set(FLEETRHC_TEST_PYTHON_MODULE 0)
+  if(TARGET _fleetrhc)
+    set(FLEETRHC_TEST_PYTHON_MODULE 1)
+  endif()
+  # Both install tests run the build's install script, which writes install_manifest.txt.
+  set_tests_properties(InstallTest.DebianPackageHasItsFieldsAndFilesAndWorksUnpacked PROPERTIES
+                       TIMEOUT 600 RESOURCE_LOCK fleetrhc_install
+                       ENVIRONMENT "FLEETRHC_TEST_PYTHON_MODULE=${FLEETRHC_TEST_PYTHON_MODULE}")
 endif()
 
 # The replay page (DIR/replay.html of simulate) in headless chromium.

@@ -1,8 +1,10 @@
 // fleetrhc._fleetrhc: the C++ side of the Python package (python/fleetrhc/__init__.py wraps
 // it). Each call returns the JSON document the CLI writes for the same inputs (as text), so
 // that the two cannot drift apart, and its large arrays (controls, positions, states, the
-// run's columns) as numpy arrays that own the C++ buffers (moved, not copied). Input arrays
-// are read in place when C-contiguous float64. Solves run with the GIL released.
+// run's columns) as numpy arrays that own the C++ buffers (moved, not copied); the package
+// uses those rather than rebuilding them from the document. Input arrays are copied once,
+// straight from numpy's buffer (C-contiguous float64; others are converted first). Solves run
+// with the GIL released.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/eigen.h>
@@ -40,14 +42,23 @@ namespace {
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 // A numpy array of `shape` that takes over `values` (moved, not copied): numpy frees them
-// with the array.
+// with the array. `dtype` defaults to the element type's.
 template <typename Values>
-py::array Adopt(Values&& values, std::vector<py::ssize_t> shape) {
-  using T = typename std::decay_t<Values>::value_type;
-  using Element = std::conditional_t<std::is_same_v<T, std::uint8_t>, bool, T>;  // bool columns
-  auto* owned = new std::decay_t<Values>(std::forward<Values>(values));
-  py::capsule free_when_done(owned, [](void* p) { delete static_cast<std::decay_t<Values>*>(p); });
-  return py::array(py::dtype::of<Element>(), std::move(shape), {}, owned->data(), free_when_done);
+py::array Adopt(Values&& values, std::vector<py::ssize_t> shape,
+                std::optional<py::dtype> dtype = std::nullopt) {
+  using Owned = std::decay_t<Values>;
+  using T = typename Owned::value_type;
+  py::ssize_t count = 1;
+  for (py::ssize_t n : shape) count *= n;
+  if (count != static_cast<py::ssize_t>(values.size())) {
+    throw std::logic_error("Adopt: " + std::to_string(values.size()) + " values for a shape of " +
+                           std::to_string(count));
+  }
+  auto owned = std::make_unique<Owned>(std::forward<Values>(values));
+  const T* data = owned->data();
+  py::capsule free_when_done(owned.get(), [](void* p) { delete static_cast<Owned*>(p); });
+  owned.release();  // the capsule owns it now
+  return py::array(dtype ? *dtype : py::dtype::of<T>(), std::move(shape), {}, data, free_when_done);
 }
 
 // The stacked controls of fleet.h as (N_v, N, m): a view of them (no copy) when every vehicle
@@ -75,7 +86,7 @@ Eigen::VectorXd StackStates(const Fleet& fleet, const Array& states) {
                        std::to_string(n));
     }
   }
-  // The stacking of fleet.h is row-major (N_v, n): one copy out of numpy's buffer.
+  // The stacking of fleet.h is row-major (N_v, n): one copy straight from numpy's buffer.
   zeta = Eigen::Map<const Eigen::VectorXd>(states.data(), zeta.size());
   if (!zeta.allFinite()) throw InputError("zeta: expected finite states");
   return zeta;
@@ -333,8 +344,8 @@ py::tuple Simulate(const std::string& path, std::optional<double> duration,
   columns["solver_status"] = status;
   columns["solve_s"] = Adopt(std::move(solve_s), {n});
   columns["iterations"] = Adopt(std::move(iterations), {n});
-  columns["fallback"] = Adopt(std::move(fallback), {n});
-  columns["hold"] = Adopt(std::move(hold), {n});
+  columns["fallback"] = Adopt(std::move(fallback), {n}, py::dtype::of<bool>());  // 0 or 1 bytes
+  columns["hold"] = Adopt(std::move(hold), {n}, py::dtype::of<bool>());
   columns["predicted_min_distance_m"] = Adopt(std::move(predicted), {n});
   columns["min_member_distance_m"] = Adopt(std::move(min_member), {n});
   const py::array states = dim > 0 ? Adopt(std::move(true_states), {n, fleet.size(), dim})

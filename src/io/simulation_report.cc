@@ -63,15 +63,21 @@ void SimulationSummary::Add(const StepRecord& s) {
           {s.step, s.time, rep.source, rep.cause, rep.feasible, s.hold, s.fault, rep.violations});
     }
   }
-  // Resident memory at every simulated hour, and at the end. A step's solves (phi3's
-  // multi-start above all) allocate and free megabytes, and glibc keeps freed pages below the
-  // top of its heap: without handing them back first, the resident set would be the
-  // high-water mark of the largest step so far, not what the run holds. (Once an hour: after
-  // every step it would cost the next step's solves their page faults, +28 % median.)
+  // Memory at every simulated hour, and at the end. A step's solves (phi3's multi-start
+  // above all) allocate and free megabytes, and glibc keeps freed pages below the top of its
+  // heap, so the resident set is the high-water mark of the largest step so far; measured
+  // again after handing those pages back (malloc_trim) it is what the run holds. (Once an
+  // hour: trimming after every step cost the next step's solves their page faults, a median
+  // of 210 against 164 ms over the soak day's first 870 steps.)
   const double hour = 3600.0, t_end = s.time + file_.config.grid.sample_time();
   if (std::floor(t_end / hour) > std::floor(s.time / hour) || s.step + 1 == total_steps_) {
+    ResidentMemorySample m;
+    m.time_s = t_end;
+    m.resident_mb = ResidentMemoryMb();
     malloc_trim(0);
-    memory_.push_back({t_end, ResidentMemoryMb(), HeapInUseMb()});
+    m.resident_trimmed_mb = ResidentMemoryMb();
+    m.heap_in_use_mb = HeapInUseMb();
+    memory_.push_back(m);
   }
 }
 
@@ -137,7 +143,9 @@ nlohmann::json SimulationSummary::ToJson(const SimulationResult* finished) const
   j["disturbance_seed"] = file_.scenario.disturbances.seed;
   nlohmann::json rss = nlohmann::json::array();
   for (const ResidentMemorySample& m : memory_) {
-    rss.push_back({{"time_s", m.time_s}, {"resident_mb", m.resident_mb},
+    rss.push_back({{"time_s", m.time_s},
+                   {"resident_mb", m.resident_mb},
+                   {"resident_trimmed_mb", m.resident_trimmed_mb},
                    {"heap_in_use_mb", m.heap_in_use_mb}});
   }
   j["resident_memory"] = rss;  // at every simulated hour and at the end

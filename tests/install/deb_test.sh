@@ -17,10 +17,14 @@ deb=$(ls "$tmp"/out/fleetrhc_*.deb)
 version=$(sed -n 's/^project(fleetrhc VERSION \([0-9.]*\).*/\1/p' "$source/CMakeLists.txt")
 test "$(dpkg-deb -f "$deb" Package)" = fleetrhc
 test "$(dpkg-deb -f "$deb" Version)" = "$version"
-dpkg-deb -f "$deb" Maintainer | grep -Eq '^[^<]+ <[^@ ]+@[^> ]+>$'
-for dep in libeigen3-dev nlohmann-json3-dev libyaml-cpp-dev libsqlite3-dev coinor-libipopt-dev \
-           libcairo2-dev python3-numpy; do
-  dpkg-deb -f "$deb" Depends | grep -q "$dep" || { echo "Depends lacks $dep" >&2; exit 1; }
+maintainer=$(dpkg-deb -f "$deb" Maintainer)
+[[ $maintainer =~ ^[^\<]+\ \<[^@\ ]+@[^\>\ ]+\>$ ]] || { echo "Maintainer: '$maintainer'" >&2; exit 1; }
+depends=$(dpkg-deb -f "$deb" Depends)
+deps="libeigen3-dev nlohmann-json3-dev libyaml-cpp-dev libsqlite3-dev coinor-libipopt-dev libcairo2-dev"
+python_module=${FLEETRHC_TEST_PYTHON_MODULE:-1}  # 0 when the build has no Python module
+[[ $python_module == 1 ]] && deps="$deps python3-numpy"
+for dep in $deps; do
+  [[ $depends == *"$dep"* ]] || { echo "Depends lacks $dep: $depends" >&2; exit 1; }
 done
 # A description of more than its one-line summary.
 test "$(dpkg-deb -f "$deb" Description | wc -l)" -gt 2
@@ -32,16 +36,18 @@ for f in ./usr/bin/fleetrhc ./usr/include/fleetrhc/safety/phi3.h \
          ./usr/share/fleetrhc/examples/paper_drones.yaml; do
   grep -qx "$f" "$tmp/files" || { echo "the package lacks $f" >&2; exit 1; }
 done
-grep -q '^./usr/lib/python3/dist-packages/fleetrhc/_fleetrhc' "$tmp/files"
-if grep -v '^./usr' "$tmp/files" | grep -qv '^./$'; then
-  echo "files outside /usr:" >&2; grep -v '^./usr' "$tmp/files" >&2; exit 1
+if [[ $python_module == 1 ]] && ! grep -q '^./usr/lib/python3/dist-packages/fleetrhc/_fleetrhc' "$tmp/files"; then
+  echo "the package lacks the Python module" >&2; exit 1
 fi
+outside=$(awk '!/^\.\/usr/ && $0 != "./"' "$tmp/files")
+[[ -z $outside ]] || { echo "files outside /usr: $outside" >&2; exit 1; }
 
 # The unpacked tree is a working installation (the package is relocatable).
 dpkg-deb -x "$deb" "$tmp/root"
 "$cmake" -S "$source/examples/cpp_consumer" -B "$tmp/consumer" \
-  -DCMAKE_PREFIX_PATH="$tmp/root/usr" -DCMAKE_BUILD_TYPE=Release > "$tmp/configure.log"
-"$cmake" --build "$tmp/consumer" -j 2 > "$tmp/build.log"
+  -DCMAKE_PREFIX_PATH="$tmp/root/usr" -DCMAKE_BUILD_TYPE=Release > "$tmp/configure.log" 2>&1 ||
+  { cat "$tmp/configure.log" >&2; exit 1; }
+"$cmake" --build "$tmp/consumer" -j 2 > "$tmp/build.log" 2>&1 || { cat "$tmp/build.log" >&2; exit 1; }
 "$tmp/consumer/phi3_of" "$source/examples/paper_drones.yaml" "$source/examples/paper_zeta.json" \
   > "$tmp/consumer.json"
 "$tmp/root/usr/bin/fleetrhc" phi3 "$source/examples/paper_drones.yaml" \

@@ -41,7 +41,12 @@ TEST(SimulationSummaryTest, CountsFallbacksHoldsEventsAndSourcesAsTheyArrive) {
   StepRecord c = Step(2, delta, nv, 3);  // an operator hold: not a fallback, not a solve time
   c.hold = true;
   c.report.source = PlanSource::kPhi3;
-  StepRecord d = Step(3, delta, nv, 0);  // nobody commanded: no source, no times
+  // Nobody commanded: no source, no times and no fallback log, but its note, its hold and
+  // its failure count like every step's.
+  StepRecord d = Step(3, delta, nv, 0);
+  d.notes = {"operator takes 1 (was member)"};
+  d.hold = true;
+  d.report.solver_failed = true;
   StepRecord e = Step(4, delta, nv, 3);  // an infeasible plan, fallback (c)
   e.report.fallback = true;
   e.report.feasible = false;
@@ -63,14 +68,22 @@ TEST(SimulationSummaryTest, CountsFallbacksHoldsEventsAndSourcesAsTheyArrive) {
   finished.min_pair_i = 0;
   finished.min_pair_j = 1;
   finished.wall_time_s = 3.0;
+  finished.violations.push_back({0, 2, 10.0, 10.5, 3.5});
   const nlohmann::json j = summary.ToJson(&finished);
   EXPECT_TRUE(j["complete"].get<bool>());
   EXPECT_EQ(j["steps"], 5);
   EXPECT_EQ(j["min_separation"], 12.5);
-  EXPECT_EQ(j["violations"], 0);
-  EXPECT_EQ(j["solver_failures"], 1);
+  EXPECT_EQ(j["wall_time_s"], 3.0);
+  EXPECT_EQ(j["min_separation_pair"], nlohmann::json::array({file.config.vehicle_names[0],
+                                                             file.config.vehicle_names[1]}));
+  EXPECT_EQ(j["violations"], 1);
+  ASSERT_EQ(j["violation_list"].size(), 1u);
+  EXPECT_EQ(j["violation_list"][0]["pair"], nlohmann::json::array({file.config.vehicle_names[0],
+                                                                   file.config.vehicle_names[2]}));
+  EXPECT_EQ(j["violation_list"][0]["min_distance"], 3.5);
+  EXPECT_EQ(j["solver_failures"], 2);
   EXPECT_EQ(j["fallbacks"], 2);
-  EXPECT_EQ(j["hold_steps"], 1);
+  EXPECT_EQ(j["hold_steps"], 2);
   EXPECT_EQ(j["infeasible_plans"], 1);
   EXPECT_EQ(j["plan_sources"], (nlohmann::json{{"solve", 1}, {"phi3", 2}, {"emergency", 1}}));
   // The last commanded step (e) has the smallest sample distance: 30 - 4.
@@ -80,7 +93,9 @@ TEST(SimulationSummaryTest, CountsFallbacksHoldsEventsAndSourcesAsTheyArrive) {
   EXPECT_EQ(j["fallback_log"][0]["cause"], "injected solver failure");
   EXPECT_TRUE(j["fallback_log"][1]["hold"].get<bool>());
   EXPECT_EQ(j["fallback_log"][2]["violates"], nlohmann::json::array({"speed"}));
-  EXPECT_EQ(j["events"], nlohmann::json::array({{{"step", 0}, {"time_s", 0.0}, {"event", "admitted 3"}}}));
+  ASSERT_EQ(j["events"].size(), 2u);
+  EXPECT_EQ(j["events"][0], (nlohmann::json{{"step", 0}, {"time_s", 0.0}, {"event", "admitted 3"}}));
+  EXPECT_EQ(j["events"][1]["step"], 3);
   // Solve times of the commanded steps that were not holds (a, b, e): 0.01, 0.02, 0.05.
   EXPECT_DOUBLE_EQ(j["median_solve_s"].get<double>(), 0.02);
   EXPECT_DOUBLE_EQ(j["max_solve_s"].get<double>(), 0.05);
@@ -89,6 +104,11 @@ TEST(SimulationSummaryTest, CountsFallbacksHoldsEventsAndSourcesAsTheyArrive) {
   ASSERT_EQ(j["resident_memory"].size(), 1u);  // after the last step
   EXPECT_DOUBLE_EQ(j["resident_memory"][0]["time_s"].get<double>(), 5 * delta);
   EXPECT_GT(j["resident_memory"][0]["resident_mb"].get<double>(), 0.0);
+  EXPECT_GT(j["resident_memory"][0]["resident_trimmed_mb"].get<double>(), 0.0);
+  EXPECT_GT(j["resident_memory"][0]["heap_in_use_mb"].get<double>(), 0.0);
+  // A run stopped early is not complete.
+  finished.interrupted = true;
+  EXPECT_FALSE(summary.ToJson(&finished)["complete"].get<bool>());
 }
 
 TEST(SimulationSummaryTest, SamplesMemoryAtEverySimulatedHour) {

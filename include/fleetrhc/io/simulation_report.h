@@ -18,8 +18,9 @@ namespace fleetrhc {
 // The process's resident memory at a simulated time.
 struct ResidentMemorySample {
   double time_s = 0.0;  // simulated
-  double resident_mb = 0.0;
-  double heap_in_use_mb = 0.0;  // of it, what malloc has handed out and not had back
+  double resident_mb = 0.0;          // as the process stands
+  double resident_trimmed_mb = 0.0;  // right after handing freed heap pages back (malloc_trim)
+  double heap_in_use_mb = 0.0;       // what malloc has handed out and not had back
 };
 // This process's resident set (MB, from /proc/self/statm); NaN when unknown.
 double ResidentMemoryMb();
@@ -40,15 +41,15 @@ class SimulationSummary {
   // `file` must outlive the summary; its scenario's duration gives the number of steps.
   explicit SimulationSummary(const ScenarioFile& file);
 
-  // Adds a finished step (in order). Samples resident memory at every simulated hour and
-  // after the last step, each time after handing freed heap pages back to the system
-  // (malloc_trim), so that the samples follow the memory the process holds.
+  // Adds a finished step: every step of the run, in order (ToJson counts only what was
+  // added). Samples the memory at every simulated hour and after the last step.
   void Add(const StepRecord& step);
   int steps() const { return steps_; }
 
   // The summary of the steps added so far. `finished` null: a partial summary of a run still
   // going ("complete": false, the safety monitor's totals null); else the run's result, whose
-  // monitor totals, wall time and last trace sample (the final formation radii) it reports.
+  // monitor totals, violations, wall time and last trace sample (the final formation radii)
+  // it reports; its `steps` are not read.
   nlohmann::json ToJson(const SimulationResult* finished) const;
 
  private:
