@@ -105,7 +105,9 @@ TEST(SimulationSummaryTest, CountsFallbacksHoldsEventsAndSourcesAsTheyArrive) {
   EXPECT_DOUBLE_EQ(j["resident_memory"][0]["time_s"].get<double>(), 5 * delta);
   EXPECT_GT(j["resident_memory"][0]["resident_mb"].get<double>(), 0.0);
   EXPECT_GT(j["resident_memory"][0]["resident_trimmed_mb"].get<double>(), 0.0);
+#if !defined(__SANITIZE_ADDRESS__)  // ASan's allocator answers mallinfo2 with zeros
   EXPECT_GT(j["resident_memory"][0]["heap_in_use_mb"].get<double>(), 0.0);
+#endif
   // A run stopped early is not complete.
   finished.interrupted = true;
   EXPECT_FALSE(summary.ToJson(&finished)["complete"].get<bool>());

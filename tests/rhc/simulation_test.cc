@@ -223,6 +223,10 @@ TEST(SimulationTest, SameScenarioSameRun) {
   file.scenario.events.clear();  // the hold is after 49 s
   file.scenario.disturbances.gust_std = 0.5;
   file.scenario.disturbances.position_noise_std = 0.02;
+  // Runs are deterministic unless a wall-clock limit binds (controller.h): lift the limits,
+  // which a slow build (the sanitizers' on a loaded machine) can reach.
+  file.scenario.controller.time_budget_s = 3600.0;
+  file.scenario.controller.fallback_budget_s = 3600.0;
   const Config& c = file.config;
   const SimulationResult a = RunSimulation(*c.fleet, c.grid, c.problem, file.scenario);
   const SimulationResult b = RunSimulation(*c.fleet, c.grid, c.problem, file.scenario);
