@@ -215,7 +215,7 @@ Runner RegisterSimulate(CLI::App& app) {
     CheckWritable(summary_path, "--out");
     StepLog log((out / "steps.csv").string(), file.config);
     const Config& c = file.config;
-    const int total = static_cast<int>(std::ceil(scenario.duration / c.grid.sample_time() - 1e-9));
+    const int total = ScenarioSteps(scenario, c.grid.sample_time());
     // Without figures nothing needs the run's history: the records go to the log and the
     // summary, and memory stays flat however long the run.
     scenario.keep_history = !args->no_figures;

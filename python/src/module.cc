@@ -294,7 +294,7 @@ py::tuple Simulate(const std::string& path, std::optional<double> duration,
   std::vector<std::string> source, status;
   int dim = fleet.state_dim(0);
   for (int i = 1; i < fleet.size(); ++i) dim = fleet.state_dim(i) == dim ? dim : -1;
-  const int total = static_cast<int>(std::ceil(file.scenario.duration / c.grid.sample_time() - 1e-9));
+  const int total = ScenarioSteps(file.scenario, c.grid.sample_time());
   bool interrupted = false;
   std::optional<py::error_already_set> raised;  // by the callback: re-raised after the run
   SimulationResult result;

@@ -39,9 +39,7 @@ double Quantile(std::vector<double> v, double q) {
 }
 
 SimulationSummary::SimulationSummary(const ScenarioFile& file)
-    : file_(file),
-      total_steps_(static_cast<int>(
-          std::ceil(file.scenario.duration / file.config.grid.sample_time() - 1e-9))) {}
+    : file_(file), total_steps_(ScenarioSteps(file.scenario, file.config.grid.sample_time())) {}
 
 void SimulationSummary::Add(const StepRecord& s) {
   ++steps_;

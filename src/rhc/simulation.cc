@@ -119,7 +119,7 @@ bool ValidateScenario(const Scenario& s, const Fleet& fleet, const TimeGrid& gri
                 Num(h) + " s to the duration");
   }
   const double delta = grid.sample_time();
-  const int steps = static_cast<int>(std::ceil(s.duration / delta - kTimeEps));
+  const int steps = ScenarioSteps(s, delta);
   auto on_sample = [&](double t) {
     return std::abs(t / delta - std::round(t / delta)) <= 1e-9 * std::max(1.0, t / delta);
   };
@@ -198,9 +198,13 @@ bool ValidateScenario(const Scenario& s, const Fleet& fleet, const TimeGrid& gri
   return true;
 }
 
+int ScenarioSteps(const Scenario& scenario, double sample_time) {
+  return static_cast<int>(std::ceil(scenario.duration / sample_time - kTimeEps));
+}
+
 int SetScenarioDuration(Scenario* scenario, double duration, double sample_time) {
   scenario->duration = duration;
-  const int steps = static_cast<int>(std::ceil(duration / sample_time - kTimeEps));
+  const int steps = ScenarioSteps(*scenario, sample_time);
   const size_t before = scenario->events.size() + scenario->faults.size();
   std::erase_if(scenario->events,
                 [&](const OperatorEvent& ev) { return ev.start >= duration - kTimeEps; });
@@ -218,7 +222,7 @@ SimulationResult RunSimulation(const Fleet& fleet, const TimeGrid& grid, const P
   const auto wall_start = std::chrono::steady_clock::now();
   const int nv = fleet.size(), N = grid.steps(), nd = grid.sample_steps();
   const double sigma = grid.step(), delta = grid.sample_time();
-  const int steps = static_cast<int>(std::ceil(scenario.duration / delta - kTimeEps));
+  const int steps = ScenarioSteps(scenario, delta);
   const double h = sigma / scenario.plant_substeps;
   const int trace_stride = std::max(1, static_cast<int>(std::lround(scenario.trace_step / h)));
 

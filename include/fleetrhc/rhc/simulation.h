@@ -76,6 +76,9 @@ struct Scenario {
 bool ValidateScenario(const Scenario& scenario, const Fleet& fleet, const TimeGrid& grid,
                       const ProblemSpec& spec, std::string* error);
 
+// The controller steps a run of `scenario` takes: ceil(duration / Delta).
+int ScenarioSteps(const Scenario& scenario, double sample_time);
+
 // Shortens (or lengthens) a scenario to `duration` s: the operator events that start at or
 // after it and the faults of steps past its last are dropped (a day's scenario run for its
 // first hour). Returns how many were dropped.
