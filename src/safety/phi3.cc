@@ -83,6 +83,7 @@ bool Phi3Options::Validate(std::string* error) const {
   if (!(refutation_threshold >= 0.0) || !std::isfinite(refutation_threshold)) {
     return fail("refutation_threshold: expected a finite number >= 0 (0: none)");
   }
+  if (std::isnan(prove_below)) return fail("prove_below: expected a number (infinity: always)");
   if (first_bound_nodes < 0) {
     return fail("first_bound_nodes = " + std::to_string(first_bound_nodes) + ": expected >= 0");
   }
@@ -334,6 +335,8 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
   auto same_value = [&](double a, double b) {
     return std::abs(a - b) <= options_.agreement * (1.0 + std::abs(b));
   };
+  // The relaxation is wanted while it could prove something worth its cost.
+  auto proving = [&] { return options_.prove && best < options_.prove_below; };
   auto try_bound = [&](int nodes) {
     tried_bound = nodes == 0;  // a full attempt (a first, smaller one may be repeated)
     const Phi3Bound b =
@@ -413,14 +416,14 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
       starts_->Controls(combinations[c], &u, &pinned);
       stop = run(starts_->Describe(combinations[c]), true);
       if (stop || best_start < 0) continue;
-      if (options_.adaptive && options_.prove && options_.first_bound_nodes > 0 && !tried_first) {
+      if (options_.adaptive && proving() && options_.first_bound_nodes > 0 && !tried_first) {
         tried_first = true;
         try_bound(options_.first_bound_nodes);
         if (proven) break;
       }
       if (options_.adaptive && static_cast<int>(c) + 1 >= options_.min_local_solves &&
           agreeing >= 2) {
-        if (!options_.prove) break;
+        if (!proving()) break;
         if (!tried_bound) try_bound(0);
         if (proven) break;
       }
@@ -428,7 +431,7 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
     // Random starts, a family independent of the structured one, unless a bound already
     // proved the value (they catch the multi-body encounters the combinations miss).
     if (!stop && !proven && options_.random_starts > 0) {
-      if (options_.prove && best_start >= 0 && !tried_bound) try_bound(0);
+      if (proving() && best_start >= 0 && !tried_bound) try_bound(0);
       for (int s = 0; s < options_.random_starts && !stop && !proven; ++s) {
         RandomControls(s, &u);
         stop = run("random " + std::to_string(s), false);
@@ -474,7 +477,7 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
     result.min_distance_grid = std::sqrt(grid_sep.distance_squared);
     result.min_distance_continuous = std::sqrt(cont_sep.distance_squared);
     result.verified = feasible && std::abs(in_force - best) <= 1e-9 * (1.0 + std::abs(best));
-    if (!proven && options_.prove && !tried_bound) try_bound(0);
+    if (!proven && proving() && !tried_bound) try_bound(0);
     proven = result.upper_bound <= best * (1.0 + options_.optimality_gap);
     // Below the refutation threshold and not proven: is phi3 < threshold provable?
     const double threshold = options_.refutation_threshold;

@@ -109,7 +109,8 @@ std::string EvaluationKey(double r, const Eigen::VectorXd& zeta, const Eigen::Ve
 
 std::string StoreFingerprint(const std::string& config_hash, const ProblemSpec& spec,
                              const PsiOptions& options) {
-  constexpr const char* kFormat = "psi-store-3";  // 3: upper bounds, status local
+  // 3: upper bounds, status local; 4: confirmations prove only below rho_min^2
+  constexpr const char* kFormat = "psi-store-4";
   std::ostringstream text;
   text.precision(17);
   auto phi3 = [&](const char* name, const Phi3Options& o) {
@@ -118,7 +119,7 @@ std::string StoreFingerprint(const std::string& config_hash, const ProblemSpec& 
          << " " << o.random_starts << " " << o.local_solves << " "
          << o.min_local_solves << " " << o.adaptive << " " << o.agreement << " "
          << o.max_combinations << " " << o.feasibility_tolerance << " " << o.prove << " "
-         << o.optimality_gap << " " << o.refutation_nodes << " bound " << o.bound.max_nodes
+         << o.optimality_gap << " " << o.prove_below << " " << o.refutation_nodes << " bound " << o.bound.max_nodes
          << " " << o.bound.max_triples << " " << o.bound.max_variables
          << " " << o.bound.extra_steps << " " << o.bound.rounds << " " << o.bound.max_pairs
          << " polak-he " << ph.delta << " " << ph.gamma << " " << ph.alpha << " " << ph.beta
@@ -129,17 +130,18 @@ std::string StoreFingerprint(const std::string& config_hash, const ProblemSpec& 
   text << kFormat << "\nconfig " << config_hash << "\nseparation "
        << ToString(spec.safety.separation) << "\nwarm " << options.warm_start << "\n";
   phi3("phi3", options.phi3);
-  phi3("confirm", ConfirmingPhi3Options(options));
+  phi3("confirm", ConfirmingPhi3Options(options, spec.safety.rho_min));
   return HashHex(text.str());
 }
 
-Phi3Options ConfirmingPhi3Options(const PsiOptions& options) {
+Phi3Options ConfirmingPhi3Options(const PsiOptions& options, double rho_min) {
   Phi3Options confirm = options.phi3;
   confirm.local_solves = std::max(options.confirm_starts, options.phi3.local_solves);
   confirm.min_local_solves = std::min(confirm.local_solves, 8);
   confirm.adaptive = true;
   confirm.prove = true;
   confirm.random_starts = 16;
+  confirm.prove_below = rho_min * rho_min;
   return confirm;
 }
 
@@ -223,10 +225,11 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
     throw std::invalid_argument("psi: the disturbance bound's deviation leaves no terminal set");
   }
   threads_ = options_.threads > 0 ? options_.threads : HardwareThreads();
-  Phi3Options confirm = ConfirmingPhi3Options(options_);
-  const Phi3Options settled = confirm;
-  // A confirmed value below the planning problem's rho_min^2 is worth a proof.
+  // A confirmed value below the planning problem's rho_min^2 is worth a proof; one above it
+  // refutes nothing, and the relaxation is not run there (ConfirmingPhi3Options).
   const double rho_planned = planning_.problem().safety.rho_min;
+  Phi3Options confirm = ConfirmingPhi3Options(options_, rho_planned);
+  const Phi3Options settled = confirm;
   confirm.refutation_threshold = rho_planned * rho_planned;
   for (int t = 0; t < threads_; ++t) {
     solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_, options_.phi3));

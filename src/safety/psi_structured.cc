@@ -480,48 +480,86 @@ class ClusterStage {
     return true;
   }
 
-  // Twist patterns (the same turn for all, alternating, one pair opposite, two unequal
-  // opposite turns with the third small) at the speed bounds,
-  // the polygon's side exactly r and half a step of closure more, at the centre of S.
+  // The grid: every pattern of turns in {-t, 0, +t} (both senses: turning toward the next
+  // vehicle and away from it are different encounters), t = 0.07 and 0.14 rad, one per orbit
+  // of the polygon's rotations and mirror when the members are alike; two opposite unequal
+  // turns with the third small, both senses (the converging triangles' valleys); all at the
+  // upper speed bounds; straight at the centre also at the lower ones and with the first
+  // vehicle slow. The polygon's side exactly r and half a step of closure more, at the centre
+  // of S. Five or more vehicles: t = 0.1 and the side r only (their patterns multiply).
   std::vector<ClusterPoint> Grid() const {
     const int k = static_cast<int>(members_.size());
-    std::vector<std::vector<double>> patterns = {std::vector<double>(k, 0.0)};
-    for (double t : {0.06, 0.13, 0.2}) {
-      std::vector<double> same(k, t), alternate(k, 0.0), pair(k, 0.0);
-      for (int m = 0; m < k; ++m) alternate[m] = m % 2 == 0 ? t : -t;
-      pair[0] = t;
-      pair[1] = -t;
-      patterns.push_back(same);
-      patterns.push_back(alternate);
-      patterns.push_back(pair);
-    }
-    // Two opposite, unequal turns and the third a little (the converging triangles' valleys).
-    for (double a : {0.12, 0.16}) {
-      for (double b : {0.12, 0.16}) {
-        for (double c : {-0.04, 0.0}) {
-          std::vector<double> twisted(k, 0.0);
-          twisted[0] = a;
-          twisted[1] = -b;
-          if (k > 2) twisted[2] = c;
-          patterns.push_back(twisted);
-        }
-      }
-    }
-    std::vector<ClusterPoint> grid;
-    for (const std::vector<double>& twists : patterns) {
-      for (int speeds = 0; speeds < 3; ++speeds) {
-        for (double extra : {0.0, 0.5 * closure_}) {
-          ClusterPoint p;
-          p.e.side = separation_ + extra;
-          p.e.twists = twists;
+    const bool alike = std::all_of(members_.begin(), members_.end(), [&](int m) {
+      return &engine_.search().fleet().model(m) == &engine_.search().fleet().model(members_[0]);
+    });
+    std::vector<std::vector<double>> patterns;
+    std::vector<std::vector<double>> canonical;  // the orbits already in `patterns`
+    auto add = [&](const std::vector<double>& twists) {
+      std::vector<double> key = twists;
+      if (alike) {
+        for (int shift = 0; shift < k; ++shift) {
+          std::vector<double> turned(k), mirrored(k);
           for (int m = 0; m < k; ++m) {
-            // All at the upper bound, all at the lower one, or the first at the lower.
-            const bool low = speeds == 1 || (speeds == 2 && m == 0);
-            p.e.speeds.push_back(low ? lo_[m] : hi_[m]);
+            turned[m] = twists[(m + shift) % k];
+            // The mirror image: vertex m goes to -m, every turn changes sense.
+            mirrored[m] = -twists[(k - m + shift) % k];
           }
-          grid.push_back(p);
+          key = std::min({key, turned, mirrored});
         }
       }
+      if (std::find(canonical.begin(), canonical.end(), key) != canonical.end()) return;
+      canonical.push_back(key);
+      patterns.push_back(twists);
+    };
+    const std::vector<double> amplitudes =
+        k <= 4 ? std::vector<double>{0.07, 0.14} : std::vector<double>{0.1};
+    add(std::vector<double>(k, 0.0));
+    for (double t : amplitudes) {
+      std::vector<int> signs(k, -1);
+      for (;;) {
+        std::vector<double> twists(k);
+        for (int m = 0; m < k; ++m) twists[m] = signs[m] * t;
+        if (std::any_of(signs.begin(), signs.end(), [](int x) { return x != 0; })) add(twists);
+        int m = 0;
+        while (m < k && signs[m] == 1) signs[m++] = -1;
+        if (m == k) break;
+        ++signs[m];
+      }
+    }
+    if (k <= 4) {
+      for (double a : {0.12, 0.16}) {
+        for (double b : {0.12, 0.16}) {
+          for (double c : {-0.04, 0.0, 0.04}) {
+            for (double sense : {1.0, -1.0}) {
+              std::vector<double> twisted(k, 0.0);
+              twisted[0] = sense * a;
+              twisted[1] = -sense * b;
+              twisted[2] = c;
+              add(twisted);
+            }
+          }
+        }
+      }
+    }
+    const std::vector<double> sides = k <= 4 ? std::vector<double>{separation_,
+                                                                   separation_ + 0.5 * closure_}
+                                             : std::vector<double>{separation_};
+    std::vector<ClusterPoint> grid;
+    auto point = [&](const std::vector<double>& twists, int speeds, double side) {
+      ClusterPoint p;
+      p.e.side = side;
+      p.e.twists = twists;
+      for (int m = 0; m < k; ++m) {
+        // All at the upper bound, all at the lower one, or the first at the lower.
+        const bool low = speeds == 1 || (speeds == 2 && m == 0);
+        p.e.speeds.push_back(low ? lo_[m] : hi_[m]);
+      }
+      grid.push_back(p);
+    };
+    for (double side : sides) {
+      for (const std::vector<double>& twists : patterns) point(twists, 0, side);
+      point(patterns[0], 1, side);
+      point(patterns[0], 2, side);
     }
     return grid;
   }

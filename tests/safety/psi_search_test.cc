@@ -295,6 +295,32 @@ TEST(PsiSearchTest, ClusterStageFindsTheConvergingTriangleBelowEveryPair) {
   EXPECT_LE(result.psi, check.phi3 * (1.0 + 1e-6) + 1e-9);
 }
 
+// At r = 27 m the worst triangle has two drones turning away from each other and the third
+// straight, twists about (-0.14, 0.14, 0): the sense opposite to the 25 m valley's. A grid of
+// one sense only (the previous one) found 4.05 m there and certified 26.75 m; with both senses
+// the cluster stage alone finds a triangle below rho_min = 4 m, confirmed by a wide
+// multi-start.
+TEST(PsiSearchTest, ClusterStageSearchesBothSensesOfTurnAndRefutes27m) {
+  DroneProblem p(3, 35, 27.0);
+  PsiOptions o = SmallSearch(PsiMethod::kCombined, 4, 2);
+  o.pair_evaluations = 0;
+  o.cluster_evaluations = 160;
+  o.cluster_cases = 2;
+  const PsiResult result = PsiSearch(p.fleet, p.grid, p.spec, o).Run(27.0, nullptr);
+  ASSERT_EQ(result.status, PsiStatus::kOk) << result.message;
+  ASSERT_FALSE(result.stages.empty());
+  EXPECT_EQ(result.stages[0].name, "clusters");
+  EXPECT_LT(result.stages[0].best, 16.0) << "a converging triangle below rho_min^2 at 27 m";
+  Phi3Options wide;
+  wide.local_solves = 32;
+  wide.random_starts = 64;
+  wide.adaptive = false;
+  wide.prove = false;
+  const Phi3Result check = Phi3Solver(p.fleet, p.grid, p.spec, wide).Solve(result.worst.zeta, 27.0);
+  EXPECT_LT(check.phi3, 16.0);
+  EXPECT_LE(result.psi, check.phi3 * (1.0 + 1e-6) + 1e-9);
+}
+
 // A fleet of two kinds gets a cluster of every kind of triple, quadruple, ..., the fastest first:
 // the three fast drones' triangle is searched even though vehicle 0 is slow.
 TEST(PsiSearchTest, ClustersCoverEveryKindOfTripleFastestFirst) {
@@ -594,8 +620,8 @@ TEST(PsiSearchTest, RobustSearchCoversMeasuredStatesAndDemandsTheTightenedSepara
     }
   }
   EXPECT_LT(closest, 30.0 - 1.0) << "the measured region must really be larger than I(r)";
-  // psi here would certify the nominal problem (>= 16 m^2) but not the robust one.
-  EXPECT_GE(r.psi, 16.0);
+  // Below the tightened (rho_min + 2e)^2: not certified. (It once asserted psi >= 16 m^2 too,
+  // a property of a search that missed the converging triangles of the turn's other sense.)
   EXPECT_LT(r.psi, std::pow(4.0 + 2.0 * e, 2));
   EXPECT_FALSE(r.certified) << r.psi;
 }

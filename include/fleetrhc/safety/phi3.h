@@ -84,6 +84,11 @@ struct Phi3Options {
   // (The a-priori bound is always tried: it costs a few microseconds.)
   bool prove = true;
   double optimality_gap = 1e-3;  // relative: upper_bound <= phi3 (1 + gap) is optimal
+  // m^2: with `prove`, the relaxation runs only while the best value is below this; above it
+  // the a-priori bound alone is tried and the multi-start ends as without `prove`. A psi
+  // search's confirmations set it to rho_min^2: a value that refutes nothing needs no proof,
+  // and the relaxation costs seconds where it cannot be tight (converging clusters).
+  double prove_below = std::numeric_limits<double>::infinity();
   // Adaptive with `prove`: after the first feasible local solve the bound is tried with this
   // many boxes per relaxation, and a value it proves ends the multi-start there (the early
   // encounters that a pair relaxation settles need no second start); 0: off.

@@ -295,8 +295,9 @@ class PsiSearch {
 };
 
 // The confirming multi-start for a search's phi3 options: confirm_starts distinct starts,
-// adaptive from 8 on, then 16 random starts unless the relaxation bound proves the value.
-Phi3Options ConfirmingPhi3Options(const PsiOptions& options);
+// adaptive from 8 on, then 16 random starts unless the relaxation bound proves the value;
+// the relaxation only below rho_min^2 (m), where a value would refute r.
+Phi3Options ConfirmingPhi3Options(const PsiOptions& options, double rho_min);
 
 // What a stored evaluation means, as a text whose HashHex binds a result store to one problem:
 // the config's contents (its hash), the separation in force, and every phi3 and confirmation
