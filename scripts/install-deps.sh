@@ -20,6 +20,7 @@ packages=(
   python3                # the install test compares JSON documents (tests/install)
   pybind11-dev python3-dev python3-numpy python3-pytest  # the Python package and its tests
   python3-matplotlib     # examples/python/fig2.py
+  python3-yaml           # scripts/attack_triangles.py reads the config
   chromium               # the replay page's test in a headless browser
   "$@"                   # extra packages of one make target
 )

@@ -129,11 +129,23 @@ void ClusterGeometry(const ClusterEncounter& e, const Eigen::VectorXd& centre, d
   const int d = static_cast<int>(centre.size());
   // A hair beyond the side, as for pairs: rounding cannot put a neighbour below r.
   const double side = e.side * (1.0 + 1e-12) + 1e-12;
-  const double radius = side / (2.0 * std::sin(M_PI / k));
+  std::vector<double> angles(k);
+  for (int m = 0; m < k; ++m) {
+    angles[m] = 2.0 * M_PI * m / k + (m < static_cast<int>(e.offsets.size()) ? e.offsets[m] : 0.0);
+  }
+  // The closest two: chord 2 R sin(|angle difference| / 2), the difference wrapped to [0, pi].
+  double chord = INFINITY;
+  for (int a = 0; a < k; ++a) {
+    for (int b = a + 1; b < k; ++b) {
+      const double apart = std::remainder(angles[b] - angles[a], 2.0 * M_PI);
+      chord = std::min(chord, 2.0 * std::sin(std::abs(apart) / 2.0));
+    }
+  }
+  const double radius = chord > 1e-9 ? side / chord : INFINITY;
   positions->clear();
   velocities->clear();
   for (int m = 0; m < k; ++m) {
-    const double angle = rotation + 2.0 * M_PI * m / k;
+    const double angle = rotation + angles[m];
     Eigen::VectorXd p = centre;
     p(0) += radius * std::cos(angle);
     p(1) += radius * std::sin(angle);
@@ -151,6 +163,7 @@ bool EmbedCluster(const InitialStateDomain& domain, const std::vector<int>& memb
   ClusterGeometry(e, centre, rotation, &positions, &velocities);
   std::vector<Placement> placed;
   for (size_t m = 0; m < members.size(); ++m) {
+    if (!positions[m].allFinite()) return false;
     placed.push_back({members[m], positions[m], velocities[m]});
   }
   return PlaceFleet(domain, placed, zeta);

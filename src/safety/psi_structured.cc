@@ -68,11 +68,24 @@ void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
       }
     }
     if (probes.empty()) break;
+    std::vector<int> coordinate;  // what each probe moved, for the expansion below
+    for (size_t w = 0, q = 0; w < walks.size(); ++w) {
+      if (!walks[w].active) continue;
+      for (int c = 0; c < n; ++c) {
+        for (double sign : {1.0, -1.0}) {
+          Point p = walks[w].at;
+          if (move(&p, c, sign * walks[w].step[c])) {
+            coordinate.push_back(c);
+            ++q;
+          }
+        }
+      }
+    }
     evaluate(&probes, false);
     seen->insert(seen->end(), probes.begin(), probes.end());
     // Each walk's best improving probes, confirmed.
     std::vector<Point> candidates;
-    std::vector<int> candidate_owner;
+    std::vector<int> candidate_owner, candidate_coordinate;
     for (size_t w = 0; w < walks.size(); ++w) {
       std::vector<int> improving;
       for (size_t q = 0; q < probes.size(); ++q) {
@@ -85,6 +98,7 @@ void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
       for (size_t k = 0; k < improving.size() && k < kConfirmed; ++k) {
         candidates.push_back(probes[improving[k]]);
         candidate_owner.push_back(static_cast<int>(w));
+        candidate_coordinate.push_back(coordinate[improving[k]]);
       }
     }
     evaluate(&candidates, true);
@@ -99,7 +113,10 @@ void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
     for (size_t w = 0; w < walks.size(); ++w) {
       if (!walks[w].active) continue;
       if (best[w] >= 0) {
+        // A move that improved is tried twice as long next round (a valley is followed
+        // along, not only entered).
         walks[w].at = candidates[best[w]];
+        walks[w].step[candidate_coordinate[best[w]]] *= 2.0;
         continue;
       }
       bool any = false;
@@ -485,8 +502,9 @@ class ClusterStage {
   // of the polygon's rotations and mirror when the members are alike; two opposite unequal
   // turns with the third small, both senses (the converging triangles' valleys); all at the
   // upper speed bounds; straight at the centre also at the lower ones and with the first
-  // vehicle slow. The polygon's side exactly r and half a step of closure more, at the centre
-  // of S. Five or more vehicles: t = 0.1 and the side r only (their patterns multiply).
+  // vehicle slow. Regular polygons (Shapes() then varies the shape), their side exactly r
+  // and half a step of closure more, at the centre of S. Five or more vehicles: t = 0.1 and
+  // the side r only (their patterns multiply).
   std::vector<ClusterPoint> Grid() const {
     const int k = static_cast<int>(members_.size());
     const bool alike = std::all_of(members_.begin(), members_.end(), [&](int m) {
@@ -549,6 +567,7 @@ class ClusterStage {
       ClusterPoint p;
       p.e.side = side;
       p.e.twists = twists;
+      p.e.offsets.assign(k, 0.0);
       for (int m = 0; m < k; ++m) {
         // All at the upper bound, all at the lower one, or the first at the lower.
         const bool low = speeds == 1 || (speeds == 2 && m == 0);
@@ -564,6 +583,42 @@ class ClusterStage {
     return grid;
   }
 
+  // The second grid: the best `patterns` distinct turn patterns of the first (evaluated, least
+  // first), each in every rotation against polygons squeezed or stretched (vertex m moved
+  // delta sin(2 pi m / k) along the circle, delta = +-0.15 and +-0.3 rad: isosceles triangles
+  // with apex angles of about 45 to 75 degrees). A shape breaks the polygon's symmetry, so
+  // which vehicle turns which way against it matters: at 27.5 m the worst triangle found has
+  // its apex flying straight and the other two turning 0.13 rad opposite ways.
+  std::vector<ClusterPoint> Shapes(const std::vector<ClusterPoint>& evaluated, int patterns) const {
+    const int k = static_cast<int>(members_.size());
+    std::vector<std::vector<double>> chosen;
+    std::vector<ClusterPoint> bases;
+    for (const ClusterPoint& p : evaluated) {
+      if (static_cast<int>(bases.size()) >= patterns) break;
+      if (!std::isfinite(p.value)) continue;
+      if (std::find(chosen.begin(), chosen.end(), p.e.twists) != chosen.end()) continue;
+      chosen.push_back(p.e.twists);
+      bases.push_back(p);
+    }
+    std::vector<ClusterPoint> shaped;
+    for (const ClusterPoint& base : bases) {
+      for (int shift = 0; shift < k; ++shift) {
+        for (double delta : {-0.3, -0.15, 0.15, 0.3}) {
+          ClusterPoint p = base;
+          p.value = kInf;
+          p.confirmed = false;
+          p.e.side = separation_;
+          for (int m = 0; m < k; ++m) {
+            p.e.twists[m] = base.e.twists[(m + shift) % k];
+            p.e.offsets[m] = delta * std::sin(2.0 * M_PI * m / k);
+          }
+          shaped.push_back(p);
+        }
+      }
+    }
+    return shaped;
+  }
+
   void Refine(std::vector<ClusterPoint>* starts, std::vector<ClusterPoint>* seen) {
     const int k = static_cast<int>(members_.size());
     const double R = engine_.domain().region().radius;
@@ -576,10 +631,19 @@ class ClusterStage {
       initial.push_back(std::max(hi_[m] - lo_[m], 1e-9) / 4.0);
       minimum.push_back(1e-4 * std::max(hi_[m] - lo_[m], 1e-9));
     }
+    for (int mode = 0; mode < 2; ++mode) {  // the shape: two modes of moving the vertices
+      initial.push_back(0.06);
+      minimum.push_back(1e-4);
+    }
     initial.push_back(R / 16.0);
     minimum.push_back(1e-4 * separation_);
     initial.push_back(M_PI / 12.0);
     minimum.push_back(1e-4);
+    // The shape's modes: vertex m moves by sin(2 pi m / k) or cos(2 pi m / k).
+    auto mode = [&](int which, int m) {
+      const double phase = 2.0 * M_PI * m / k;
+      return which == 1 ? std::sin(phase) : std::cos(phase);
+    };
     auto move = [&](ClusterPoint* p, int c, double delta) {
       auto clamp = [&](double* x, double lo, double hi) {
         const double old = *x;
@@ -589,8 +653,20 @@ class ClusterStage {
       if (c == 0) return clamp(&p->e.side, separation_, separation_ + 2.0 * closure_);
       if (c <= k) return clamp(&p->e.twists[c - 1], -M_PI / 2.0, M_PI / 2.0);
       if (c <= 2 * k) return clamp(&p->e.speeds[c - 1 - k], lo_[c - 1 - k], hi_[c - 1 - k]);
-      if (c == 2 * k + 1) return clamp(&p->radius, 0.0, R);
-      p->heading += delta;
+      if (c <= 2 * k + 2) {
+        // Every vertex moves along the circle by delta sin(2 pi m / k) (the polygon squeezed
+        // symmetrically about vertex 0) or delta cos(2 pi m / k): together with the heading
+        // they reach every triangle, and a symmetric squeeze is one move, not k.
+        std::vector<double> moved = p->e.offsets;
+        for (int m = 0; m < k; ++m) {
+          moved[m] += delta * mode(c - 2 * k, m);
+          if (std::abs(moved[m]) > kMaxOffset) return false;
+        }
+        p->e.offsets = moved;
+        return true;
+      }
+      if (c == 2 * k + 3) return clamp(&p->radius, 0.0, R);
+      p->heading += delta;  // periodic
       return true;
     };
     PatternSearch(starts, seen, initial, minimum, move,
@@ -603,12 +679,21 @@ class ClusterStage {
   const std::vector<int>& members() const { return members_; }
 
  private:
+  // rad: a vertex moves at most this far along the circle (its neighbours stay distinct for
+  // k <= 6, whose vertices are pi / 3 apart at least).
+  static constexpr double kMaxOffset = 0.5;
   PsiEngine& engine_;
   int budget_, used_ = 0;
   double separation_, closure_ = 0.0;
   std::vector<int> members_;
   std::vector<double> lo_, hi_;
 };
+
+// The cluster stage's second grid varies the shape under this many of the best turn patterns.
+constexpr int kShapePatterns = 4;
+// Of each grid, the least this many screened points are confirmed before anything starts
+// from them.
+constexpr int kConfirmedGridPoints = 8;
 
 }  // namespace
 
@@ -632,20 +717,43 @@ void RunClusters(PsiEngine& engine) {
   engine.BeginStage("clusters");
   const InitialStateDomain& domain = engine.domain();
   std::vector<Eigen::VectorXd> configurations;
-  // Each cluster as deep as a homogeneous fleet's triangle: a fleet of several kinds, or of
-  // more than four vehicles, takes longer rather than each cluster being searched shallower.
-  const int per_cluster = o.ClusterBudget() / (fleet.size() >= 4 ? 2 : 1);
+  // Each kind of cluster as deep as a homogeneous fleet's: of the budget, a triangle gets two
+  // thirds and every larger cluster one third when the fleet has more than three vehicles (the
+  // triangles' valley, with its shape, is the deeper search), all of it otherwise. A fleet of
+  // several kinds, or of more than four vehicles, takes longer rather than each cluster being
+  // searched shallower.
   for (const std::vector<int>& members : clusters) {
+    const int per_cluster = fleet.size() < 4       ? o.ClusterBudget()
+                            : members.size() == 3 ? 2 * o.ClusterBudget() / 3
+                                                  : o.ClusterBudget() / 3;
     ClusterStage stage(engine, members, per_cluster);
+    // Screened, then the least few confirmed: a screening value may be an under-solved hole,
+    // and the shapes and the walks start from what the confirmations keep.
+    auto screen_then_confirm = [&](std::vector<ClusterPoint>* points) {
+      stage.Evaluate(points, false);
+      std::stable_sort(points->begin(), points->end(),
+                       [](const ClusterPoint& a, const ClusterPoint& b) { return a.value < b.value; });
+      std::vector<ClusterPoint> best;
+      for (const ClusterPoint& p : *points) {
+        if (static_cast<int>(best.size()) >= kConfirmedGridPoints || !std::isfinite(p.value)) break;
+        best.push_back(p);
+      }
+      stage.Evaluate(&best, true);
+      std::copy(best.begin(), best.end(), points->begin());
+      SortConfirmedFirst(points);
+    };
     std::vector<ClusterPoint> seen = stage.Grid();
-    stage.Evaluate(&seen, false);
-    auto by_value = [](const ClusterPoint& a, const ClusterPoint& b) { return a.value < b.value; };
-    std::stable_sort(seen.begin(), seen.end(), by_value);
+    screen_then_confirm(&seen);
+    std::vector<ClusterPoint> shaped = stage.Shapes(seen, kShapePatterns);
+    screen_then_confirm(&shaped);
+    seen.insert(seen.end(), shaped.begin(), shaped.end());
+    SortConfirmedFirst(&seen);
     std::vector<ClusterPoint> starts;
     for (const ClusterPoint& p : seen) {
       if (!std::isfinite(p.value) || static_cast<int>(starts.size()) >= o.cluster_cases) break;
       const bool repeat = std::any_of(starts.begin(), starts.end(), [&](const ClusterPoint& q) {
-        return q.e.twists == p.e.twists && q.e.speeds == p.e.speeds;
+        return q.e.twists == p.e.twists && q.e.speeds == p.e.speeds &&
+               q.e.offsets == p.e.offsets;
       });
       if (!repeat) starts.push_back(p);
     }

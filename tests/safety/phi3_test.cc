@@ -406,6 +406,31 @@ TEST(Phi3Test, OptimalOnlyWithAProvingBound) {
   EXPECT_GE(optimal, 6) << "random configurations are mostly decided by steps 0 and 1";
 }
 
+// prove_below: the relaxation runs only while the value is below it. The head-on pair keeps
+// 20.0873 m^2 (the relaxation proves it); a threshold under the value leaves only the a-priori
+// bound (status local, the same value), a threshold above it proves it as before.
+TEST(Phi3Test, ProveBelowRunsTheRelaxationOnlyUnderItsThreshold) {
+  DroneProblem s(2, 35, 23.0);
+  const Eigen::VectorXd zeta = States({{0, 11.5, 16, -M_PI / 2}, {0, -11.5, 16, M_PI / 2}});
+  Phi3Options above;
+  above.prove_below = 20.0;
+  const Phi3Result skipped = Phi3Solver(s.fleet, s.grid, s.spec, above).Solve(zeta);
+  EXPECT_EQ(skipped.status, Phi3Status::kLocal) << skipped.message;
+  EXPECT_EQ(skipped.bound.method, "a-priori");
+  EXPECT_NEAR(skipped.phi3, 20.0873, 1e-4);
+  Phi3Options below;
+  below.prove_below = 21.0;
+  const Phi3Result proven = Phi3Solver(s.fleet, s.grid, s.spec, below).Solve(zeta);
+  EXPECT_EQ(proven.status, Phi3Status::kOptimal) << proven.message;
+  EXPECT_NE(proven.bound.method, "a-priori");
+  EXPECT_NEAR(proven.phi3, skipped.phi3, 1e-6);  // other local solves, the same maximum
+  Phi3Options nan;
+  nan.prove_below = std::nan("");
+  std::string error;
+  EXPECT_FALSE(nan.Validate(&error));
+  EXPECT_NE(error.find("prove_below"), std::string::npos);
+}
+
 TEST(Phi3Test, OptionsAreValidated) {
   Phi3Options o;
   o.local_solves = 0;

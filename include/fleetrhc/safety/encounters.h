@@ -54,12 +54,14 @@ bool PlaceFleet(const InitialStateDomain& domain, const std::vector<Placement>& 
 bool EmbedPair(const InitialStateDomain& domain, int a, int b, const PairEncounter& e,
                const Eigen::VectorXd& centre, double heading, Eigen::VectorXd* zeta);
 
-// A cluster encounter: k vehicles on a regular polygon of side `side` (>= r), vehicle m
-// flying at speeds[m] (m/s) toward the polygon's centre turned by twists[m] (rad; 0: straight
-// at it). Three drones converging so decide psi where no pair alone would.
+// A cluster encounter: k vehicles on a circle, vehicle m at the angle 2 pi m / k + offsets[m]
+// (rad; none or zeros: a regular polygon), the circle's radius such that the closest two are
+// `side` (>= r) apart; vehicle m flying at speeds[m] (m/s) toward the circle's centre turned
+// by twists[m] (rad; 0: straight at it). Three drones converging so decide psi where no pair
+// alone would; the offsets give every triangle (and the cyclic polygons).
 struct ClusterEncounter {
   double side = 0.0;
-  std::vector<double> twists, speeds;
+  std::vector<double> twists, speeds, offsets;
 };
 
 // The cluster's positions and velocities (first two axes), its centre at `centre`, the

@@ -83,8 +83,10 @@ struct PsiOptions {
   int pair_cases = 8;
   // The cluster stage (kCombined): 3 to 6 vehicles converging on one point, one cluster per
   // kind of triple, quadruple, ... (PsiSearch::clusters(); sub-fleet evaluations, not counted
-  // in `samples`; -1: as many as the pair stage's, split between the 3- and 4-clusters, each
-  // other cluster as deep as one of those), the worst distinct ones embedded. 0: none. Each
+  // in `samples`; -1: as many as the pair stage's; with four vehicles or more a triangle gets
+  // two thirds of it and each larger cluster one third), the worst distinct ones embedded. Each
+  // cluster varies its side, twists, speeds and shape (where each vertex sits on the circle),
+  // where in S it is and its heading. 0: none. Each
   // stage screens its probes and confirms the points it moves to (PsiSearch::SubfleetSolver).
   // Few walks, each refined deep: the converging worst cases sit in a narrow valley of twists
   // and speeds.

@@ -1,0 +1,185 @@
+#!/usr/bin/env python3
+"""An independent attack on a certified separation r: three vehicles converging.
+
+It shares nothing with the psi search but the `fleetrhc phi3` command: its own
+parametrisation (a general triangle with sides >= r, each vehicle aimed at the centroid and
+turned by its own twist, its own speed), random global sampling, then a pattern search from
+the best few. Every move is taken only when a wider multi-start (48 structured starts plus
+the random ones) confirms it: a screening phi3 that under-solves would otherwise draw the
+walk into holes that are not worst cases. The final configuration is re-solved with 128
+structured and with 256 random starts; the least of those is the attack's value.
+
+Usage:
+  scripts/attack_triangles.py CONFIG R [--samples 600] [--seed 1] [--cli build/apps/fleetrhc/fleetrhc]
+      [--out ATTACK.json] [--jobs 2]
+The first three vehicles form the triangle (their model: the config's first fleet entry);
+any others are put far out, on S's edge. ATTACK.json is a ZETA.json for `fleetrhc phi3`,
+`rollout` and `challenge`.
+"""
+import argparse
+import json
+import math
+import os
+import random
+import subprocess
+import sys
+import tempfile
+from multiprocessing import Pool
+
+import yaml
+
+ARGS = None
+SETUP = {}
+
+
+def parse():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("config")
+    p.add_argument("r", type=float)
+    p.add_argument("--samples", type=int, default=600)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--cli", default="build/apps/fleetrhc/fleetrhc")
+    p.add_argument("--out", default=None)
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--refine", type=int, default=3, help="pattern searches from the best samples")
+    return p.parse_args()
+
+
+def setup(args):
+    cfg = yaml.safe_load(open(args.config))
+    entries = cfg["fleet"]
+    first = entries[0]
+    count = sum(int(e.get("count", 1)) for e in entries)
+    if count < 3:
+        sys.exit(f"{args.config}: fleet has {count} vehicles; a triangle needs 3")
+    ts = cfg["safety"]["terminal_set"]
+    centre = [float(c) for c in ts.get("center", [0.0, 0.0])]
+    radius = float(ts["radius"])
+    grid = cfg["grid"]
+    sigma = float(grid["horizon"]) / int(grid["steps"])
+    vlo, vhi = float(first["v_min"]), float(first["v_max"])
+    others = []
+    for k in range(count - 3):  # far out, evenly on the far side of S, at their lowest speed
+        a = math.pi + (k + 1) * 2 * math.pi / (4 * (count - 2))
+        others.append([centre[0] + 0.95 * radius * math.cos(a),
+                       centre[1] + 0.95 * radius * math.sin(a), vlo, a + math.pi / 2])
+    return dict(vlo=vlo, vhi=vhi, centre=centre, others=others,
+                extra=2 * vhi * sigma / 2)  # up to half a step of head-on closure
+
+
+def states(x):
+    r = ARGS.r
+    d01, d02, ang, t0, t1, t2, s0, s1, s2 = x
+    p = [(0.0, 0.0), (d01, 0.0), (d02 * math.cos(ang), d02 * math.sin(ang))]
+    if math.dist(p[1], p[2]) < r:
+        return None
+    cx = sum(q[0] for q in p) / 3
+    cy = sum(q[1] for q in p) / 3
+    out = []
+    for (px, py), t, s in zip(p, (t0, t1, t2), (s0, s1, s2)):
+        h = math.atan2(cy - py, cx - px) + t
+        out.append([px - cx + SETUP["centre"][0], py - cy + SETUP["centre"][1],
+                    min(SETUP["vhi"], max(SETUP["vlo"], s)), h])
+    return out + SETUP["others"]
+
+
+def phi3(x, extra_args=()):
+    st = states(x)
+    if st is None:
+        return math.inf
+    fd, z = tempfile.mkstemp(suffix=".json")
+    os.close(fd)
+    o = z + ".out"
+    try:
+        json.dump({"r": ARGS.r, "states": st}, open(z, "w"))
+        subprocess.run([ARGS.cli, "phi3", ARGS.config, "--zeta", z, "--r", str(ARGS.r),
+                        "--no-bound", "--json", o, *extra_args],
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
+        d = json.load(open(o))
+        return d["phi3"] if d["status"] in ("optimal", "local") else math.inf
+    except (OSError, ValueError, KeyError):
+        return math.inf
+    finally:
+        for f in (z, o):
+            if os.path.exists(f):
+                os.remove(f)
+
+
+def confirmed(x):
+    return phi3(x, ("--starts", "48"))
+
+
+def init(args, s):
+    global ARGS, SETUP
+    ARGS, SETUP = args, s
+
+
+def sample(rng):
+    r, extra = ARGS.r, SETUP["extra"]
+    vlo, vhi = SETUP["vlo"], SETUP["vhi"]
+    speed = lambda: vhi if rng.random() < 0.5 else rng.uniform(vlo, vhi)
+    side = lambda: r + (rng.uniform(0, extra) if rng.random() < 0.7 else 0.0)
+    return [side(), side(), rng.uniform(math.pi / 3 - 0.3, math.pi / 3 + 0.3),
+            rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3),
+            speed(), speed(), speed()]
+
+
+def refine(pool, x, v):
+    vlo, vhi, r = SETUP["vlo"], SETUP["vhi"], ARGS.r
+    step = [0.5, 0.5, 0.03, 0.04, 0.04, 0.04, (vhi - vlo) / 6] + [(vhi - vlo) / 6] * 2
+    for _ in range(60):
+        probes = []
+        for c in range(9):
+            for sign in (1, -1):
+                y = list(x)
+                y[c] += sign * step[c]
+                if c < 2:
+                    y[c] = max(r, y[c])
+                if c >= 6:
+                    y[c] = min(vhi, max(vlo, y[c]))
+                if y != x:
+                    probes.append(y)
+        values = pool.map(phi3, probes)
+        best = [i for i in sorted(range(len(probes)), key=lambda i: values[i])[:2] if values[i] < v]
+        checked = pool.map(confirmed, [probes[i] for i in best])
+        moves = [(c, probes[i]) for c, i in zip(checked, best) if c < v]
+        if moves:
+            v, x = min(moves)
+        else:
+            step = [s / 2 for s in step]
+            if max(step[3:6]) < 0.002:
+                break
+    return v, x
+
+
+def main():
+    args = parse()
+    s = setup(args)
+    init(args, s)
+    rng = random.Random(args.seed)
+    xs = [sample(rng) for _ in range(args.samples)]
+    with Pool(args.jobs, initializer=init, initargs=(args, s)) as pool:
+        values = pool.map(phi3, xs)
+        ranked = sorted(zip(values, xs), key=lambda t: t[0])[:2 * args.refine]
+        checked = pool.map(confirmed, [x for _, x in ranked])
+        ranked = sorted(zip(checked, [x for _, x in ranked]), key=lambda t: t[0])[:args.refine]
+        print(f"sampled {args.samples}: best confirmed "
+              f"{[round(math.sqrt(v), 4) for v, _ in ranked]} m", flush=True)
+        best = None
+        for v, x in ranked:
+            v, x = refine(pool, x, v)
+            print(f"refined: {math.sqrt(v):.4f} m at {[round(c, 4) for c in x]}", flush=True)
+            if best is None or v < best[0]:
+                best = (v, x)
+        final = pool.starmap(phi3, [(best[1], ("--starts", "128")),
+                                    (best[1], ("--random-starts", "256"))])
+    value = max(final)  # phi3 is a max: the better of the two wide multi-starts
+    zeta = {"r": args.r, "states": states(best[1])}
+    out = args.out or f"attack_r{args.r:g}.json"
+    json.dump(zeta, open(out, "w"))
+    print(f"attack at r = {args.r:g} m: phi3 = {value:.6f} m^2 ({math.sqrt(value):.4f} m; "
+          f"128 structured starts {final[0]:.6f}, 256 random {final[1]:.6f}); zeta in {out}")
+
+
+if __name__ == "__main__":
+    main()
