@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "fleetrhc/models/builtin_models.h"
+#include "fleetrhc/safety/encounters.h"
 #include "fleetrhc/safety/evaluation_store.h"
 #include "fleetrhc/safety/initial_state_domain.h"
 #include "fleetrhc/safety/initial_state_sampler.h"
@@ -81,6 +82,43 @@ TEST(InitialStateDomainTest, RepairBringsNearbyPointsIntoIrAndLeavesInnerPointsA
 
 // d phi3 / d zeta from the multipliers (the envelope theorem) against central differences of
 // phi3 itself, each re-solved locally from the solution's controls.
+// The cluster geometry: the closest two vehicles exactly `side` apart (a hair more) whatever
+// the shape; the regular polygon without offsets; every vehicle aimed at the circle's centre
+// turned by its twist, at its speed.
+TEST(ClusterGeometryTest, ClosestPairIsTheSideForEveryShapeAndHeadingsAimAtTheCentre) {
+  const Eigen::VectorXd centre = Eigen::Vector2d(3.0, -2.0);
+  for (const std::vector<double>& offsets :
+       {std::vector<double>{}, std::vector<double>{0.0, -0.19, 0.19},
+        std::vector<double>{0.1, 0.3, -0.2}, std::vector<double>{0.0, 0.2, -0.1, 0.05}}) {
+    const int k = offsets.size() == 4 ? 4 : 3;
+    ClusterEncounter e;
+    e.side = 27.5;
+    e.offsets = offsets;
+    for (int m = 0; m < k; ++m) {
+      e.twists.push_back(0.05 * m);
+      e.speeds.push_back(14.0 + m);
+    }
+    std::vector<Eigen::VectorXd> p, v;
+    ClusterGeometry(e, centre, 0.7, &p, &v);
+    ASSERT_EQ(static_cast<int>(p.size()), k);
+    double closest = INFINITY, radius = (p[0] - centre).norm();
+    for (int a = 0; a < k; ++a) {
+      EXPECT_NEAR((p[a] - centre).norm(), radius, 1e-9) << "all on one circle";
+      for (int b = a + 1; b < k; ++b) closest = std::min(closest, (p[a] - p[b]).norm());
+      // The heading: the direction to the centre turned by the twist.
+      const Eigen::VectorXd in = (centre - p[a]).normalized();
+      const double turned = std::atan2(in(0) * v[a](1) - in(1) * v[a](0), in.dot(v[a]));
+      EXPECT_NEAR(turned, e.twists[a], 1e-9);
+      EXPECT_NEAR(v[a].norm(), e.speeds[a], 1e-9);
+    }
+    EXPECT_GE(closest, 27.5);
+    EXPECT_NEAR(closest, 27.5, 1e-9);
+    if (offsets.empty()) {
+      EXPECT_NEAR(radius, 27.5 / std::sqrt(3.0), 1e-9) << "the regular triangle";
+    }
+  }
+}
+
 TEST(Phi3ZetaGradientTest, MatchesFiniteDifferencesOfPhi3) {
   DroneProblem p(2, 20);
   Phi3Solver solver(p.fleet, p.grid, p.spec);
