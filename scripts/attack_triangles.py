@@ -11,7 +11,7 @@ structured and with 256 random starts; the least of those is the attack's value.
 
 Usage:
   scripts/attack_triangles.py CONFIG R [--samples 600] [--seed 1] [--cli build/apps/fleetrhc/fleetrhc]
-      [--out ATTACK.json] [--jobs 2]
+      [--out ATTACK.json] [--jobs 2] [--refine 3] [--separation grid|continuous]
 The first three vehicles form the triangle (their model: the config's first fleet entry);
 any others are put far out, on S's edge. ATTACK.json is a ZETA.json for `fleetrhc phi3`,
 `rollout` and `challenge`.
@@ -42,6 +42,7 @@ def parse():
     p.add_argument("--out", default=None)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--refine", type=int, default=3, help="pattern searches from the best samples")
+    p.add_argument("--separation", default=None, help="grid | continuous (default: the config's)")
     return p.parse_args()
 
 
@@ -93,7 +94,8 @@ def phi3(x, extra_args=()):
     try:
         json.dump({"r": ARGS.r, "states": st}, open(z, "w"))
         subprocess.run([ARGS.cli, "phi3", ARGS.config, "--zeta", z, "--r", str(ARGS.r),
-                        "--no-bound", "--json", o, *extra_args],
+                        "--no-bound", "--json", o, *extra_args,
+                        *(["--separation", ARGS.separation] if ARGS.separation else [])],
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
         d = json.load(open(o))
         return d["phi3"] if d["status"] in ("optimal", "local") else math.inf
