@@ -43,6 +43,8 @@ struct SearchArgs {
   int edge_starts = -1;  // -1: not given (64, at most --samples)
   int pair_evaluations = -1;     // -1: automatic (--samples / 4 within [min(--samples, 300), 1500])
   int cluster_evaluations = -1;  // -1: automatic (PsiOptions::ClusterBudget)
+  int attack_samples = -1;  // -1: the command's default (psi: none; certify, sweep: automatic)
+  int attack_walks = 4;
   bool no_db = false, quiet = false, no_verify = false, early_stop = false;
   bool full_search = false;  // certify and sweep: early_stop unless this is set
 };
@@ -89,6 +91,14 @@ void AddSearchOptions(CLI::App& app, SearchArgs* args) {
   app.add_option("--cluster-evaluations", args->cluster_evaluations,
                  "Three- and four-vehicle phi3 evaluations of the cluster stage (combined; "
                  "default: as many as the pair stage's)");
+  app.add_option("--attack-samples", args->attack_samples,
+                 "The attack: random converging clusters (general triangles, every twist and "
+                 "speed of its own) screened per kind of cluster, then confirmed walks from the "
+                 "best (psi: a stage of every r, default 0; certify and sweep: run at r* before "
+                 "it is reported, and at each r* that replaces a refuted one, default --samples "
+                 "/ 5 within [min(--samples, 200), 1000]; 0: none)");
+  app.add_option("--attack-walks", args->attack_walks,
+                 "The attack's confirmed pattern searches per kind of cluster (default 4)");
   app.add_option("--db", args->db,
                  "Result store (SQLite): every phi3 evaluation is recorded there and reused "
                  "when the run is restarted (default: DIR/fleetrhc-psi-<fingerprint>.sqlite, "
@@ -204,6 +214,14 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
       (args.cluster_evaluations < 0 || args.cluster_evaluations > 10000000)) {
     throw InputError("--cluster-evaluations: found " + std::to_string(args.cluster_evaluations) +
                      ": expected 0 to 10000000");
+  }
+  if (args.attack_samples != -1 && (args.attack_samples < 0 || args.attack_samples > 10000000)) {
+    throw InputError("--attack-samples: found " + std::to_string(args.attack_samples) +
+                     ": expected 0 to 10000000");
+  }
+  if (args.attack_walks < 1 || args.attack_walks > 1000) {
+    throw InputError("--attack-walks: found " + std::to_string(args.attack_walks) +
+                     ": expected 1 to 1000");
   }
   if (args.no_db && !args.db.empty()) throw InputError("--db and --no-db: expected at most one");
   s.options.samples = args.samples;
@@ -443,6 +461,8 @@ Runner RegisterPsi(CLI::App& app) {
     std::vector<double> radii = rs->empty() ? std::vector<double>{s.config.problem.safety.r} : *rs;
     for (double r : radii) CheckR(r, s.config, "--r");
     for (double r : radii) CheckDomain(s, r);
+    s.options.attack_samples = std::max(0, args->attack_samples);
+    s.options.attack_walks = args->attack_walks;
     PsiSearch search(*s.config.fleet, s.config.grid, s.config.problem, s.options);
     if (worker) {
       ServeTasks([&](int) -> PsiSearch& { return search; }, search.threads());
@@ -510,6 +530,8 @@ Runner RegisterCertify(CLI::App& app) {
     options.r_max = std::isnan(range->r_max) ? 2.0 * s.config.problem.safety.r : range->r_max;
     options.resolution = range->resolution;
     options.verify = !args->no_verify;
+    if (args->attack_samples >= 0) options.attack_samples = args->attack_samples;
+    options.attack_walks = args->attack_walks;
     CheckR(options.r_min, s.config, "--r-min");
     CheckR(options.r_max, s.config, "--r-max");
     if (options.r_max < options.r_min) {
@@ -674,6 +696,8 @@ Runner RegisterSweep(CLI::App& app) {
       options.r_max = spec.r_max;
       options.resolution = spec.resolution;
       options.verify = !args->no_verify;
+      if (args->attack_samples >= 0) options.attack_samples = args->attack_samples;
+      options.attack_walks = args->attack_walks;
       CertifyResult c = CertifySeparation(
           engine, options, s.store.get(), [&](const PsiProgress& p) { progress.Update(p); },
           [&](double r) { return SeedsFor(s, r); });

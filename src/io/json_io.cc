@@ -1,5 +1,6 @@
 #include "fleetrhc/io/json_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -396,7 +397,10 @@ json CertificateToJson(const Fleet& fleet, int steps, const CertifyResult& c,
   json evaluated = json::array();
   for (const PsiResult& r : c.evaluated) {
     const bool ok = r.status == PsiStatus::kOk;
+    const bool attacked = std::any_of(c.attacks.begin(), c.attacks.end(),
+                                      [&](const PsiResult& a) { return a.r == r.r; });
     evaluated.push_back({{"r", r.r},
+                         {"attacked", attacked},
                          {"verdict", ToString(VerdictOf(r))},
                          {"psi", ok ? json(r.psi) : json(nullptr)},
                          {"psi_distance", ok ? json(r.psi_distance) : json(nullptr)},
@@ -408,6 +412,32 @@ json CertificateToJson(const Fleet& fleet, int steps, const CertifyResult& c,
                          {"time_s", r.time_s}});
   }
   doc["evaluated"] = evaluated;
+  // Each attack on an r* (CertifyOptions::attack_samples), as it was run.
+  json attacks = json::array();
+  for (const PsiResult& a : c.attacks) {
+    const bool ok = a.status == PsiStatus::kOk;
+    json stages = json::array();
+    for (const PsiStage& s : a.stages) {
+      stages.push_back({{"name", s.name},
+                        {"evaluations", s.evaluations},
+                        {"subfleet_evaluations", s.subfleet_evaluations},
+                        {"best_distance", std::isfinite(s.best)
+                                              ? json(std::sqrt(std::max(0.0, s.best)))
+                                              : json(nullptr)},
+                        {"time_s", s.time_s}});
+    }
+    attacks.push_back({{"r", a.r},
+                       {"verdict", ToString(VerdictOf(a))},
+                       {"psi_distance", ok ? json(a.psi_distance) : json(nullptr)},
+                       {"worst_zeta", ok ? InitialStatesToJson(fleet, a.worst.zeta, a.r)
+                                         : json(nullptr)},
+                       {"verified", a.verification.verified},
+                       {"phi3_evaluations", a.evaluations},
+                       {"subfleet_evaluations", a.subfleet_evaluations},
+                       {"stages", stages},
+                       {"time_s", a.time_s}});
+  }
+  doc["attacks"] = attacks;
   if (c.found) {
     doc["r_star"] = c.r_star;
     doc["at_r_star"] = PsiResultToJson(fleet, steps, c.at_r_star);

@@ -36,8 +36,55 @@ bool CertifyOptions::Validate(std::string* error) const {
   }
   if (max_checks < 1) return fail("max_checks: expected >= 1");
   if (!(tolerance >= 0.0)) return fail("tolerance: expected >= 0");
+  if (attack_samples < -1) return fail("attack_samples: expected >= 0 (or -1: automatic)");
+  if (attack_walks < 1) return fail("attack_walks: expected >= 1");
   return true;
 }
+
+namespace {
+
+// Adds an attack's work to `at` (the same r): its stages (named "attack ..." where the
+// attack's search named them otherwise), its counts and candidates and, where it went lower,
+// its worst case and verification. `at` stays certified only if the attack is too.
+void MergeAttack(const PsiResult& attack, PsiResult* at) {
+  for (PsiStage stage : attack.stages) {
+    if (stage.evaluations == 0 && stage.subfleet_evaluations == 0) continue;
+    if (stage.name != "attack") stage.name = "attack " + stage.name;
+    at->stages.push_back(stage);
+  }
+  at->evaluations += attack.evaluations;
+  at->reused += attack.reused;
+  at->subfleet_evaluations += attack.subfleet_evaluations;
+  at->confirmations += attack.confirmations;
+  at->corrected += attack.corrected;
+  at->optimal += attack.optimal;
+  at->local += attack.local;
+  at->infeasible += attack.infeasible;
+  at->failed += attack.failed;
+  at->unresolved += attack.unresolved;
+  at->restarts += attack.restarts;
+  at->refuted_early = at->refuted_early || attack.refuted_early;
+  at->time_s += attack.time_s;
+  at->candidates.insert(at->candidates.end(), attack.candidates.begin(), attack.candidates.end());
+  std::stable_sort(at->candidates.begin(), at->candidates.end(),
+                   [](const Phi3Record& a, const Phi3Record& b) { return a.value < b.value; });
+  if (attack.status != PsiStatus::kOk) {
+    at->certified = false;
+    return;
+  }
+  if (attack.psi < at->psi || at->status != PsiStatus::kOk) {
+    at->status = attack.status;
+    at->psi = attack.psi;
+    at->psi_distance = attack.psi_distance;
+    at->worst = attack.worst;
+    at->verification = attack.verification;
+  }
+  if (attack.psi_upper_bound < at->psi_upper_bound) at->psi_upper_bound = attack.psi_upper_bound;
+  at->refuted = at->refuted || attack.refuted;
+  at->certified = at->certified && attack.certified;
+}
+
+}  // namespace
 
 CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options,
                                 EvaluationStore* store, const PsiProgressCallback& progress,
@@ -97,11 +144,8 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
                   low.message;
     return out;
   }
-  if (low.certified) {
-    hi = low;
-  } else {
-    lo = low;
-    have_lo = true;
+  // Bisection between lo (not certified) and hi (certified); false when an r fails.
+  auto bisect = [&]() {
     while (hi.r - lo.r > options.resolution * (1.0 + 1e-9)) {
       // The midpoint on the resolution's grid from r_min, so that r* is a round number.
       const double steps = std::floor((hi.r - lo.r) / options.resolution / 2.0 + 0.5);
@@ -111,7 +155,7 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
       const PsiResult mid = evaluate(middle);
       if (!usable(mid)) {
         out.message = "psi(" + std::to_string(mid.r) + ") could not be computed: " + mid.message;
-        return out;
+        return false;
       }
       if (mid.certified) {
         hi = mid;
@@ -119,6 +163,59 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
         lo = mid;
       }
     }
+    return true;
+  };
+  if (low.certified) {
+    hi = low;
+  } else {
+    lo = low;
+    have_lo = true;
+    if (!bisect()) return out;
+  }
+  // The attack on r*, then on each r* that replaces a refuted one.
+  const int attack_samples = options.AttackSamples(search.options().samples);
+  while (attack_samples > 0 && search.fleet().size() >= 3 && !search.clusters().empty()) {
+    auto entry = std::find_if(out.evaluated.begin(), out.evaluated.end(),
+                              [&](const PsiResult& e) { return e.r == hi.r; });
+    if (entry == out.evaluated.end()) break;  // not reached: hi is always an evaluated r
+    PsiOptions attack_options = search.options();
+    attack_options.pair_evaluations = 0;
+    attack_options.cluster_evaluations = 0;
+    attack_options.edge_starts = 0;
+    attack_options.attack_samples = attack_samples;
+    attack_options.attack_walks = options.attack_walks;
+    // The fleet evaluations: the walks' ends, one per walk and kind of cluster.
+    attack_options.samples = std::max<int>(
+        1, options.attack_walks * static_cast<int>(std::max<size_t>(1, search.clusters().size())));
+    PsiSearch attacker(search.fleet(), search.grid(), search.spec(), attack_options);
+    attacker.SetTaskRunner(search.task_runner(), search.task_problem());
+    PsiResult attack = attacker.Run(hi.r, store, progress);
+    if (options.verify && attack.status == PsiStatus::kOk && !attack.refuted) {
+      VerifyWorstCases(search.fleet(), search.grid(), search.spec(), verifiers,
+                       options.max_checks, options.tolerance, &attack);
+    }
+    MergeAttack(attack, &*entry);
+    out.attacks.push_back(std::move(attack));
+    if (on_evaluated) on_evaluated(*entry);
+    hi = *entry;
+    if (hi.certified) break;
+    // r* fell: the bracket is now (that r, the next certified r above it).
+    lo = hi;
+    have_lo = true;
+    const PsiResult* next = nullptr;
+    for (const PsiResult& e : out.evaluated) {
+      if (usable(e) && e.certified && e.r > lo.r && (next == nullptr || e.r < next->r)) next = &e;
+    }
+    if (next == nullptr) {
+      std::ostringstream m;
+      m << "the attack refutes r = " << lo.r << " m (psi = " << lo.psi_distance
+        << " m < rho_min = " << rho << " m), and no larger r evaluated is certified: raise "
+        << "--r-max";
+      out.message = m.str();
+      return out;
+    }
+    hi = *next;
+    if (!bisect()) return out;
   }
   out.found = true;
   out.r_star = hi.r;
@@ -151,6 +248,13 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
   if (have_lo) {
     m << "; r = " << lo.r << " m is " << ToString(VerdictOf(lo));
     if (lo.refuted) m << " (proven: phi3 <= " << std::sqrt(lo.psi_upper_bound) << " m)";
+  }
+  if (!out.attacks.empty()) {
+    const PsiResult& last = out.attacks.back();
+    m << "; the attack on r* found " << (last.status == PsiStatus::kOk
+                                             ? std::to_string(last.psi_distance) + " m"
+                                             : std::string("nothing"));
+    if (out.attacks.size() > 1) m << " (" << out.attacks.size() - 1 << " earlier r* refuted by it)";
   }
   out.message = m.str();
   return out;

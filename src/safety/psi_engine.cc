@@ -39,6 +39,7 @@ PsiResult PsiEngine::Run() {
     case PsiMethod::kCombined: {
       RunPairStage(*this);
       RunClusters(*this);
+      RunAttack(*this);
       RunEdgeStarts(*this);
       RunScreening(*this, static_cast<int>(std::lround(o.screen_fraction * remaining())));
       const int reserve = static_cast<int>(std::lround(o.hooke_jeeves_fraction * remaining()));
@@ -47,6 +48,7 @@ PsiResult PsiEngine::Run() {
       break;
     }
     case PsiMethod::kDescent: {
+      RunAttack(*this);
       RunEdgeStarts(*this);
       const int screen = std::max(std::min(o.samples, o.descents),
                                   static_cast<int>(std::lround(o.screen_fraction * o.samples)));
@@ -55,6 +57,7 @@ PsiResult PsiEngine::Run() {
       break;
     }
     case PsiMethod::kHookeJeeves:
+      RunAttack(*this);
       RunEdgeStarts(*this);
       RunHookeJeeves(*this, false);
       break;

@@ -100,6 +100,8 @@ class PsiEngine {
 void RunSeeds(PsiEngine& engine, const std::vector<Eigen::VectorXd>& seeds);
 void RunPairStage(PsiEngine& engine);
 void RunClusters(PsiEngine& engine);
+// Random converging clusters, confirmed walks from the best (PsiOptions::attack_samples).
+void RunAttack(PsiEngine& engine);
 void RunEdgeStarts(PsiEngine& engine);
 // Random vectors until `count` fleet evaluations were made in the stage (or the budget ends).
 void RunScreening(PsiEngine& engine, int count);

@@ -66,6 +66,12 @@ bool PsiOptions::Validate(std::string* error) const {
     return fail("cluster_evaluations: expected >= 0 (or -1: automatic)");
   }
   if (cluster_cases < 0) return fail("cluster_cases: expected >= 0");
+  if (attack_samples < 0) {
+    return fail("attack_samples = " + std::to_string(attack_samples) + ": expected >= 0");
+  }
+  if (attack_walks < 1) {
+    return fail("attack_walks = " + std::to_string(attack_walks) + ": expected >= 1");
+  }
   if (!(hooke_jeeves_fraction >= 0.0 && hooke_jeeves_fraction <= 1.0)) {
     return fail("hooke_jeeves_fraction: expected a number in [0, 1]");
   }

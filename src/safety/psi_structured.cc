@@ -8,6 +8,7 @@
 #include "fleetrhc/common/parallel_for.h"
 #include "fleetrhc/safety/encounters.h"
 #include "safety/psi_engine.h"
+#include "safety/split_mix.h"
 
 namespace fleetrhc::internal {
 
@@ -37,12 +38,11 @@ void EvaluateAll(PsiEngine& engine, const std::vector<Eigen::VectorXd>& configur
 // evaluate(points, confirm) fills the values. Probes are screened, and a walk moves only to a
 // point whose confirmed value improves (a screening value too low, an under-solved phi3,
 // would otherwise draw the walk into a hole that is not a worst case): the starts and each
-// walk's best four improving probes are confirmed.
+// walk's best `confirmed` improving probes are confirmed.
 template <class Point, class Move, class EvaluateFn, class More>
 void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
                    const std::vector<double>& initial, const std::vector<double>& minimum,
-                   Move move, EvaluateFn evaluate, More more) {
-  constexpr int kConfirmed = 4;
+                   Move move, EvaluateFn evaluate, More more, int confirmed = 4) {
   const int n = static_cast<int>(initial.size());
   struct Walk {
     Point at;
@@ -95,7 +95,7 @@ void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
       }
       std::stable_sort(improving.begin(), improving.end(),
                        [&](int a, int b) { return probes[a].value < probes[b].value; });
-      for (size_t k = 0; k < improving.size() && k < kConfirmed; ++k) {
+      for (size_t k = 0; k < improving.size() && static_cast<int>(k) < confirmed; ++k) {
         candidates.push_back(probes[improving[k]]);
         candidate_owner.push_back(static_cast<int>(w));
         candidate_coordinate.push_back(coordinate[improving[k]]);
@@ -471,6 +471,17 @@ class ClusterStage {
   void Evaluate(std::vector<ClusterPoint>* points, bool confirm) {
     EvaluateSubfleet(engine_, members_, budget_, &used_, points, confirm,
                      [&](const ClusterPoint& p, Eigen::VectorXd* zeta) { return Zeta(p, zeta); });
+    for (const ClusterPoint& p : *points) {
+      if (p.confirmed) least_confirmed_ = std::min(least_confirmed_, p.value);
+    }
+  }
+
+  // Under PsiOptions::stop_when_refuted, a confirmed value below rho_min^2 settles that r is
+  // not certified: the fleet with the others far can do no better than the members alone
+  // (phi3 is a max of a min over more pairs), so the stage embeds it and stops.
+  bool Refuting() const {
+    const double rho = engine_.search().planning().problem().safety.rho_min;
+    return engine_.options().stop_when_refuted && least_confirmed_ < rho * rho;
   }
 
   // The members alone where the point puts them; false when one would be outside S.
@@ -619,7 +630,38 @@ class ClusterStage {
     return shaped;
   }
 
-  void Refine(std::vector<ClusterPoint>* starts, std::vector<ClusterPoint>* seen) {
+  // `count` points drawn at random (the attack): the side r, or r plus up to half a step of
+  // closure; each vertex moved up to 0.35 rad along the circle (general polygons); each
+  // vehicle turned up to 0.3 rad, at its upper speed bound or anywhere in its range; at the
+  // centre of S, heading anywhere. Reproducible from `seed` alone.
+  std::vector<ClusterPoint> Random(int count, uint64_t seed) const {
+    const int k = static_cast<int>(members_.size());
+    uint64_t draws = 0;
+    auto uniform = [&](double lo, double hi) {
+      const uint64_t bits = SplitMix64(seed ^ SplitMix64(draws++));
+      return lo + (hi - lo) * static_cast<double>(bits >> 11) * 0x1.0p-53;
+    };
+    std::vector<ClusterPoint> points;
+    for (int q = 0; q < count; ++q) {
+      ClusterPoint p;
+      p.e.side = uniform(0.0, 1.0) < 0.7 ? separation_ + uniform(0.0, 0.5 * closure_)
+                                          : separation_;
+      for (int m = 0; m < k; ++m) {
+        p.e.twists.push_back(uniform(-0.3, 0.3));
+        p.e.offsets.push_back(uniform(-0.35, 0.35));
+        p.e.speeds.push_back(uniform(0.0, 1.0) < 0.5 ? hi_[m] : uniform(lo_[m], hi_[m]));
+      }
+      p.heading = uniform(0.0, 2.0 * M_PI);
+      points.push_back(p);
+    }
+    return points;
+  }
+
+  // The walks. `placed`: also where in S the cluster is and its heading (else it stays where
+  // it starts: at S's centre its heading is a symmetry). `confirmed`: improving probes
+  // confirmed per walk and round.
+  void Refine(std::vector<ClusterPoint>* starts, std::vector<ClusterPoint>* seen,
+              bool placed = true, int confirmed = 4) {
     const int k = static_cast<int>(members_.size());
     const double R = engine_.domain().region().radius;
     std::vector<double> initial = {closure_ / 8.0}, minimum = {1e-4};
@@ -635,10 +677,12 @@ class ClusterStage {
       initial.push_back(0.06);
       minimum.push_back(1e-4);
     }
-    initial.push_back(R / 16.0);
-    minimum.push_back(1e-4 * separation_);
-    initial.push_back(M_PI / 12.0);
-    minimum.push_back(1e-4);
+    if (placed) {
+      initial.push_back(R / 16.0);
+      minimum.push_back(1e-4 * separation_);
+      initial.push_back(M_PI / 12.0);
+      minimum.push_back(1e-4);
+    }
     // The shape's modes: vertex m moves by sin(2 pi m / k) or cos(2 pi m / k).
     auto mode = [&](int which, int m) {
       const double phase = 2.0 * M_PI * m / k;
@@ -673,7 +717,7 @@ class ClusterStage {
                   [&](std::vector<ClusterPoint>* probes, bool confirm) {
                     Evaluate(probes, confirm);
                   },
-                  [&] { return used_ < budget_; });
+                  [&] { return used_ < budget_ && !Refuting(); }, confirmed);
   }
 
   const std::vector<int>& members() const { return members_; }
@@ -685,6 +729,7 @@ class ClusterStage {
   PsiEngine& engine_;
   int budget_, used_ = 0;
   double separation_, closure_ = 0.0;
+  double least_confirmed_ = kInf;
   std::vector<int> members_;
   std::vector<double> lo_, hi_;
 };
@@ -695,6 +740,50 @@ constexpr int kShapePatterns = 4;
 // from them.
 constexpr int kConfirmedGridPoints = 8;
 
+// The search's clusters that can converge on a point: aiming needs a velocity, so every
+// member must have a speed range.
+std::vector<std::vector<int>> AimableClusters(PsiEngine& engine) {
+  const Fleet& fleet = engine.search().fleet();
+  std::vector<std::vector<int>> clusters;
+  for (const std::vector<int>& members : engine.search().clusters()) {
+    const bool speeds = std::all_of(members.begin(), members.end(), [&](int v) {
+      double lo = 0.0, hi = 0.0;
+      return fleet.model(v).SpeedRange(&lo, &hi);
+    });
+    if (speeds) clusters.push_back(members);
+  }
+  return clusters;
+}
+
+// Screens `points`, then confirms the least `confirmed` finite ones; confirmed first after.
+void ScreenThenConfirm(ClusterStage& stage, std::vector<ClusterPoint>* points, int confirmed) {
+  stage.Evaluate(points, false);
+  std::stable_sort(points->begin(), points->end(),
+                   [](const ClusterPoint& a, const ClusterPoint& b) { return a.value < b.value; });
+  std::vector<ClusterPoint> best;
+  for (const ClusterPoint& p : *points) {
+    if (static_cast<int>(best.size()) >= confirmed || !std::isfinite(p.value)) break;
+    best.push_back(p);
+  }
+  stage.Evaluate(&best, true);
+  std::copy(best.begin(), best.end(), points->begin());
+  SortConfirmedFirst(points);
+}
+
+// The walks' ends, each embedded where it was found (the others far).
+void EmbedEnds(PsiEngine& engine, const ClusterStage& stage,
+               const std::vector<ClusterPoint>& ends, std::vector<Eigen::VectorXd>* out) {
+  const InitialStateDomain& domain = engine.domain();
+  for (const ClusterPoint& p : ends) {
+    if (!std::isfinite(p.value)) continue;
+    Eigen::VectorXd centre = domain.region().center, zeta;
+    centre(0) += p.radius;
+    if (EmbedCluster(domain, stage.members(), p.e, centre, p.heading, &zeta)) {
+      out->push_back(zeta);
+    }
+  }
+}
+
 }  // namespace
 
 void RunClusters(PsiEngine& engine) {
@@ -704,18 +793,9 @@ void RunClusters(PsiEngine& engine) {
       engine.remaining() <= 0) {
     return;
   }
-  // Converging on a point needs a velocity to aim: every member must have a speed range.
-  std::vector<std::vector<int>> clusters;
-  for (const std::vector<int>& members : engine.search().clusters()) {
-    const bool speeds = std::all_of(members.begin(), members.end(), [&](int v) {
-      double lo = 0.0, hi = 0.0;
-      return fleet.model(v).SpeedRange(&lo, &hi);
-    });
-    if (speeds) clusters.push_back(members);
-  }
+  const std::vector<std::vector<int>> clusters = AimableClusters(engine);
   if (clusters.empty()) return;
   engine.BeginStage("clusters");
-  const InitialStateDomain& domain = engine.domain();
   std::vector<Eigen::VectorXd> configurations;
   // Each kind of cluster as deep as a homogeneous fleet's: of the budget, a triangle gets two
   // thirds and every larger cluster one third when the fleet has more than three vehicles (the
@@ -729,24 +809,13 @@ void RunClusters(PsiEngine& engine) {
     ClusterStage stage(engine, members, per_cluster);
     // Screened, then the least few confirmed: a screening value may be an under-solved hole,
     // and the shapes and the walks start from what the confirmations keep.
-    auto screen_then_confirm = [&](std::vector<ClusterPoint>* points) {
-      stage.Evaluate(points, false);
-      std::stable_sort(points->begin(), points->end(),
-                       [](const ClusterPoint& a, const ClusterPoint& b) { return a.value < b.value; });
-      std::vector<ClusterPoint> best;
-      for (const ClusterPoint& p : *points) {
-        if (static_cast<int>(best.size()) >= kConfirmedGridPoints || !std::isfinite(p.value)) break;
-        best.push_back(p);
-      }
-      stage.Evaluate(&best, true);
-      std::copy(best.begin(), best.end(), points->begin());
-      SortConfirmedFirst(points);
-    };
     std::vector<ClusterPoint> seen = stage.Grid();
-    screen_then_confirm(&seen);
-    std::vector<ClusterPoint> shaped = stage.Shapes(seen, kShapePatterns);
-    screen_then_confirm(&shaped);
-    seen.insert(seen.end(), shaped.begin(), shaped.end());
+    ScreenThenConfirm(stage, &seen, kConfirmedGridPoints);
+    if (!stage.Refuting()) {
+      std::vector<ClusterPoint> shaped = stage.Shapes(seen, kShapePatterns);
+      ScreenThenConfirm(stage, &shaped, kConfirmedGridPoints);
+      seen.insert(seen.end(), shaped.begin(), shaped.end());
+    }
     SortConfirmedFirst(&seen);
     std::vector<ClusterPoint> starts;
     for (const ClusterPoint& p : seen) {
@@ -758,14 +827,49 @@ void RunClusters(PsiEngine& engine) {
       if (!repeat) starts.push_back(p);
     }
     stage.Refine(&starts, &seen);
-    // The refined points, each embedded where it was found (the others far).
-    for (const ClusterPoint& p : starts) {
-      if (!std::isfinite(p.value)) continue;
-      Eigen::VectorXd centre = domain.region().center, zeta;
-      centre(0) += p.radius;
-      if (EmbedCluster(domain, stage.members(), p.e, centre, p.heading, &zeta)) {
-        configurations.push_back(zeta);
+    EmbedEnds(engine, stage, starts, &configurations);
+    if (stage.Refuting()) {  // evaluated now: the rest need not be searched
+      EvaluateAll(engine, configurations);
+      configurations.clear();
+      if (engine.remaining() <= 0) return;
+    }
+  }
+  EvaluateAll(engine, configurations);
+}
+
+void RunAttack(PsiEngine& engine) {
+  const PsiOptions& o = engine.options();
+  if (o.attack_samples <= 0 || engine.search().fleet().size() < 3 || engine.remaining() <= 0) {
+    return;
+  }
+  const std::vector<std::vector<int>> clusters = AimableClusters(engine);
+  if (clusters.empty()) return;
+  engine.BeginStage("attack");
+  std::vector<Eigen::VectorXd> configurations;
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    // A triangle gets the samples, a larger cluster a quarter as many (the cluster stage's grid
+    // covers them; the triangles' valleys are the narrow ones); twice as many again for the
+    // walks, which are deep: a valley is followed far, two confirmations per round.
+    const int samples = clusters[c].size() == 3 ? o.attack_samples
+                                                : std::max(1, o.attack_samples / 4);
+    ClusterStage stage(engine, clusters[c], 3 * samples);
+    std::vector<ClusterPoint> seen =
+        stage.Random(samples, SplitMix64(o.seed ^ 0xa77ac4ULL) + c);
+    ScreenThenConfirm(stage, &seen, 2 * o.attack_walks);
+    std::vector<ClusterPoint> starts;
+    for (const ClusterPoint& p : seen) {
+      if (!p.confirmed || !std::isfinite(p.value) ||
+          static_cast<int>(starts.size()) >= o.attack_walks) {
+        break;
       }
+      starts.push_back(p);
+    }
+    stage.Refine(&starts, &seen, false, 2);
+    EmbedEnds(engine, stage, starts, &configurations);
+    if (stage.Refuting()) {
+      EvaluateAll(engine, configurations);
+      configurations.clear();
+      if (engine.remaining() <= 0) return;
     }
   }
   EvaluateAll(engine, configurations);

@@ -359,6 +359,29 @@ TEST(PsiSearchTest, ClusterStageSearchesBothSensesOfTurnAndRefutes27m) {
   EXPECT_LE(result.psi, check.phi3 * (1.0 + 1e-6) + 1e-9);
 }
 
+// The attack alone (no pair or cluster stage): its random clusters are screened, the walk
+// spends at most the rest of its budget, and the same seed gives the same attack whatever the
+// thread count. (CertifyTest.TheAttackRefutes... shows it finding a refuting triangle.)
+TEST(PsiSearchTest, AttackStageIsWithinItsBudgetAndDeterministicAcrossThreadCounts) {
+  DroneProblem p(3, 35, 25.0);
+  PsiOptions o = SmallSearch(PsiMethod::kCombined, 2, 2);
+  o.pair_evaluations = 0;
+  o.cluster_evaluations = 0;
+  o.attack_samples = 24;
+  o.attack_walks = 1;
+  const PsiResult two = PsiSearch(p.fleet, p.grid, p.spec, o).Run(25.0, nullptr);
+  ASSERT_EQ(two.status, PsiStatus::kOk) << two.message;
+  ASSERT_FALSE(two.stages.empty());
+  EXPECT_EQ(two.stages[0].name, "attack");
+  EXPECT_GT(two.stages[0].subfleet_evaluations, 24) << "24 screened, then the walk";
+  EXPECT_LE(two.stages[0].subfleet_evaluations, 72) << "the walk gets 48 more at most";
+  EXPECT_LE(two.psi, two.stages[0].best * (1.0 + 1e-9)) << "the fleet keeps no more than the triangle";
+  o.threads = 1;
+  const PsiResult one = PsiSearch(p.fleet, p.grid, p.spec, o).Run(25.0, nullptr);
+  EXPECT_EQ(one.psi, two.psi);
+  EXPECT_EQ(one.worst.zeta, two.worst.zeta);
+}
+
 // A fleet of two kinds gets a cluster of every kind of triple, quadruple, ..., the fastest first:
 // the three fast drones' triangle is searched even though vehicle 0 is slow.
 TEST(PsiSearchTest, ClustersCoverEveryKindOfTripleFastestFirst) {
@@ -587,6 +610,60 @@ TEST(CertifyTest, BisectionBracketsTheSmallestCertifiedR) {
     if (r.r >= c.r_star && r.status == PsiStatus::kOk && c.monotonicity_violations.empty()) {
       EXPECT_TRUE(r.certified) << r.r;
     }
+  }
+}
+
+// A search without structured stages certifies 25 m for three drones (its random vectors
+// miss the converging triangle); the attack on that r* refutes it, and certify reports a
+// larger r*, itself attacked, never the refuted one.
+TEST(CertifyTest, TheAttackRefutesAWeakSearchsRStarAndTheBisectionGoesOnAbove) {
+  DroneProblem p(3, 35);
+  PsiOptions o = SmallSearch(PsiMethod::kDescent, 12, 2);
+  o.stop_when_refuted = true;  // as the CLI's certify: the attack stops at its refutation
+  PsiSearch search(p.fleet, p.grid, p.spec, o);
+  CertifyOptions options;
+  options.r_min = 25.0;
+  options.r_max = 27.0;
+  options.resolution = 2.0;
+  options.verify = false;
+  options.attack_samples = 0;
+  const CertifyResult weak = CertifySeparation(search, options, nullptr);
+  ASSERT_TRUE(weak.found) << weak.message;
+  ASSERT_EQ(weak.r_star, 25.0) << "the search alone certifies r_min";
+  EXPECT_TRUE(weak.attacks.empty());
+  options.attack_samples = 200;
+  options.attack_walks = 1;
+  const CertifyResult c = CertifySeparation(search, options, nullptr);
+  ASSERT_GE(c.attacks.size(), 2u) << "the first attack refutes 25 m";
+  EXPECT_EQ(c.attacks[0].r, 25.0);
+  EXPECT_FALSE(c.attacks[0].certified);
+  EXPECT_LT(c.attacks[0].psi, 16.0);
+  // Not an under-solved hole: a wide multi-start at the attack's worst case agrees.
+  Phi3Options wide;
+  wide.local_solves = 16;
+  wide.random_starts = 32;
+  wide.adaptive = false;
+  wide.prove = false;
+  const Phi3Result check =
+      Phi3Solver(p.fleet, p.grid, p.spec, wide).Solve(c.attacks[0].worst.zeta, 25.0);
+  EXPECT_LT(check.phi3, 16.0);
+  for (const PsiResult& e : c.evaluated) {
+    if (e.r == 25.0) {
+      EXPECT_FALSE(e.certified) << "the refuted r is listed as not certified";
+    }
+  }
+  if (c.found) {  // 27 m survived its attack
+    EXPECT_EQ(c.r_star, 27.0);
+    EXPECT_TRUE(c.at_r_star.certified);
+    EXPECT_EQ(c.attacks.back().r, c.r_star);
+    EXPECT_TRUE(c.attacks.back().certified) << "r* survived its attack";
+    EXPECT_TRUE(std::any_of(c.at_r_star.stages.begin(), c.at_r_star.stages.end(),
+                            [](const PsiStage& s) { return s.name == "attack"; }));
+    EXPECT_EQ(c.r_below, 25.0);
+    EXPECT_FALSE(c.below_r_star.certified);
+  } else {  // the attack refuted 27 m too: nothing in range is reported
+    EXPECT_NE(c.message.find("the attack refutes r = 27"), std::string::npos) << c.message;
+    for (const PsiResult& a : c.attacks) EXPECT_FALSE(a.certified) << a.r;
   }
 }
 

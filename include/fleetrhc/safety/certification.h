@@ -9,6 +9,9 @@
 // any challenge's verdict either way (a feasible control keeping rho_min proves a configuration
 // does not refute; a bound below rho_min^2 proves it does).
 //
+// r* is attacked (CertifyOptions::attack_samples) before it is reported: an r* that the
+// attack refutes is not reported.
+//
 // psi is not monotone in r at the scale of one step of closure (the crossing of a worst-case
 // pair moves across grid points), so bisection can step over a certified r below a refuted
 // one. Every r evaluated is listed with its verdict, and each r's search is seeded with the
@@ -16,6 +19,7 @@
 #ifndef FLEETRHC_SAFETY_CERTIFICATION_H_
 #define FLEETRHC_SAFETY_CERTIFICATION_H_
 
+#include <algorithm>
 #include <functional>
 #include <string>
 #include <vector>
@@ -40,6 +44,19 @@ struct CertifyOptions {
   bool verify = true;               // re-verify each r's worst case (VerifyWorstCases)
   int max_checks = 64;              // candidates re-verified per r at most
   double tolerance = 1e-3;          // relative: a verifier finding more raises our value
+  // The attack on r*: once the bisection has its r*, a second search tries to refute it
+  // (PsiOptions::attack_samples: random converging clusters and confirmed walks, none of the
+  // bracket's seeds), verified like the rest. Where it refutes r*, r* is not certified and
+  // the bisection goes on above it, and the new r* is attacked in turn. 0: no attack; -1:
+  // automatic, the search's samples / 5 within [min(samples, 200), 1000] (1000 for the paper's
+  // protocol of 5000).
+  int attack_samples = -1;
+  int attack_walks = 4;
+  int AttackSamples(int search_samples) const {
+    return attack_samples >= 0
+               ? attack_samples
+               : std::clamp(search_samples / 5, std::min(search_samples, 200), 1000);
+  }
   bool Validate(std::string* error) const;
 };
 
@@ -54,6 +71,9 @@ struct CertifyResult {
   bool below_refuted = false;  // r_below's refutation is proven
   PsiResult at_r_star, below_r_star;
   std::vector<PsiResult> evaluated;  // in the order computed, each verified when options say so
+  // Each attack as it was run (also merged into its r's entry of `evaluated`: its stages, its
+  // evaluations and, where it went lower, its worst case).
+  std::vector<PsiResult> attacks;
   std::vector<std::string> monotonicity_violations;
 };
 

@@ -93,6 +93,15 @@ struct PsiOptions {
   int cluster_evaluations = -1;
   int cluster_cases = 2;
   int ClusterBudget() const { return cluster_evaluations >= 0 ? cluster_evaluations : PairBudget(); }
+  // The attack (a stage of any method, after the clusters; 0: none, the default of a plain
+  // search, certify runs it at its r*): converging clusters drawn at random rather than from a
+  // grid (general triangles and polygons: every side, twist, speed, place and heading of its
+  // own), `attack_samples` of each kind screened (a larger cluster half as many), the least
+  // confirmed, then `attack_walks` confirmed pattern searches from the best of them with as many
+  // evaluations again; each walk's end embedded into the fleet. Another way into the
+  // converging valleys than the cluster stage's grid: where it goes lower, the grid missed one.
+  int attack_samples = 0;
+  int attack_walks = 4;
   // The first `edge_starts` screened vectors (after seeds and the structured stages) each put
   // one vehicle on the boundary of S moving straight out (InitialStateSampler::EdgeSample).
   int edge_starts = 64;
@@ -154,7 +163,7 @@ struct PsiVerification {
 
 // One stage of the search: how many fleet evaluations it made and the least value it found.
 struct PsiStage {
-  std::string name;  // "seeds" | "pairs" | "clusters" | "edges" | "random" | "descent" | ...
+  std::string name;  // "seeds" | "pairs" | "clusters" | "attack" | "edges" | "random" | ...
   int evaluations = 0;            // fleet phi3 evaluations (counted in `samples`)
   int subfleet_evaluations = 0;   // sub-fleet ones (the pair and cluster stages)
   double best = std::numeric_limits<double>::infinity();  // m^2
