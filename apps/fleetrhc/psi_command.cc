@@ -555,9 +555,12 @@ Runner RegisterCertify(CLI::App& app) {
     auto settled = [&](const PsiResult& r) {
       if (args->quiet) return;
       progress.Finish();
-      std::fprintf(stderr, "certify: r = %g m: %s, psi = %.4f m (%d evaluations, %.0f s)\n",
-                   r.r, ToString(VerdictOf(r)).c_str(), std::sqrt(std::max(0.0, r.psi)),
-                   r.evaluations, r.time_s);
+      const bool attacked =
+          std::any_of(r.stages.begin(), r.stages.end(),
+                      [](const PsiStage& stage) { return stage.name == "attack"; });
+      std::fprintf(stderr, "certify: r = %g m%s: %s, psi = %.4f m (%d evaluations, %.0f s)\n",
+                   r.r, attacked ? " after the attack" : "", ToString(VerdictOf(r)).c_str(),
+                   std::sqrt(std::max(0.0, r.psi)), r.evaluations, r.time_s);
     };
     const CertifyResult c = CertifySeparation(
         search, options, s.store.get(), [&](const PsiProgress& p) { progress.Update(p); },
