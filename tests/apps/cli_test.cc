@@ -595,9 +595,13 @@ TEST_F(CliTest, CertifyWritesACertificate) {
   }
   for (const char* key : {"config", "config_hash", "config_text", "samples", "seed", "software",
                           "what_this_is", "monotonicity_note", "evaluated",
-                          "monotonicity_violations"}) {
+                          "monotonicity_violations", "attacks"}) {
     EXPECT_TRUE(doc.contains(key)) << key;
   }
+  // r* was attacked (three drones: a triangle to attack) and survived; the attack's r is r*.
+  ASSERT_FALSE(doc["attacks"].empty());
+  EXPECT_EQ(doc["attacks"].back()["r"].get<double>(), r_star);
+  EXPECT_EQ(doc["attacks"].back()["verdict"], "certified");
   // Every r evaluated with its verdict; r* among them, certified.
   bool listed = false;
   for (const auto& e : doc["evaluated"]) {
