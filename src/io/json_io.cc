@@ -308,6 +308,21 @@ json Phi3ResultToJson(const Fleet& fleet, int steps, const Phi3Result& result,
 namespace {
 // A number, or null when it is not finite (never an infinity in a result).
 json Finite(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+// Each stage's evaluations, best (m^2 and m) and time.
+json StagesToJson(const std::vector<PsiStage>& stages) {
+  json out = json::array();
+  for (const PsiStage& s : stages) {
+    out.push_back({{"name", s.name},
+                   {"evaluations", s.evaluations},
+                   {"subfleet_evaluations", s.subfleet_evaluations},
+                   {"time_s", s.time_s},
+                   {"best", Finite(s.best)},
+                   {"best_distance", std::isfinite(s.best) ? json(std::sqrt(std::max(0.0, s.best)))
+                                                           : json(nullptr)}});
+  }
+  return out;
+}
 }  // namespace
 
 json VerificationToJson(const PsiVerification& v) {
@@ -359,18 +374,7 @@ json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result) {
   doc["unresolved"] = result.unresolved;
   doc["refuted_early"] = result.refuted_early;
   doc["restarts"] = result.restarts;
-  json stages = json::array();
-  for (const PsiStage& s : result.stages) {
-    stages.push_back({{"name", s.name},
-                      {"evaluations", s.evaluations},
-                      {"subfleet_evaluations", s.subfleet_evaluations},
-                      {"time_s", s.time_s},
-                      {"best", Finite(s.best)},
-                      {"best_distance", std::isfinite(s.best)
-                                            ? json(std::sqrt(std::max(0.0, s.best)))
-                                            : json(nullptr)}});
-  }
-  doc["stages"] = stages;
+  doc["stages"] = StagesToJson(result.stages);
   json history = json::array();
   for (const auto& [evaluations, psi] : result.history) history.push_back({evaluations, psi});
   doc["history"] = history;
@@ -416,16 +420,6 @@ json CertificateToJson(const Fleet& fleet, int steps, const CertifyResult& c,
   json attacks = json::array();
   for (const PsiResult& a : c.attacks) {
     const bool ok = a.status == PsiStatus::kOk;
-    json stages = json::array();
-    for (const PsiStage& s : a.stages) {
-      stages.push_back({{"name", s.name},
-                        {"evaluations", s.evaluations},
-                        {"subfleet_evaluations", s.subfleet_evaluations},
-                        {"best_distance", std::isfinite(s.best)
-                                              ? json(std::sqrt(std::max(0.0, s.best)))
-                                              : json(nullptr)},
-                        {"time_s", s.time_s}});
-    }
     attacks.push_back({{"r", a.r},
                        {"verdict", ToString(VerdictOf(a))},
                        {"psi_distance", ok ? json(a.psi_distance) : json(nullptr)},
@@ -434,7 +428,7 @@ json CertificateToJson(const Fleet& fleet, int steps, const CertifyResult& c,
                        {"verified", a.verification.verified},
                        {"phi3_evaluations", a.evaluations},
                        {"subfleet_evaluations", a.subfleet_evaluations},
-                       {"stages", stages},
+                       {"stages", StagesToJson(a.stages)},
                        {"time_s", a.time_s}});
   }
   doc["attacks"] = attacks;

@@ -174,7 +174,7 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
   }
   // The attack on r*, then on each r* that replaces a refuted one.
   const int attack_samples = options.AttackSamples(search.options().samples);
-  while (attack_samples > 0 && search.fleet().size() >= 3 && !search.clusters().empty()) {
+  while (attack_samples > 0 && !search.clusters().empty()) {
     auto entry = std::find_if(out.evaluated.begin(), out.evaluated.end(),
                               [&](const PsiResult& e) { return e.r == hi.r; });
     if (entry == out.evaluated.end()) break;  // not reached: hi is always an evaluated r
@@ -185,8 +185,7 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
     attack_options.attack_samples = attack_samples;
     attack_options.attack_walks = options.attack_walks;
     // The fleet evaluations: the walks' ends, one per walk and kind of cluster.
-    attack_options.samples = std::max<int>(
-        1, options.attack_walks * static_cast<int>(std::max<size_t>(1, search.clusters().size())));
+    attack_options.samples = options.attack_walks * static_cast<int>(search.clusters().size());
     PsiSearch attacker(search.fleet(), search.grid(), search.spec(), attack_options);
     attacker.SetTaskRunner(search.task_runner(), search.task_problem());
     PsiResult attack = attacker.Run(hi.r, store, progress);

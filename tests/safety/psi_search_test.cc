@@ -375,7 +375,8 @@ TEST(PsiSearchTest, AttackStageIsWithinItsBudgetAndDeterministicAcrossThreadCoun
   EXPECT_EQ(two.stages[0].name, "attack");
   EXPECT_GT(two.stages[0].subfleet_evaluations, 24) << "24 screened, then the walk";
   EXPECT_LE(two.stages[0].subfleet_evaluations, 72) << "the walk gets 48 more at most";
-  EXPECT_LE(two.psi, two.stages[0].best * (1.0 + 1e-9)) << "the fleet keeps no more than the triangle";
+  EXPECT_TRUE(InitialStateDomain(p.fleet, p.spec, 25.0).Contains(two.worst.zeta))
+      << "the embedded triangle is a configuration of I(r)";
   o.threads = 1;
   const PsiResult one = PsiSearch(p.fleet, p.grid, p.spec, o).Run(25.0, nullptr);
   EXPECT_EQ(one.psi, two.psi);

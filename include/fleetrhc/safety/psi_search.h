@@ -95,11 +95,12 @@ struct PsiOptions {
   int ClusterBudget() const { return cluster_evaluations >= 0 ? cluster_evaluations : PairBudget(); }
   // The attack (a stage of any method, after the clusters; 0: none, the default of a plain
   // search, certify runs it at its r*): converging clusters drawn at random rather than from a
-  // grid (general triangles and polygons: every side, twist, speed, place and heading of its
-  // own), `attack_samples` of each kind screened (a larger cluster half as many), the least
-  // confirmed, then `attack_walks` confirmed pattern searches from the best of them with as many
-  // evaluations again; each walk's end embedded into the fleet. Another way into the
-  // converging valleys than the cluster stage's grid: where it goes lower, the grid missed one.
+  // grid (general triangles and polygons at S's centre: every side, twist, speed and heading of
+  // its own), `attack_samples` of each kind screened (a larger cluster a quarter as many), the
+  // least confirmed, then `attack_walks` confirmed pattern searches from the best of them with
+  // twice as many evaluations again; each walk's end embedded into the fleet. Another way into
+  // the converging valleys than the cluster stage's grid: where it goes lower, the grid missed
+  // one.
   int attack_samples = 0;
   int attack_walks = 4;
   // The first `edge_starts` screened vectors (after seeds and the structured stages) each put
