@@ -115,16 +115,19 @@ fleetrhc_library(optimization
   src/optimization/solver.cc
   src/optimization/simplex_qp.cc
   src/optimization/polak_he.cc
+  src/optimization/metric_qp.cc
 )
 target_link_libraries(fleetrhc_optimization PUBLIC Eigen3::Eigen)
 
 # The IPOPT backend, in its own target (like ifopt's backends). Without IPOPT it is a stub
 # whose SolveWithIpopt returns a failed status saying so.
 if(FLEETRHC_HAVE_IPOPT)
-  fleetrhc_library(ipopt src/optimization/ipopt_backend.cc src/optimization/ipopt_options.cc)
+  fleetrhc_library(ipopt src/optimization/ipopt_backend.cc src/optimization/ipopt_options.cc
+                   src/optimization/minimax_solver.cc)
   target_link_libraries(fleetrhc_ipopt PRIVATE PkgConfig::IPOPT)
 else()
-  fleetrhc_library(ipopt src/optimization/ipopt_unavailable.cc src/optimization/ipopt_options.cc)
+  fleetrhc_library(ipopt src/optimization/ipopt_unavailable.cc src/optimization/ipopt_options.cc
+                   src/optimization/minimax_solver.cc)
 endif()
 target_link_libraries(fleetrhc_ipopt PUBLIC fleetrhc_optimization)
 

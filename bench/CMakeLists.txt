@@ -18,6 +18,6 @@ target_link_libraries(qp_benchmark PRIVATE fleetrhc_io fleetrhc_safety benchmark
                       fleetrhc_warnings)
 
 # Solve time per RHC step for holding patterns of 4, 8 and 16 drones (median and p95):
-#   ./build/bench/rhc_benchmark [--steps 40] [--vehicles 4,8,16] [--long-horizon]
+#   ./build/bench/rhc_benchmark [--vehicles 4,8,16,32] [--steps 12] [--json OUT] [--long-horizon]
 add_executable(rhc_benchmark rhc_benchmark.cc)
 target_link_libraries(rhc_benchmark PRIVATE fleetrhc_io fleetrhc_warnings)

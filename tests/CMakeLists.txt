@@ -33,7 +33,8 @@ target_link_libraries(allocation_test PRIVATE fleetrhc_safety)
 fleetrhc_test(optimization_test optimization/test_problems.cc optimization/test_problems_test.cc
               optimization/simplex_qp_test.cc optimization/polak_he_test.cc)
 target_link_libraries(optimization_test PRIVATE fleetrhc_optimization)
-fleetrhc_test(ipopt_test optimization/ipopt_backend_test.cc)
+fleetrhc_test(ipopt_test optimization/ipopt_backend_test.cc optimization/minimax_solver_test.cc
+              optimization/test_problems.cc)
 target_link_libraries(ipopt_test PRIVATE fleetrhc_ipopt)
 fleetrhc_test(safety_test safety/phi3_test.cc safety/phi3_bound_test.cc safety/initial_state_sampler_test.cc
               safety/psi_search_test.cc)

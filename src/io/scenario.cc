@@ -127,10 +127,15 @@ void ParseEvents(const YamlReader& sim, const Config& config, Scenario* s) {
 }
 
 void ParseController(const YamlReader& c, ControllerOptions* o) {
-  c.RequireOnlyKeys({"time_budget_s", "fallback_budget_s", "max_iterations",
+  c.RequireOnlyKeys({"solver", "time_budget_s", "fallback_budget_s", "max_iterations",
                      "optimality_tolerance", "feasibility_tolerance", "separation_margin",
                      "polish_fallback", "scale_variables", "phi3_local_solves",
                      "phi3_max_combinations"});
+  if (c.Has("solver")) {
+    o->solver_name = c.String("solver");
+    std::string error;
+    if (MakeSolver(o->solver_name, &error) == nullptr) c.FailKey("solver", error);
+  }
   o->fallback_budget_s = PositiveNumber(c, "fallback_budget_s", o->fallback_budget_s);
   o->scale_variables = c.Boolean("scale_variables", o->scale_variables);
   o->separation_margin = c.NonNegative("separation_margin", o->separation_margin);

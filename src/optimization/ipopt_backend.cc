@@ -142,7 +142,7 @@ class MinimaxTnlp final : public Ipopt::TNLP {
     n = n_ + 1;
     m = num_objectives_ + num_constraints_;
     nnz_jac_g = nnz_;
-    nnz_h_lag = 0;  // limited-memory quasi-Newton: no exact Hessian
+    nnz_h_lag = nnz_hessian_;  // 0: limited-memory quasi-Newton
     index_style = C_STYLE;
     return true;
   }
@@ -216,6 +216,48 @@ class MinimaxTnlp final : public Ipopt::TNLP {
     return true;
   }
 
+  // The Lagrangian's Hessian from the problem's model of its one objective piece:
+  // lambda_0 B(x) (the epigraph objective s is linear; the constraints' curvature is left
+  // out, as in Gauss-Newton). Lower triangles of the blocks, in block order.
+  void UseMetric(const std::vector<MinimaxProblem::MetricBlock>& blocks) {
+    metric_sizes_.clear();
+    nnz_hessian_ = 0;
+    for (const auto& b : blocks) {
+      const Index size = static_cast<Index>(b.matrix.rows());
+      metric_sizes_.emplace_back(b.begin, size);
+      nnz_hessian_ += size * (size + 1) / 2;
+    }
+  }
+
+  bool eval_h(Index /*n*/, const Number* x, bool /*new_x*/, Number /*obj_factor*/, Index /*m*/,
+              const Number* lambda, bool /*new_lambda*/, Index nele_hess, Index* i_row,
+              Index* j_col, Number* values) override {
+    if (nele_hess != nnz_hessian_) return false;
+    Index e = 0;
+    if (values == nullptr) {
+      for (const auto& [begin, size] : metric_sizes_) {
+        for (Index r = 0; r < size; ++r) {
+          for (Index c = 0; c <= r; ++c, ++e) {
+            i_row[e] = begin + r;
+            j_col[e] = begin + c;
+          }
+        }
+      }
+      return true;
+    }
+    if (!UpdateJacobian(x) || !problem_.ObjectiveMetric(&blocks_) ||
+        blocks_.size() != metric_sizes_.size()) {
+      return false;
+    }
+    for (const auto& b : blocks_) {
+      const Index size = static_cast<Index>(b.matrix.rows());
+      for (Index r = 0; r < size; ++r) {
+        for (Index c = 0; c <= r; ++c) values[e++] = lambda[0] * b.matrix(r, c);
+      }
+    }
+    return true;
+  }
+
   Index get_number_of_nonlinear_variables() override { return n_; }
 
   bool get_list_of_nonlinear_variables(Index num_nonlin_vars, Index* pos_nonlin_vars) override {
@@ -225,15 +267,23 @@ class MinimaxTnlp final : public Ipopt::TNLP {
     return true;
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode /*mode*/, Index iter, Number /*obj_value*/,
-                             Number /*inf_pr*/, Number /*inf_du*/, Number /*mu*/, Number /*d_norm*/,
+  bool intermediate_callback(Ipopt::AlgorithmMode /*mode*/, Index iter, Number obj_value,
+                             Number inf_pr, Number inf_du, Number /*mu*/, Number /*d_norm*/,
                              Number /*regularization_size*/, Number /*alpha_du*/,
-                             Number /*alpha_pr*/, Index /*ls_trials*/,
+                             Number alpha_pr, Index /*ls_trials*/,
                              const Ipopt::IpoptData* /*ip_data*/,
                              Ipopt::IpoptCalculatedQuantities* /*ip_cq*/) override {
     last_iteration_ = iter;
+    IterationLog entry;
+    entry.iteration = static_cast<int>(iter);
+    entry.objective = obj_value;
+    entry.violation = inf_pr;
+    entry.optimality = inf_du;
+    entry.step = alpha_pr;
+    log_.push_back(entry);
     return true;
   }
+  std::vector<IterationLog>& log() { return log_; }
 
   void finalize_solution(Ipopt::SolverReturn /*status*/, Index n, const Number* x,
                          const Number* /*z_L*/, const Number* /*z_U*/, Index m, const Number* /*g*/,
@@ -333,6 +383,9 @@ class MinimaxTnlp final : public Ipopt::TNLP {
   const double s0_;
   const std::vector<std::vector<int>> rows_;
   Index nnz_ = 0;
+  Index nnz_hessian_ = 0;
+  std::vector<std::pair<Index, Index>> metric_sizes_;  // (begin, size) per block
+  std::vector<MinimaxProblem::MetricBlock> blocks_;
 
   // Value cache: f_, g_ at x_values_; values_ok_ says whether that evaluation succeeded.
   Eigen::VectorXd x_values_, f_, g_;
@@ -340,6 +393,7 @@ class MinimaxTnlp final : public Ipopt::TNLP {
   bool values_ok_ = false;
   // Jacobian cache: jacobian_ (in the structure's order) at x_jacobian_.
   Eigen::VectorXd x_jacobian_;
+  std::vector<IterationLog> log_;
   std::vector<double> jacobian_;
   bool jacobian_valid_ = false;
   bool jacobian_ok_ = false;
@@ -463,6 +517,16 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
 
   auto* adapter = new MinimaxTnlp(problem, lower, upper, x_start, f0, g0, std::move(rows));
   const Ipopt::SmartPtr<Ipopt::TNLP> tnlp = adapter;  // owns adapter
+  bool exact_hessian = false;
+  if (options.use_problem_metric && num_objectives == 1 && problem.HasObjectiveMetric()) {
+    std::vector<MinimaxProblem::MetricBlock> blocks;
+    ++result.evaluations;
+    if (problem.Evaluate(x_start, /*with_gradients=*/true, &f0, &g0) &&
+        problem.ObjectiveMetric(&blocks)) {
+      adapter->UseMetric(blocks);
+      exact_hessian = true;
+    }
+  }
 
   Ipopt::ApplicationReturnStatus status = Ipopt::Internal_Error;
   int iterations = 0;
@@ -485,7 +549,8 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
         ipopt_options->SetNumericValue("acceptable_constr_viol_tol", options.constraint_tolerance);
     options_ok &= ipopt_options->SetIntegerValue("max_iter", options.max_iterations);
     options_ok &= ipopt_options->SetNumericValue("max_cpu_time", options.max_cpu_time_s);
-    options_ok &= ipopt_options->SetStringValue("hessian_approximation", "limited-memory");
+    options_ok &= ipopt_options->SetStringValue("hessian_approximation",
+                                                exact_hessian ? "exact" : "limited-memory");
     options_ok &= ipopt_options->SetStringValue("mu_strategy", "adaptive");
     // Bounds at or beyond +-1e19 are absent; ToIpoptBound maps infinities to +-2e19.
     options_ok &= ipopt_options->SetNumericValue("nlp_lower_bound_inf", -1e19);
@@ -503,6 +568,7 @@ MinimaxResult SolveWithIpopt(MinimaxProblem& problem, const Eigen::VectorXd& x0,
 
   result.status = ToSolverStatus(status);
   result.iterations = iterations;
+  result.log = std::move(adapter->log());
   std::ostringstream message;
   message << "IPOPT " << ReturnStatusName(status) << " after " << iterations << " iterations";
   if (!adapter->error().empty()) message << "; " << adapter->error();

@@ -1,9 +1,12 @@
 #include "fleetrhc/optimization/polak_he.h"
 
+#include "fleetrhc/optimization/metric_qp.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -35,6 +38,15 @@ bool PolakHeOptions::Validate(std::string* error) const {
     return fail("max_step_reductions", max_step_reductions, "an integer >= 1");
   }
   if (!(max_time_s >= 0.0)) return fail("max_time_s", max_time_s, "a time >= 0 s (0 = none)");
+  if (!(metric_constraint_weight >= 1.0) || !std::isfinite(metric_constraint_weight)) {
+    return fail("metric_constraint_weight", metric_constraint_weight, "a finite number >= 1");
+  }
+  if (!(metric_gamma > 0.0) || !std::isfinite(metric_gamma)) {
+    return fail("metric_gamma", metric_gamma, "a finite number > 0");
+  }
+  if (!(metric_regularization > 0.0) || !std::isfinite(metric_regularization)) {
+    return fail("metric_regularization", metric_regularization, "a finite number > 0");
+  }
   return true;
 }
 
@@ -59,6 +71,14 @@ void StoreMultipliers(const std::vector<int>& active, const Eigen::VectorXd& mu,
   for (size_t a = 0; a < active.size(); ++a) (*by_piece)(active[a]) = mu(a);
 }
 
+// Working-set augmentations of one metric iteration (PolakHeMetric::kProblem).
+constexpr int kMaxAugmentations = 4;
+constexpr size_t kAugmentationBatch = 8;  // constraints added per augmentation
+constexpr int kMetricStepReductions = 20;
+// The metric's Levenberg-Marquardt damping delta_B / max diag(B): up by 1000 after a failed
+// metric step, down by 10 after a full step accepted.
+constexpr double kMinDamping = 1e-10, kMaxDamping = 1e2, kDampingUp = 1e3, kDampingDown = 0.1;
+
 }  // namespace
 
 MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
@@ -76,9 +96,9 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     return result;
   };
   std::string error;
-  if (!options.Validate(&error)) return finish(SolverStatus::kNumericalFailure, error);
+  if (!options.Validate(&error)) return finish(SolverStatus::kInvalidInput, error);
   if (x0.size() != n || J < 1) {
-    return finish(SolverStatus::kNumericalFailure,
+    return finish(SolverStatus::kInvalidInput,
                   "x0 has " + std::to_string(x0.size()) + " entries, expected " +
                       std::to_string(n) + "; objectives: " + std::to_string(J));
   }
@@ -128,7 +148,20 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
   std::vector<int> active;  // piece index: j for objectives, J + k for constraints
   active.reserve(J + K);
   SimplexQp qp(n, J + K, options.qp);
+  // The metric (PolakHeMetric::kProblem): for one objective piece with a model.
+  const bool with_metric =
+      options.metric == PolakHeMetric::kProblem && J == 1 && problem.HasObjectiveMetric();
+  std::unique_ptr<MetricQp> metric_qp;
+  if (with_metric) metric_qp = std::make_unique<MetricQp>(n, J + K);
+  std::vector<MinimaxProblem::MetricBlock> blocks;
+  Eigen::VectorXd weights(with_metric ? J + K : 0), c_metric(with_metric ? J + K : 0);
+  bool identity_only = false;  // this iteration: the metric's step failed
+  std::vector<char> sticky(with_metric ? K : 0, 0);  // constraints the metric's steps met
+  int augmentations = 0;  // of this iteration's working set
+  std::vector<std::pair<double, int>> violated;  // (-g, k) at a rejected metric step
+  double damping = kMinDamping;  // of the metric, relative to its largest diagonal entry
   result.active_set_sizes.reserve(std::min(options.max_iterations, 100000));
+  result.log.reserve(std::min(options.max_iterations, 100000));
 
   auto evaluate = [&](const Eigen::VectorXd& at, bool gradients, Eigen::VectorXd* fv,
                       Eigen::VectorXd* gv) {
@@ -167,8 +200,14 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     for (int j = 0; j < J; ++j) {
       if (f(j) >= psi0 - options.epsilon) active.push_back(j);
     }
+    const bool metric_set = with_metric && !identity_only;
     for (int k = 0; k < K; ++k) {
-      if (g(k) >= psi_plus - constraint_epsilon) active.push_back(J + k);
+      // The metric's steps are long: a constraint it has met stays in its working set while
+      // within epsilon, so the step does not run into it again and again.
+      if (g(k) >= psi_plus - constraint_epsilon ||
+          (metric_set && sticky[k] && g(k) >= psi_plus - options.epsilon)) {
+        active.push_back(J + k);
+      }
     }
     const int p = static_cast<int>(active.size());
     result.active_set_sizes.push_back(p);
@@ -212,8 +251,54 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     h_lower = lower - x;
     h_upper = upper - x;
     WarmStart(active, mu_by_piece, &mu);
-    const SimplexQpResult qp_result =
-        qp.Solve(columns, c, options.delta, h_lower, h_upper, true, h, mu);
+    SimplexQpResult qp_result;
+    bool used_metric = false;
+    if (with_metric && !identity_only && problem.ObjectiveMetric(&blocks)) {
+      // Levenberg-Marquardt: B + r diag(B) + floor I (MetricQp adds the floor). Relative to
+      // each variable's own curvature, which spans N^2 from the first input to the last (a
+      // scalar delta would swamp the last inputs' curvature and make their steps first-order).
+      double largest = 0.0;
+      for (const auto& b : blocks) {
+        if (b.matrix.size() > 0) largest = std::max(largest, b.matrix.diagonal().maxCoeff());
+      }
+      const double floor = damping * std::max(largest, 1e-12);
+      for (auto& b : blocks) {
+        b.matrix.diagonal() *= 1.0 + options.metric_regularization;
+      }
+      // Infeasible: the pieces are the violation's own model, unweighted (phase 1).
+      const double weight = feasible ? options.metric_constraint_weight : 1.0;
+      for (int a = 0; a < p; ++a) weights(a) = active[a] < J ? 1.0 : weight;
+      // The objective pieces' offset with gamma = metric_gamma: at gamma = 1 an infeasible
+      // iterate's model drives the violated constraint's linearisation to 0 (a Newton step to
+      // the feasible set), where the paper's 10 aims ten times past it.
+      for (int a = 0; a < p; ++a) {
+        c_metric(a) =
+            active[a] < J ? f(active[a]) - psi0 - options.metric_gamma * psi_plus : c(a);
+      }
+      const MetricQpResult m = metric_qp->Solve(G, active, c_metric.head(p), weights.head(p),
+                                                blocks, floor, h_lower, h_upper, true, h, mu);
+      if (m.solved && m.primal < 0.0) {
+        used_metric = true;
+        qp_result.converged = true;
+        qp_result.primal = m.primal;
+        // theta_H = P(h) when exact; otherwise no stationarity claim from this iteration.
+        qp_result.dual = m.exact ? m.primal : -std::numeric_limits<double>::infinity();
+      } else {
+        // Its subproblem failed: start the metric's working set afresh, damped more.
+        std::fill(sticky.begin(), sticky.end(), 0);
+        damping = std::min(damping * kDampingUp, kMaxDamping);
+        WarmStart(active, mu_by_piece, &mu);
+      }
+    }
+    if (!used_metric) {
+      qp_result = qp.Solve(columns, c, options.delta, h_lower, h_upper, true, h, mu);
+    }
+    ++(used_metric ? result.metric_iterations : result.identity_iterations);
+    if (used_metric) {
+      for (int a = 0; a < p; ++a) {
+        if (active[a] >= J && mu(a) > 0.0) sticky[active[a] - J] = 1;
+      }
+    }
     mu_by_piece.setZero();
     StoreMultipliers(active, mu, &mu_by_piece);
     const double theta = qp_result.primal;  // >= theta(x); the direction's own model value
@@ -225,14 +310,16 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     result.objective_multipliers.setZero(J);
     result.constraint_multipliers.setZero(K);
     for (int a = 0; a < p; ++a) {
-      const double m = mu_objectives > 0.0 ? mu(a) / mu_objectives : mu(a);
+      const double weighted = used_metric && active[a] >= J ? weights(a) * mu(a) : mu(a);
+      const double m = mu_objectives > 0.0 ? weighted / mu_objectives : weighted;
       if (active[a] < J) {
         result.objective_multipliers(active[a]) = m;
       } else {
         result.constraint_multipliers(active[a] - J) = m;
       }
     }
-    result.optimality = std::max(0.0, -qp_result.dual);
+    result.optimality =
+        std::max(0.0, -(std::isfinite(qp_result.dual) ? qp_result.dual : qp_result.primal));
     if (!std::isfinite(theta)) {
       return finish(SolverStatus::kNumericalFailure, "non-finite optimality function theta");
     }
@@ -252,9 +339,13 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     // The full step is usually accepted, so its trial is evaluated with gradients: then the
     // accepted point needs no second evaluation.
     double step = 1.0;
-    bool accepted = false;
+    bool accepted = false, augment = false;
     int accepted_at = -1;
-    for (int l = 0; l < options.max_step_reductions; ++l, step *= options.beta) {
+    // A metric step cut 20 times (to 4 % with the paper's beta) is a wrong model: damp it.
+    const int reductions =
+        used_metric ? std::min(options.max_step_reductions, kMetricStepReductions)
+                    : options.max_step_reductions;
+    for (int l = 0; l < reductions; ++l, step *= options.beta) {
       if (result.evaluations >= options.max_evaluations) {
         return finish(SolverStatus::kEvaluationLimit, "evaluation limit reached");
       }
@@ -270,8 +361,47 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
         accepted = std::max(0.0, psi_t) - psi_plus <= options.alpha * step * theta;
       }
       if (accepted) break;
+      if (l == 0 && used_metric && augmentations < kMaxAugmentations) {
+        // The full metric step violates constraints its subproblem did not see: add them and
+        // solve the subproblem again, rather than shortening a step that is right elsewhere.
+        // The few worst ones: a subproblem with hundreds of pieces costs more than it saves.
+        violated.clear();
+        for (int k = 0; k < K; ++k) {
+          if (g_trial(k) > std::max(psi_plus, options.feasibility_tolerance) && !sticky[k]) {
+            violated.emplace_back(-g_trial(k), k);
+          }
+        }
+        const size_t take = std::min(violated.size(), kAugmentationBatch);
+        std::partial_sort(violated.begin(), violated.begin() + take, violated.end());
+        for (size_t v = 0; v < take; ++v) sticky[violated[v].second] = 1;
+        augment = take > 0;
+        if (augment) break;
+      }
+    }
+    if (augment) {
+      ++augmentations;
+      result.active_set_sizes.pop_back();
+      --result.metric_iterations;
+      if (!evaluate(x, true, &f, &g)) {
+        return finish(SolverStatus::kNumericalFailure, "non-finite values at the iterate");
+      }
+      --iteration;
+      continue;
     }
     if (!accepted) {
+      if (used_metric) {
+        // Levenberg-Marquardt: redo the iteration with a more damped metric, and with delta I
+        // once the damping is at its cap.
+        identity_only = damping >= kMaxDamping;
+        damping = std::min(damping * kDampingUp, kMaxDamping);
+        result.active_set_sizes.pop_back();
+        --result.metric_iterations;
+        if (!evaluate(x, true, &f, &g)) {
+          return finish(SolverStatus::kNumericalFailure, "non-finite values at the iterate");
+        }
+        --iteration;
+        continue;
+      }
       if (constraint_epsilon < options.epsilon) {
         constraint_epsilon = options.epsilon;  // retry this iteration with every constraint
         result.active_set_sizes.pop_back();
@@ -286,6 +416,9 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
       return finish(SolverStatus::kStepFailure, "no step passed the Armijo test");
     }
     constraint_epsilon = reduced_epsilon;
+    identity_only = false;
+    augmentations = 0;
+    if (used_metric && accepted_at == 0) damping = std::max(damping * kDampingDown, kMinDamping);
     x = x_trial;
     if (accepted_at == 0) {
       f.swap(f_trial);
@@ -297,6 +430,7 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     psi = MaxOrMinusInf(g);
     psi_plus = std::max(0.0, psi);
     record(psi0, psi_plus);
+    result.log.push_back({iteration, psi0, psi_plus, result.optimality, step, p, used_metric});
   }
 }
 

@@ -1,6 +1,7 @@
 #include "fleetrhc/optimization/solver.h"
 
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
 
 namespace fleetrhc {
@@ -14,8 +15,21 @@ std::string ToString(SolverStatus status) {
     case SolverStatus::kStepFailure: return "step_failure";
     case SolverStatus::kInfeasible: return "infeasible";
     case SolverStatus::kNumericalFailure: return "numerical_failure";
+    case SolverStatus::kInvalidInput: return "invalid_input";
   }
   return "unknown";
+}
+
+std::string MinimaxResult::BriefReport() const {
+  std::ostringstream out;
+  out << ToString(status);
+  if (!message.empty()) out << " (" << message << ")";
+  out << ": objective " << objective << ", violation " << max_violation << ", optimality "
+      << optimality << " after " << iterations << " iterations";
+  if (metric_iterations > 0) out << " (" << metric_iterations << " with the problem's metric)";
+  out << ", " << evaluations << " evaluations (" << gradient_evaluations << " gradients) in "
+      << time_s << " s.";
+  return out.str();
 }
 
 void MinimaxProblem::ObjectiveSupport(int /*j*/, std::vector<int>* indices) const {

@@ -14,6 +14,9 @@ void ForEachVehicle(const std::vector<int>& vehicles, int fleet_size, Visit visi
     for (int i : vehicles) visit(i);
   }
 }
+bool Charges(const std::vector<int>& vehicles, int vehicle) {
+  return vehicles.empty() || std::find(vehicles.begin(), vehicles.end(), vehicle) != vehicles.end();
+}
 }  // namespace
 
 double ControlEnergyCost::Evaluate(const FleetTrajectory& t, Partials* partials) const {
@@ -31,6 +34,13 @@ double ControlEnergyCost::Evaluate(const FleetTrajectory& t, Partials* partials)
     }
   });
   return weight_ * sigma * value;
+}
+
+bool ControlEnergyCost::AddGaussNewtonBlock(const FleetTrajectory& t, int vehicle,
+                                            Eigen::Ref<Eigen::MatrixXd> block) const {
+  // Exact: the Hessian of w sigma sum_k |u(k)|^2 is 2 w sigma I.
+  if (Charges(vehicles_, vehicle)) block.diagonal().array() += 2.0 * weight_ * t.grid().step();
+  return true;
 }
 
 int CircleTrackingCost::LastStateStep() const { return kAllSteps; }
@@ -60,9 +70,39 @@ double CircleTrackingCost::Evaluate(const FleetTrajectory& t, Partials* partials
   return weight_ * sigma * value;
 }
 
+bool CircleTrackingCost::AddGaussNewtonBlock(const FleetTrajectory& t, int vehicle,
+                                             Eigen::Ref<Eigen::MatrixXd> block) const {
+  // w sigma sum_k e_k^2 with e_k = |p(k) - c|^2 - radius^2: 2 w sigma sum_k grad e_k grad e_k^T,
+  // grad e_k = 2 (p(k) - c)^T dp(k)/du (the first k m columns; z(k) needs no later input).
+  if (!Charges(vehicles_, vehicle)) return true;
+  const double sigma = t.grid().step();
+  const int d = t.fleet().position_dim();
+  const std::vector<int>& position = t.fleet().position_indices(vehicle);
+  const int m = t.fleet().input_dim(vehicle);
+  Eigen::VectorXd grad(block.rows());
+  for (int k = 1; k <= t.steps(); ++k) {
+    const auto s = t.ControlSensitivity(vehicle, k);
+    const int columns = k * m;
+    grad.head(columns).setZero();
+    for (int a = 0; a < d; ++a) {
+      const double diff = t.Position(vehicle, k, a) - center_(a);
+      grad.head(columns) += 2.0 * diff * s.row(position[a]).transpose();
+    }
+    block.topLeftCorner(columns, columns).selfadjointView<Eigen::Lower>().rankUpdate(
+        grad.head(columns), 2.0 * weight_ * sigma);
+  }
+  block.triangularView<Eigen::StrictlyUpper>() = block.transpose();
+  return true;
+}
+
 double ArrivalTimeCost::Evaluate(const FleetTrajectory& t, Partials* /*partials*/) const {
   const double e = t.grid().horizon() - target_;
   return weight_ * e * e;
+}
+
+bool ArrivalTimeCost::AddGaussNewtonBlock(const FleetTrajectory& /*t*/, int /*vehicle*/,
+                                          Eigen::Ref<Eigen::MatrixXd> /*block*/) const {
+  return true;  // constant in the controls at a fixed horizon
 }
 
 int SumCost::LastStateStep() const {
@@ -75,6 +115,14 @@ double SumCost::Evaluate(const FleetTrajectory& t, Partials* partials) const {
   double value = 0.0;
   for (const auto& term : terms_) value += term->Evaluate(t, partials);
   return value;
+}
+
+bool SumCost::AddGaussNewtonBlock(const FleetTrajectory& t, int vehicle,
+                                  Eigen::Ref<Eigen::MatrixXd> block) const {
+  for (const auto& term : terms_) {
+    if (!term->AddGaussNewtonBlock(t, vehicle, block)) return false;
+  }
+  return true;
 }
 
 std::unique_ptr<FleetFunction> MakeFuelCost(const std::vector<int>& vehicles) {

@@ -80,11 +80,17 @@ bool FromString(const std::string& name, InjectedFault* fault) {
 
 PolakHeOptions ControllerOptions::DefaultSolverOptions() {
   PolakHeOptions o;
-  // The scaled cost starts at 1; a relative stationarity of 1e-6 is far below what changes
-  // the plan, and the iteration cap bounds the step's time deterministically.
-  o.optimality_tolerance = 1e-6;
+  // The scaled cost starts at 1 at the warm start, which with T = Delta is the previous
+  // plan's extension and can cost 1e8 times the optimum: a stationarity of 1e-6 would stop
+  // the Gauss-Newton iterations 30 times above IPOPT's cost. They reach 1e-12 in a few more
+  // steps; the iteration cap bounds the step's time deterministically (the first-order
+  // method, "polak_he", stops at that cap: its landed tolerance was 1e-6).
+  o.optimality_tolerance = 1e-9;
   o.max_iterations = 200;
   o.max_evaluations = 8000;
+  // A violation of 1e-9 (m^2, m/s) is far below the plan check's tolerance: without it the
+  // line search treats a point 1e-12 outside as infeasible and can stop there "infeasible".
+  o.feasibility_tolerance = 1e-9;
   return o;
 }
 
@@ -94,6 +100,11 @@ bool ControllerOptions::Validate(std::string* error) const {
     return false;
   };
   if (!solver.Validate(error)) return false;
+  std::string unknown;
+  if (MakeSolver(solver_name, &unknown) == nullptr) return fail("solver: " + unknown);
+  if (!reference_solver.empty() && MakeSolver(reference_solver, &unknown) == nullptr) {
+    return fail("reference_solver: " + unknown);
+  }
   if (!phi3.Validate(error)) return false;
   if (!(time_budget_s >= 1e-3 && time_budget_s <= 3600.0)) {
     return fail("time_budget_s = " + Num(time_budget_s) + ": expected 0.001 to 3600 s");
@@ -119,6 +130,27 @@ RhcController::RhcController(const Fleet& fleet, const TimeGrid& grid, const Pro
       options_(options) {
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("controller: " + error);
+}
+
+PolakHeOptions RhcController::PolakHeFor(const std::string& name) const {
+  PolakHeOptions o = options_.solver;
+  if (options_.scale_variables) o.delta *= kScaledDeltaFactor;
+  // polak_he_gn's model, also for the polish after an IPOPT primary solve.
+  o.metric = name == "polak_he" ? PolakHeMetric::kIdentity : PolakHeMetric::kProblem;
+  return o;
+}
+
+std::unique_ptr<MinimaxSolver> RhcController::PrimarySolver(double budget_s) const {
+  if (options_.solver_name == "ipopt") {
+    IpoptOptions o;
+    o.max_iterations = options_.solver.max_iterations;
+    o.max_cpu_time_s = budget_s;
+    o.constraint_tolerance = std::max(options_.feasibility_tolerance, 1e-9);
+    return std::make_unique<IpoptSolver>(o);
+  }
+  PolakHeOptions o = PolakHeFor(options_.solver_name);
+  o.max_time_s = budget_s;
+  return std::make_unique<PolakHeSolver>(o, options_.solver_name);
 }
 
 RhcController::Problems& RhcController::ProblemsFor(const std::vector<int>& commanded) {
@@ -343,20 +375,40 @@ StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<in
     ocp.SetCostScale(1.0 / std::max(ocp.Cost(warm), 1.0));
     ocp.SetVariableScaling(options_.scale_variables ? ocp.LeverageScaling(warm)
                                                     : Eigen::VectorXd::Ones(ocp.NumVariables()));
-    PolakHeOptions solver = options_.solver;
-    if (options_.scale_variables) solver.delta *= kScaledDeltaFactor;
-    solver.max_time_s = request.fault == InjectedFault::kTimeout ? 1e-9 : options_.time_budget_s;
+    const double budget =
+        request.fault == InjectedFault::kTimeout ? 1e-9 : options_.time_budget_s;
+    const std::unique_ptr<MinimaxSolver> solver = PrimarySolver(budget);
     MinimaxResult result;
     const auto solve_start = Clock::now();
     if (request.fault == InjectedFault::kFail) {
       result.status = SolverStatus::kNumericalFailure;
       result.message = "injected failure";
     } else {
-      result = SolvePolakHe(ocp, ocp.Restrict(warm), solver);
+      result = solver->Solve(ocp, ocp.Restrict(warm));
     }
     report.solve_time_s = Seconds(solve_start);
     report.solver_status = result.status;
     report.iterations = result.iterations;
+    report.solve_cost = std::numeric_limits<double>::quiet_NaN();
+    if (result.x.size() == ocp.NumVariables()) report.solve_cost = ocp.Cost(ocp.Expand(result.x));
+    if (!options_.reference_solver.empty()) {
+      std::unique_ptr<MinimaxSolver> reference = MakeSolver(options_.reference_solver);
+      reference->SetLimits({options_.solver.max_iterations * 20, 0.0});
+      // A reference must pass the same plan check: IPOPT's own 1e-6 default would sit on it.
+      if (auto* ipopt = dynamic_cast<IpoptSolver*>(reference.get())) {
+        ipopt->options().constraint_tolerance =
+            0.1 * std::max(options_.feasibility_tolerance, 1e-9);
+      }
+      const auto reference_start = Clock::now();
+      const MinimaxResult r = reference->Solve(ocp, ocp.Restrict(warm));
+      report.reference_time_s = Seconds(reference_start);
+      report.reference_status = r.status;
+      std::vector<Violation> reference_violations;
+      report.reference_cost =
+          r.x.size() == ocp.NumVariables() && Usable(ocp, ocp.Expand(r.x), &reference_violations)
+              ? ocp.Cost(ocp.Expand(r.x))
+              : std::numeric_limits<double>::quiet_NaN();
+    }
     if (UsableStatus(result.status) && result.x.size() == ocp.NumVariables() &&
         Usable(ocp, ocp.Expand(result.x), &violations)) {
       *plan = ocp.Expand(result.x);
@@ -379,8 +431,7 @@ StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<in
       have_plan = plan->size() > 0;
       report.source = PlanSource::kPhi3;
       if (have_plan && options_.polish_fallback) {
-        PolakHeOptions polish = options_.solver;
-        if (options_.scale_variables) polish.delta *= kScaledDeltaFactor;
+        PolakHeOptions polish = PolakHeFor(options_.solver_name);
         polish.max_time_s = options_.fallback_budget_s / 4.0;
         const MinimaxResult r = SolvePolakHe(ocp, ocp.Restrict(*plan), polish);
         if (r.x.size() == ocp.NumVariables() && Usable(ocp, ocp.Expand(r.x), &violations)) {

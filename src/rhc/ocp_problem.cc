@@ -77,6 +77,30 @@ OcpProblem::OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSp
   for (Term& g : constraints) constraints_.push_back(std::move(g));
   scratch_.resize(full_controls_.size());
   scaling_ = Eigen::VectorXd::Ones(num_variables_);
+  if (objective == OcpObjective::kCost && cost_ != nullptr) {
+    // Whether the cost has a model: try it on the zero trajectory.
+    sensitivities_.Compute(zeta_, full_controls_);
+    const int i = commanded_.front(), size = fleet.input_dim(i) * N;
+    Eigen::MatrixXd probe = Eigen::MatrixXd::Zero(size, size);
+    has_metric_ = cost_->AddGaussNewtonBlock(sensitivities_, i, probe);
+  }
+}
+
+bool OcpProblem::ObjectiveMetric(std::vector<MetricBlock>* blocks) {
+  if (!has_metric_) return false;
+  const int N = grid_.steps();
+  blocks->resize(commanded_.size());
+  for (size_t b = 0; b < commanded_.size(); ++b) {
+    const int i = commanded_[b], size = fleet_->input_dim(i) * N;
+    MetricBlock& block = (*blocks)[b];
+    block.begin = variable_of_[fleet_->control_offset(i, N)];
+    block.matrix.setZero(size, size);
+    if (!cost_->AddGaussNewtonBlock(sensitivities_, i, block.matrix)) return false;
+    // In the solver's variables x = u / d: B_x = s D B_u D.
+    const auto d = scaling_.segment(block.begin, size);
+    block.matrix = cost_scale_ * (d.asDiagonal() * block.matrix * d.asDiagonal());
+  }
+  return true;
 }
 
 void OcpProblem::SetVariableScaling(const Eigen::VectorXd& scaling) {

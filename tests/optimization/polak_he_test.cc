@@ -96,7 +96,7 @@ TEST(PolakHeTest, OptionsAreValidatedWithTheFieldName) {
   // An invalid option is a returned status, not an exception.
   auto problem = AllTestProblems().front().make();
   const MinimaxResult r = SolvePolakHe(*problem, AllTestProblems().front().info.x0, o);
-  EXPECT_EQ(r.status, SolverStatus::kNumericalFailure);
+  EXPECT_EQ(r.status, SolverStatus::kInvalidInput);
 }
 
 TEST(PolakHeTest, LimitsAreReportedAsStatuses) {

@@ -458,6 +458,127 @@ class DiskMaxMinProblem : public AnalyticMinimaxProblem {
   }
 };
 
+// Smooth problems with one objective piece and a second-order model of it
+// (MinimaxProblem::ObjectiveMetric), for the solvers that use one: the model at the x of the
+// last Evaluate(x, true, ...), from Metric(x).
+class MetricProblem : public AnalyticMinimaxProblem {
+ public:
+  bool Evaluate(const Eigen::VectorXd& x, bool with_gradients, Eigen::VectorXd* f,
+                Eigen::VectorXd* g) override {
+    const bool ok = AnalyticMinimaxProblem::Evaluate(x, with_gradients, f, g);
+    if (with_gradients) x_ = x;
+    return ok;
+  }
+  bool HasObjectiveMetric() const override { return true; }
+  bool ObjectiveMetric(std::vector<MetricBlock>* blocks) override {
+    if (x_.size() == 0) throw std::logic_error("ObjectiveMetric before any Evaluate(x, true, ...)");
+    blocks->resize(1);
+    (*blocks)[0].begin = 0;
+    (*blocks)[0].matrix = Metric(x_);
+    return true;
+  }
+
+ protected:
+  MetricProblem(int n, int constraints) : AnalyticMinimaxProblem(n, 1, constraints) {}
+  virtual Eigen::MatrixXd Metric(const Eigen::VectorXd& x) const = 0;
+
+ private:
+  Eigen::VectorXd x_;
+};
+
+// Rosenbrock as a sum of squares r1^2 + r2^2, r1 = 10 (x2 - x1^2), r2 = 1 - x1: Moré, Garbow &
+// Hillstrom (1981), problem 1; x0 = (-1.2, 1), f* = 0 at x* = (1, 1). The metric is the
+// Gauss-Newton matrix 2 J^T J.
+class RosenbrockProblem : public MetricProblem {
+ public:
+  RosenbrockProblem() : MetricProblem(2, 0) {}
+
+ protected:
+  void Compute(const Eigen::VectorXd& x, Eigen::VectorXd* f, Eigen::VectorXd* /*g*/,
+               Eigen::MatrixXd* df, Eigen::MatrixXd* /*dg*/) const override {
+    const double r1 = 10.0 * (x(1) - x(0) * x(0)), r2 = 1.0 - x(0);
+    (*f)(0) = r1 * r1 + r2 * r2;
+    if (df != nullptr) df->row(0) << -40.0 * x(0) * r1 - 2.0 * r2, 20.0 * r1;
+  }
+  Eigen::MatrixXd Metric(const Eigen::VectorXd& x) const override {
+    Eigen::Matrix2d J;
+    J << -20.0 * x(0), 10.0, -1.0, 0.0;
+    return 2.0 * J.transpose() * J;
+  }
+};
+
+// [HS] problem 3: min x2 + 1e-5 (x2 - x1)^2 s.t. x2 >= 0; x0 = (10, 1); f* = 0 at x* = (0, 0).
+// The metric is the exact Hessian 2e-5 [1 -1; -1 1], singular: the solver's regularisation
+// carries the direction along x1 = x2.
+class Hs3Problem : public MetricProblem {
+ public:
+  Hs3Problem() : MetricProblem(2, 0) { lower_(1) = 0.0; }
+
+ protected:
+  void Compute(const Eigen::VectorXd& x, Eigen::VectorXd* f, Eigen::VectorXd* /*g*/,
+               Eigen::MatrixXd* df, Eigen::MatrixXd* /*dg*/) const override {
+    const double d = x(1) - x(0);
+    (*f)(0) = x(1) + 1e-5 * d * d;
+    if (df != nullptr) df->row(0) << -2e-5 * d, 1.0 + 2e-5 * d;
+  }
+  Eigen::MatrixXd Metric(const Eigen::VectorXd& /*x*/) const override {
+    Eigen::Matrix2d H;
+    H << 1.0, -1.0, -1.0, 1.0;
+    return 2e-5 * H;
+  }
+};
+
+// [HS] problem 21: min 0.01 x1^2 + x2^2 - 100 s.t. 10 x1 - x2 - 10 >= 0, 2 <= x1 <= 50,
+// -50 <= x2 <= 50; x0 = (-1, -1); f* = -99.96 at x* = (2, 0). The metric is the exact Hessian.
+class Hs21Problem : public MetricProblem {
+ public:
+  Hs21Problem() : MetricProblem(2, 1) {
+    lower_ << 2.0, -50.0;
+    upper_ << 50.0, 50.0;
+  }
+
+ protected:
+  void Compute(const Eigen::VectorXd& x, Eigen::VectorXd* f, Eigen::VectorXd* g,
+               Eigen::MatrixXd* df, Eigen::MatrixXd* dg) const override {
+    (*f)(0) = 0.01 * x(0) * x(0) + x(1) * x(1) - 100.0;
+    (*g)(0) = -10.0 * x(0) + x(1) + 10.0;
+    if (df != nullptr) {
+      df->row(0) << 0.02 * x(0), 2.0 * x(1);
+      dg->row(0) << -10.0, 1.0;
+    }
+  }
+  Eigen::MatrixXd Metric(const Eigen::VectorXd& /*x*/) const override {
+    return Eigen::Vector2d(0.02, 2.0).asDiagonal();
+  }
+};
+
+// [HS] problem 35: min 9 - 8 x1 - 6 x2 - 4 x3 + 2 x1^2 + 2 x2^2 + x3^2 + 2 x1 x2 + 2 x1 x3
+// s.t. x1 + x2 + 2 x3 <= 3, x >= 0; x0 = (0.5, 0.5, 0.5); f* = 1/9 at x* = (4/3, 7/9, 4/9).
+// The metric is the exact (constant, positive definite) Hessian.
+class Hs35Problem : public MetricProblem {
+ public:
+  Hs35Problem() : MetricProblem(3, 1) { lower_.setZero(); }
+
+ protected:
+  void Compute(const Eigen::VectorXd& x, Eigen::VectorXd* f, Eigen::VectorXd* g,
+               Eigen::MatrixXd* df, Eigen::MatrixXd* dg) const override {
+    const double x1 = x(0), x2 = x(1), x3 = x(2);
+    (*f)(0) = 9.0 - 8.0 * x1 - 6.0 * x2 - 4.0 * x3 + 2.0 * x1 * x1 + 2.0 * x2 * x2 + x3 * x3 +
+              2.0 * x1 * x2 + 2.0 * x1 * x3;
+    (*g)(0) = x1 + x2 + 2.0 * x3 - 3.0;
+    if (df != nullptr) {
+      df->row(0) << -8.0 + 4.0 * x1 + 2.0 * x2 + 2.0 * x3, -6.0 + 4.0 * x2 + 2.0 * x1,
+          -4.0 + 2.0 * x3 + 2.0 * x1;
+      dg->row(0) << 1.0, 1.0, 2.0;
+    }
+  }
+  Eigen::MatrixXd Metric(const Eigen::VectorXd& /*x*/) const override {
+    Eigen::Matrix3d H;
+    H << 4.0, 2.0, 2.0, 2.0, 4.0, 0.0, 2.0, 0.0, 2.0;
+    return H;
+  }
+};
+
 std::vector<TestProblem> MakeBank() {
   const double s2 = std::sqrt(2.0), s3 = std::sqrt(3.0);
   std::vector<TestProblem> bank;
@@ -537,6 +658,13 @@ std::vector<TestProblem> MakeBank() {
   add({"DiskMaxMin", vec({0.3, -0.4}), -1.0 / s2, vec({1.0 / s2, 1.0 / s2}),
        "hand-made: max{-x1, -x2} s.t. x1^2 + x2^2 <= 1", 1e-12},
       [] { return std::make_unique<DiskMaxMinProblem>(); });
+  // Smooth problems with an exact Hessian as their metric (HS's x0 projected onto the bounds).
+  add({"HS21", vec({2.0, -1.0}), -99.96, vec({2.0, 0.0}),
+       "Hock & Schittkowski (1981), problem 21 (x0 = (-1, -1) projected onto the bounds)", 1e-12},
+      [] { return std::make_unique<Hs21Problem>(); });
+  add({"HS35", vec({0.5, 0.5, 0.5}), 1.0 / 9.0, vec({4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0}),
+       "Hock & Schittkowski (1981), problem 35", 1e-12},
+      [] { return std::make_unique<Hs35Problem>(); });
   return bank;
 }
 
@@ -545,6 +673,20 @@ std::vector<TestProblem> MakeBank() {
 void PrintTo(const TestProblem& problem, std::ostream* os) { *os << problem.info.name; }
 
 std::vector<TestProblem> AllTestProblems() { return MakeBank(); }
+
+std::vector<TestProblem> MetricTestProblems() {
+  std::vector<TestProblem> problems;
+  problems.push_back({{"Rosenbrock", Eigen::Vector2d(-1.2, 1.0), 0.0, Eigen::Vector2d(1.0, 1.0),
+                       "More, Garbow & Hillstrom (1981), problem 1, as a sum of squares", 1e-12},
+                      [] { return std::make_unique<RosenbrockProblem>(); }});
+  problems.push_back({{"HS3", Eigen::Vector2d(10.0, 1.0), 0.0, Eigen::Vector2d(0.0, 0.0),
+                       "Hock & Schittkowski (1981), problem 3", 1e-12},
+                      [] { return std::make_unique<Hs3Problem>(); }});
+  for (TestProblem& p : MakeBank()) {
+    if (p.info.name == "HS21" || p.info.name == "HS35") problems.push_back(std::move(p));
+  }
+  return problems;
+}
 
 TestProblem FindTestProblem(const std::string& name) {
   for (TestProblem& problem : MakeBank()) {

@@ -80,6 +80,12 @@ void PrintTo(const TestProblem& problem, std::ostream* os);
 // Every problem of the bank, in a fixed order.
 std::vector<TestProblem> AllTestProblems();
 
+// Smooth problems with one objective piece and a second-order model (ObjectiveMetric): the
+// Gauss-Newton Rosenbrock, and HS3 (a singular Hessian, an active bound), HS21 and HS35 (of
+// the bank) with their exact Hessians. The first-order method needs thousands of iterations
+// on Rosenbrock; a solver with the metric needs tens.
+std::vector<TestProblem> MetricTestProblems();
+
 // The bank's problem called `name`; throws std::invalid_argument if there is none.
 TestProblem FindTestProblem(const std::string& name);
 

@@ -195,3 +195,82 @@ TEST(FormationCostTest, ThreeDimensionalCircleIsASphere) {
 
 }  // namespace
 }  // namespace fleetrhc
+
+namespace fleetrhc {
+namespace {
+
+// The Gauss-Newton model of (23)/(55)'s tracking term, 2 w sigma sum_k grad e_k grad e_k^T with
+// e_k = |p_i(k) - c|^2 - radius^2, against the same sum built from central differences of e_k
+// over whole rollouts (independent of the sensitivities the model uses); the control energy's
+// block against central differences of its gradient (it is exact: 2 w sigma I).
+TEST_F(CostTest, GaussNewtonBlocksMatchFiniteDifferences) {
+  const Eigen::Vector2d center(5.0, -10.0);
+  const double weight = 0.01, radius = 80.0;
+  const CircleTrackingCost tracking(weight, center, radius);
+  const ControlEnergyCost energy(0.5);
+  const int N = grid_.steps();
+  for (int i = 0; i < fleet_.size(); ++i) {
+    const int offset = fleet_.control_offset(i, N), size = fleet_.input_dim(i) * N;
+    Eigen::MatrixXd model = Eigen::MatrixXd::Zero(size, size);
+    ASSERT_TRUE(tracking.AddGaussNewtonBlock(t_, i, model));
+    auto residuals = [&](const Eigen::VectorXd& u) {
+      FleetTrajectory t(fleet_, grid_);
+      t.Compute(zeta_, u);
+      Eigen::VectorXd e(N);
+      for (int k = 1; k <= N; ++k) {
+        double r2 = 0.0;
+        for (int a = 0; a < fleet_.position_dim(); ++a) {
+          r2 += std::pow(t.Position(i, k, a) - center(a), 2);
+        }
+        e(k - 1) = r2 - radius * radius;
+      }
+      return e;
+    };
+    Eigen::MatrixXd jacobian(N, size);
+    for (int c = 0; c < size; ++c) {
+      const double h = 1e-6 * std::max(1.0, std::abs(u_(offset + c)));
+      Eigen::VectorXd plus = u_, minus = u_;
+      plus(offset + c) += h;
+      minus(offset + c) -= h;
+      jacobian.col(c) = (residuals(plus) - residuals(minus)) / (2.0 * h);
+    }
+    const Eigen::MatrixXd reference =
+        2.0 * weight * grid_.step() * jacobian.transpose() * jacobian;
+    EXPECT_LE((model - reference).norm(), 1e-5 * reference.norm()) << "vehicle " << i;
+    EXPECT_LE((model - model.transpose()).norm(), 1e-12 * model.norm());
+
+    Eigen::MatrixXd energy_block = Eigen::MatrixXd::Zero(size, size);
+    ASSERT_TRUE(energy.AddGaussNewtonBlock(t_, i, energy_block));
+    Eigen::MatrixXd hessian(size, size);
+    Partials partials;
+    for (int c = 0; c < size; ++c) {
+      const double h = 1e-4;
+      Eigen::VectorXd plus = u_, minus = u_, gp(u_.size()), gm(u_.size());
+      plus(offset + c) += h;
+      minus(offset + c) -= h;
+      FleetTrajectory tp(fleet_, grid_), tm(fleet_, grid_);
+      tp.Compute(zeta_, plus);
+      tm.Compute(zeta_, minus);
+      EvaluateWithGradient(energy, tp, &partials, gp);
+      EvaluateWithGradient(energy, tm, &partials, gm);
+      hessian.col(c) = (gp - gm).segment(offset, size) / (2.0 * h);
+    }
+    EXPECT_LE((energy_block - hessian).norm(), 1e-8 * hessian.norm()) << "vehicle " << i;
+  }
+  // A cost over other vehicles adds nothing to this one's block; sums add their terms.
+  const CircleTrackingCost others(weight, center, radius, {1});
+  const int size0 = fleet_.input_dim(0) * N;
+  Eigen::MatrixXd block = Eigen::MatrixXd::Zero(size0, size0);
+  ASSERT_TRUE(others.AddGaussNewtonBlock(t_, 0, block));
+  EXPECT_EQ(block.norm(), 0.0);
+  const auto formation = MakeFormationCost(2, radius);
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(block.rows(), block.cols()), parts = sum;
+  ASSERT_TRUE(formation->AddGaussNewtonBlock(t_, 0, sum));
+  ASSERT_TRUE(ControlEnergyCost(0.5).AddGaussNewtonBlock(t_, 0, parts));
+  ASSERT_TRUE(CircleTrackingCost(0.5, Eigen::Vector2d::Zero(), radius)
+                  .AddGaussNewtonBlock(t_, 0, parts));
+  EXPECT_LE((sum - parts).norm(), 1e-12 * sum.norm());
+}
+
+}  // namespace
+}  // namespace fleetrhc

@@ -23,7 +23,7 @@
 namespace fleetrhc {
 
 // Options of the IPOPT backend. Fixed choices, not options: hessian_approximation =
-// limited-memory (quasi-Newton, since only first derivatives exist), mu_strategy = adaptive,
+// limited-memory (quasi-Newton; "exact" with use_problem_metric), mu_strategy = adaptive,
 // no options file is read (a stray ipopt.opt in the working directory is ignored), and the
 // banner is suppressed ("sb" = "yes").
 struct IpoptOptions {
@@ -39,6 +39,10 @@ struct IpoptOptions {
   double max_cpu_time_s = 1e6;
   // IPOPT "print_level", 0..12 (0 = silent, 5 = IPOPT's usual iteration log on stdout).
   int print_level = 0;
+  // For a problem with one objective piece and a second-order model (ObjectiveMetric): give
+  // IPOPT the Lagrangian's Hessian lambda_0 B(x) (the Gauss-Newton model; the constraints'
+  // curvature left out) in place of the limited-memory approximation.
+  bool use_problem_metric = false;
 
   // True if every field is in range; otherwise false, and *error (if not null) names the field,
   // the value found and the range expected.

@@ -51,6 +51,19 @@ class MinimaxProblem {
   virtual void ObjectiveGradientOnSupport(int j, double* values);
   virtual void ConstraintGradientOnSupport(int k, double* values);
 
+  // Optional second-order model, for solvers with a metric (PolakHeOptions::metric). For a
+  // problem with one objective piece (J = 1): a block-diagonal positive-semidefinite matrix
+  // B ~ the Hessian of f_0 at the x of the last Evaluate(x, true, ...) (e.g. the Gauss-Newton
+  // matrix of a sum of squares). Each block covers the variables begin .. begin + size - 1;
+  // blocks are disjoint and ascending; variables outside every block have no model (0).
+  struct MetricBlock {
+    int begin = 0;
+    Eigen::MatrixXd matrix;  // symmetric, size x size
+  };
+  virtual bool HasObjectiveMetric() const { return false; }
+  // Writes the blocks (reusing their storage); false when no model is available at this x.
+  virtual bool ObjectiveMetric(std::vector<MetricBlock>* /*blocks*/) { return false; }
+
   // Optional names for logs.
   virtual std::string ObjectiveName(int j) const { return "f" + std::to_string(j); }
   virtual std::string ConstraintName(int k) const { return "g" + std::to_string(k); }

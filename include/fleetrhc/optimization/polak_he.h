@@ -21,6 +21,12 @@
 
 namespace fleetrhc {
 
+// The metric of the direction subproblem: the paper's delta I, or the problem's second-order
+// model B + delta_B I (MinimaxProblem::ObjectiveMetric, e.g. Gauss-Newton) solved by MetricQp.
+// An iteration where the model is unavailable, or its subproblem fails, or its step fails the
+// line search, falls back to delta I, so kProblem keeps the first-order method's convergence.
+enum class PolakHeMetric { kIdentity, kProblem };
+
 struct PolakHeOptions {
   double delta = 1.0;        // weight of (1/2)|h|^2 in theta (paper: 1)
   double gamma = 10.0;       // weight of the violation psi+ on the objective pieces (paper: 10)
@@ -44,6 +50,17 @@ struct PolakHeOptions {
   int max_step_reductions = 80;  // beta^80 ~ 2e-6
   double max_time_s = 0.0;       // wall-clock limit; 0 = none
   SimplexQpOptions qp;
+  PolakHeMetric metric = PolakHeMetric::kIdentity;
+  // Levenberg-Marquardt regularisation of the metric: (1 + r) B on the diagonal plus
+  // 1e-10 max diag(B) I, r = metric_regularization: relative to each variable's own curvature.
+  double metric_regularization = 1e-6;
+  // The metric's subproblem weighs each constraint piece by W: its linearisation must then
+  // fall by theta / W, not by theta, so a step that cuts the objective by much more than a
+  // constraint's slack is not cut to that slack (the objective and the constraints have
+  // their own units). W -> inf gives the SQP subproblem's linearised constraints.
+  double metric_constraint_weight = 100.0;
+  // gamma of the metric's subproblem (the weight of psi+ on the objective pieces).
+  double metric_gamma = 1.0;
 
   // False with a message naming the field when an option is out of range.
   bool Validate(std::string* error) const;

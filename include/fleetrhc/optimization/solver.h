@@ -21,8 +21,20 @@ enum class SolverStatus {
   kInfeasible,        // converged to a point that violates a constraint (a local minimum of
                       // the constraint violation): no feasible point was found
   kNumericalFailure,  // non-finite values, or the subproblem could not be solved
+  kInvalidInput,      // options out of range, or an x0 / problem the solver cannot take
 };
 std::string ToString(SolverStatus status);
+
+// One iteration of a solve, for logs and plots.
+struct IterationLog {
+  int iteration = 0;
+  double objective = 0.0;   // psi0 after the step (IPOPT: its objective, the epigraph s)
+  double violation = 0.0;   // psi+ after the step (IPOPT: inf_pr)
+  double optimality = 0.0;  // Polak-He: -theta of the step's subproblem (IPOPT: inf_du)
+  double step = 0.0;        // accepted step length (IPOPT: alpha_pr)
+  int active = 0;           // Polak-He: epsilon-active pieces of the subproblem
+  bool metric = false;      // Polak-He: the direction came from the problem's metric
+};
 
 struct MinimaxResult {
   SolverStatus status = SolverStatus::kNumericalFailure;
@@ -39,9 +51,15 @@ struct MinimaxResult {
   // each g_k (>= 0).
   Eigen::VectorXd objective_multipliers, constraint_multipliers;
   std::vector<int> active_set_sizes;  // epsilon-active pieces per iteration
+  // Polak-He: iterations whose direction came from the problem's metric / from delta I.
+  int metric_iterations = 0, identity_iterations = 0;
   double time_s = 0.0;
+  std::vector<IterationLog> log;  // one entry per accepted iteration
 
   bool feasible(double tolerance) const { return max_violation <= tolerance; }
+  // One paragraph: status and message, objective, violation, optimality, iterations,
+  // evaluations and time.
+  std::string BriefReport() const;
 };
 
 }  // namespace fleetrhc

@@ -24,6 +24,8 @@ class ControlEnergyCost : public FleetFunction {
   int LastStateStep() const override { return 0; }
   bool ReadsControls() const override { return true; }
   double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
+  bool AddGaussNewtonBlock(const FleetTrajectory& trajectory, int vehicle,
+                           Eigen::Ref<Eigen::MatrixXd> block) const override;
 
  private:
   double weight_;
@@ -42,6 +44,8 @@ class CircleTrackingCost : public FleetFunction {
   std::vector<int> Vehicles() const override { return vehicles_; }
   int LastStateStep() const override;  // kAllSteps
   double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
+  bool AddGaussNewtonBlock(const FleetTrajectory& trajectory, int vehicle,
+                           Eigen::Ref<Eigen::MatrixXd> block) const override;
 
  private:
   double weight_;
@@ -59,6 +63,8 @@ class ArrivalTimeCost : public FleetFunction {
   std::vector<int> Vehicles() const override { return {}; }
   int LastStateStep() const override { return 0; }
   double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
+  bool AddGaussNewtonBlock(const FleetTrajectory& trajectory, int vehicle,
+                           Eigen::Ref<Eigen::MatrixXd> block) const override;
   double HorizonDerivative(double horizon) const { return 2.0 * weight_ * (horizon - target_); }
 
  private:
@@ -73,6 +79,8 @@ class SumCost : public FleetFunction {
   std::vector<int> Vehicles() const override { return {}; }
   int LastStateStep() const override;
   double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const override;
+  bool AddGaussNewtonBlock(const FleetTrajectory& trajectory, int vehicle,
+                           Eigen::Ref<Eigen::MatrixXd> block) const override;
   const FunctionList& terms() const { return terms_; }
 
  private:

@@ -79,6 +79,16 @@ class FleetFunction {
   // cleared here).
   virtual double Evaluate(const FleetTrajectory& trajectory, Partials* partials) const = 0;
 
+  // A second-order model for solvers with a metric: adds vehicle i's block of a positive-
+  // semidefinite approximation of the Hessian in u_i(0..N-1) (N m_i square, ordered like the
+  // stacked controls: entry j m_i + c is u_i(j)_c) to *block, at the trajectory (it needs
+  // control sensitivities over the whole grid). Sums of squares add their Gauss-Newton matrix
+  // 2 sum_k grad e_k grad e_k^T. Returns false when the function has no such model.
+  virtual bool AddGaussNewtonBlock(const FleetTrajectory& /*trajectory*/, int /*vehicle*/,
+                                   Eigen::Ref<Eigen::MatrixXd> /*block*/) const {
+    return false;
+  }
+
   // "kind[i,j]@k" for messages and reports.
   std::string Name() const;
 };

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "fleetrhc/optimization/minimax_solver.h"
 #include "fleetrhc/optimization/polak_he.h"
 #include "fleetrhc/rhc/ocp_problem.h"
 #include "fleetrhc/safety/phi3.h"
@@ -31,7 +32,16 @@
 namespace fleetrhc {
 
 struct ControllerOptions {
+  // The primary solve's backend, by registry name (optimization/minimax_solver.h):
+  // "polak_he_gn" (Polak-He with the cost's Gauss-Newton model; the default), "polak_he" (the
+  // paper's first-order Polak-He), or "ipopt". Polak-He backends use `solver` below (its
+  // metric is set by the name); IPOPT gets the iteration cap and the time budget.
+  std::string solver_name = "polak_he_gn";
   PolakHeOptions solver = DefaultSolverOptions();
+  // For benchmarks and audits: after each primary solve, also solve the same OCP (same warm
+  // start, margin and cost scale) with this backend and report its cost beside the plan's
+  // (StepReport::reference_*). It never changes what is flown. Empty: none.
+  std::string reference_solver;
   // Wall-clock budget of the primary solve per step, s; a solve that hits it is a time-out.
   double time_budget_s = 2.0;
   // Wall-clock budget of the fallback chain's solves (phi3's local solves, the
@@ -86,6 +96,12 @@ struct StepReport {
   std::vector<std::string> violations;  // names of the constraints it violates (first few)
   double predicted_min_distance = 0.0;     // m, over [0, Delta], on the model
   double predicted_terminal_distance = 0.0;  // m, at Delta
+  // The reference solve (ControllerOptions::reference_solver): f^0 of its plan (unscaled),
+  // NaN when it found no plan passing the same check; its status and time.
+  double reference_cost = 0.0;
+  SolverStatus reference_status = SolverStatus::kConverged;
+  double reference_time_s = 0.0;
+  double solve_cost = 0.0;  // f^0 of the primary solve's plan (NaN if it gave none)
 };
 
 class RhcController {
@@ -116,6 +132,9 @@ class RhcController {
     std::unique_ptr<OcpProblem> max_separation;  // fallback (a) with obstacles
   };
   Problems& ProblemsFor(const std::vector<int>& commanded);
+  // The primary solve's backend with a wall-clock budget, and the Polak-He options of a name.
+  std::unique_ptr<MinimaxSolver> PrimarySolver(double budget_s) const;
+  PolakHeOptions PolakHeFor(const std::string& name) const;
   Eigen::VectorXd WarmStart(const std::vector<int>& commanded,
                             const Eigen::VectorXd& obstacle_controls) const;
   // Fallback (a): the best feasible max-separation plan (full controls), or empty.

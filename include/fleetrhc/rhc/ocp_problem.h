@@ -86,6 +86,10 @@ class OcpProblem : public MinimaxProblem {
   bool HasSparseGradients() const override { return true; }
   void ObjectiveGradientOnSupport(int j, double* values) override;
   void ConstraintGradientOnSupport(int k, double* values) override;
+  // kCost with a cost that has a Gauss-Newton model (every cost of problem/costs.h): one
+  // block per commanded vehicle, scaled like the objective (cost scale, variable scaling).
+  bool HasObjectiveMetric() const override { return has_metric_; }
+  bool ObjectiveMetric(std::vector<MetricBlock>* blocks) override;
   std::string ObjectiveName(int j) const override;
   std::string ConstraintName(int k) const override;
 
@@ -119,6 +123,7 @@ class OcpProblem : public MinimaxProblem {
   std::vector<int> variable_of_;  // full stacked index -> variable index, or -1
   int num_variables_ = 0, num_pairs_ = 0;
   double cost_scale_ = 1.0;
+  bool has_metric_ = false;
   Eigen::VectorXd scaling_;  // d, per variable
   Eigen::VectorXd zeta_, full_controls_;
   FleetTrajectory values_, sensitivities_;
