@@ -3,7 +3,8 @@
 // per solver, and the primary solve of every step is timed. Per fleet size and solver: the
 // median and 95th percentile solve time, the largest distance of a drone from the formation
 // circle at the end, the plans' cost, and the cost IPOPT reaches on the same OCP from the
-// same warm start (the controller's reference solve; it never changes what is flown), the
+// same warm start (the controller's reference solve, for the default solver; it never changes
+// what is flown), the
 // violations of the plant's safety monitor and the fallbacks.
 //
 //   ./build/bench/rhc_benchmark [--vehicles 4,8,16,32] [--steps 12] [--json OUT]
@@ -136,7 +137,9 @@ int main(int argc, char** argv) {
       fleetrhc::ControllerOptions& options = file.scenario.controller;
       Configure(name, &options);
       options.time_budget_s = 60.0;  // time the solve, do not cut it
-      options.reference_solver = reference;
+      // The reference (an IPOPT solve per step) for the default solver only: what it
+      // measures is how close the default's plans are to optimal.
+      options.reference_solver = name == "default" ? reference : "";
       const fleetrhc::Config& c = file.config;
       const fleetrhc::SimulationResult r =
           fleetrhc::RunSimulation(*c.fleet, c.grid, c.problem, file.scenario);
@@ -146,7 +149,7 @@ int main(int argc, char** argv) {
       for (const auto& s : r.steps) {
         times.push_back(s.report.solve_time_s);
         // Steps where both the primary solve and the reference gave a checked plan.
-        if (reference.empty() || !std::isfinite(s.report.solve_cost) ||
+        if (options.reference_solver.empty() || !std::isfinite(s.report.solve_cost) ||
             !std::isfinite(s.report.reference_cost) ||
             s.report.source != fleetrhc::PlanSource::kSolve) {
           continue;
@@ -167,10 +170,14 @@ int main(int argc, char** argv) {
       char grid[64];
       std::snprintf(grid, sizeof grid, "T = %g s, N = %d", c.grid.horizon(), c.grid.steps());
       const double median = Quantile(times, 0.5), p95 = Quantile(times, 0.95);
-      std::printf("%-8d %-9s %-18s %9.1f %9.1f %9.1f %8.2f %12.6g %12.6g %9.4f %5zu %5d\n", n,
-                  name.c_str(), grid, 1e3 * median, 1e3 * p95,
-                  1e3 * *std::max_element(times.begin(), times.end()), radius_error, cost,
-                  reference_cost, worst_ratio, r.violations.size(), r.fallbacks);
+      char costs[64] = "           -            -         -";
+      if (compared > 0) {
+        std::snprintf(costs, sizeof costs, "%12.6g %12.6g %9.4f", cost, reference_cost,
+                      worst_ratio);
+      }
+      std::printf("%-8d %-9s %-18s %9.1f %9.1f %9.1f %8.2f %s %5zu %5d\n", n, name.c_str(), grid,
+                  1e3 * median, 1e3 * p95, 1e3 * *std::max_element(times.begin(), times.end()),
+                  radius_error, costs, r.violations.size(), r.fallbacks);
       std::fflush(stdout);
       nlohmann::json row = {{"vehicles", n},
                             {"solver", name},
@@ -189,14 +196,15 @@ int main(int argc, char** argv) {
       row["cost_ratio_max"] = compared > 0 ? nlohmann::json(worst_ratio) : nlohmann::json(nullptr);
       row["steps_compared"] = compared;
       results.push_back(row);
-    }
-  }
-  if (!json_path.empty()) {
-    std::ofstream out(json_path);
-    out << nlohmann::json{{"results", results}, {"reference", reference}}.dump(2) << "\n";
-    if (!out) {
-      std::fprintf(stderr, "rhc_benchmark: cannot write %s\n", json_path.c_str());
-      return 1;
+      // Rewritten after every row: a long run that is stopped keeps its finished rows.
+      if (!json_path.empty()) {
+        std::ofstream out(json_path);
+        out << nlohmann::json{{"results", results}, {"reference", reference}}.dump(2) << "\n";
+        if (!out) {
+          std::fprintf(stderr, "rhc_benchmark: cannot write %s\n", json_path.c_str());
+          return 1;
+        }
+      }
     }
   }
   return 0;

@@ -203,7 +203,8 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
     const bool metric_set = with_metric && !identity_only;
     for (int k = 0; k < K; ++k) {
       // The metric's steps are long: a constraint it has met stays in its working set while
-      // within epsilon, so the step does not run into it again and again.
+      // within epsilon, so the step does not run into it again and again. (Within
+      // 10 constraint_epsilon only: 32 drones 565 ms median against 107 ms.)
       if (g(k) >= psi_plus - constraint_epsilon ||
           (metric_set && sticky[k] && g(k) >= psi_plus - options.epsilon)) {
         active.push_back(J + k);
@@ -277,16 +278,24 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
       }
       const MetricQpResult m = metric_qp->Solve(G, active, c_metric.head(p), weights.head(p),
                                                 blocks, floor, h_lower, h_upper, true, h, mu);
-      if (m.solved && m.primal < 0.0) {
+      // At an infeasible point a stationary violation is judged by Polak-He's own subproblem
+      // (delta I): a damped metric takes short steps whose model value is small anywhere, and
+      // "no feasible point found" must not rest on it. (At a feasible point theta_H = 0 is
+      // the KKT condition itself; delta I would ask |grad f| to be small in its own units.)
+      const bool would_stop = !feasible && m.exact &&
+                              -m.primal <= options.optimality_tolerance * (1.0 + std::abs(psi0));
+      if (m.solved && m.primal < 0.0 && !would_stop) {
         used_metric = true;
         qp_result.converged = true;
         qp_result.primal = m.primal;
         // theta_H = P(h) when exact; otherwise no stationarity claim from this iteration.
         qp_result.dual = m.exact ? m.primal : -std::numeric_limits<double>::infinity();
       } else {
-        // Its subproblem failed: start the metric's working set afresh, damped more.
-        std::fill(sticky.begin(), sticky.end(), 0);
-        damping = std::min(damping * kDampingUp, kMaxDamping);
+        if (!would_stop) {
+          // Its subproblem failed: start the metric's working set afresh, damped more.
+          std::fill(sticky.begin(), sticky.end(), 0);
+          damping = std::min(damping * kDampingUp, kMaxDamping);
+        }
         WarmStart(active, mu_by_piece, &mu);
       }
     }
