@@ -40,6 +40,7 @@ def main():
     ax.set_yscale("log")
     ax.set_xticks(sorted({r["vehicles"] for r in rows}))
     ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
+    ax.get_xaxis().set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("drones N")
     ax.set_ylabel("solve time per step, ms (median; bar to p95)")
     ax.set_title("OCP 2.1 per RHC step (rhc_benchmark, T = Δ = 7 s)")
