@@ -246,3 +246,36 @@ TEST(SimulationTest, StoppingEarlyKeepsTheFinishedSteps) {
 
 }  // namespace
 }  // namespace fleetrhc
+
+namespace fleetrhc {
+namespace {
+
+// controller.solver picks the primary solve's backend by registry name; an unknown name is an
+// input error naming the key, the value and the names there are.
+TEST(ScenarioSolverKeyTest, NamesTheBackendOrFailsWithTheKey) {
+  HoldingScenarioOptions o;
+  o.vehicles = 4;
+  o.joins = 0;
+  o.duration = 14.0;
+  const std::string text = GenerateHoldingScenario(o);
+  const std::string from = "  controller:\n";
+  ASSERT_NE(text.find(from), std::string::npos);
+  EXPECT_EQ(ParseScenario(text, "default").scenario.controller.solver_name, "polak_he_gn");
+  std::string chosen = text;
+  chosen.replace(chosen.find(from), from.size(), from + "    solver: polak_he\n");
+  EXPECT_EQ(ParseScenario(chosen, "chosen").scenario.controller.solver_name, "polak_he");
+  std::string unknown = text;
+  unknown.replace(unknown.find(from), from.size(), from + "    solver: newton\n");
+  try {
+    ParseScenario(unknown, "unknown.yaml");
+    ADD_FAILURE() << "an unknown solver was accepted";
+  } catch (const std::exception& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("solver"), std::string::npos) << message;
+    EXPECT_NE(message.find("unknown solver 'newton'"), std::string::npos) << message;
+    EXPECT_NE(message.find("polak_he_gn"), std::string::npos) << message;
+  }
+}
+
+}  // namespace
+}  // namespace fleetrhc
