@@ -17,9 +17,8 @@ MetricQp::MetricQp(int max_variables, int max_pieces)
       h_cur_(max_variables),
       y_(max_variables),
       c_tilde_(std::max(1, max_pieces)),
-      w_(max_variables),
       shift_(max_variables),
-      piece_values_(std::max(1, max_pieces)) {}
+      newly_fixed_(max_variables, 0) {}
 
 void MetricQp::BuildSegments(const std::vector<MinimaxProblem::MetricBlock>& blocks, int n) {
   segments_.clear();
@@ -278,7 +277,6 @@ MetricQpResult MetricQp::Solve(const Eigen::MatrixXd& G, const std::vector<int>&
 
   // 1. Primal-dual active set: every violation fixed and every wrong sign freed at once.
   //    Usually optimal in a few rounds, but it can cycle.
-  std::vector<char> newly_fixed(n, 0);
   for (int round = 0; round < kPdasRounds; ++round) {
     tight = true;
     if (!SolveReduced(G, columns, c, weights, delta, lower, upper, warm, mu, &tight)) {
@@ -286,18 +284,18 @@ MetricQpResult MetricQp::Solve(const Eigen::MatrixXd& G, const std::vector<int>&
     }
     warm = true;
     bool changed = false;
-    std::fill(newly_fixed.begin(), newly_fixed.end(), 0);
+    std::fill(newly_fixed_.begin(), newly_fixed_.begin() + n, 0);
     for (int a : free_) {
       const double tol = 1e-12 * (1.0 + std::abs(h_full_(a)));
       if (h_full_(a) < lower(a) - tol || h_full_(a) > upper(a) + tol) {
         state_[a] = h_full_(a) < lower(a) ? -1 : 1;
-        newly_fixed[a] = 1;
+        newly_fixed_[a] = 1;
         changed = true;
       }
     }
     for (const Segment& seg : segments_) {
       for (int a = seg.begin; a < seg.begin + seg.size; ++a) {
-        if (state_[a] == 0 || newly_fixed[a] || lower(a) >= upper(a)) continue;
+        if (state_[a] == 0 || newly_fixed_[a] || lower(a) >= upper(a)) continue;
         if (wrong_sign(seg, a, h_full_) > 0.0) {
           state_[a] = 0;
           changed = true;

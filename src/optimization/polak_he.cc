@@ -387,14 +387,20 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
         if (augment) break;
       }
     }
+    // Redoing this iteration (another working set or metric): the full-step trial was
+    // evaluated with gradients, so the problem's gradients refer to that rejected point;
+    // re-evaluate at x so the retry's subproblem is at x.
+    auto redo = [&] {
+      result.active_set_sizes.pop_back();
+      --(used_metric ? result.metric_iterations : result.identity_iterations);
+      --iteration;
+      return evaluate(x, true, &f, &g);
+    };
     if (augment) {
       ++augmentations;
-      result.active_set_sizes.pop_back();
-      --result.metric_iterations;
-      if (!evaluate(x, true, &f, &g)) {
+      if (!redo()) {
         return finish(SolverStatus::kNumericalFailure, "non-finite values at the iterate");
       }
-      --iteration;
       continue;
     }
     if (!accepted) {
@@ -403,26 +409,15 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
         // once the damping is at its cap.
         identity_only = damping >= kMaxDamping;
         damping = std::min(damping * kDampingUp, kMaxDamping);
-        result.active_set_sizes.pop_back();
-        --result.metric_iterations;
-        if (!evaluate(x, true, &f, &g)) {
-          return finish(SolverStatus::kNumericalFailure, "non-finite values at the iterate");
-        }
-        --iteration;
-        continue;
-      }
-      if (constraint_epsilon < options.epsilon) {
+      } else if (constraint_epsilon < options.epsilon) {
         constraint_epsilon = options.epsilon;  // retry this iteration with every constraint
-        result.active_set_sizes.pop_back();
-        // The full-step trial was evaluated with gradients: the problem's gradients now refer
-        // to that rejected point. Re-evaluate at x so the retry's subproblem is at x.
-        if (!evaluate(x, true, &f, &g)) {
-          return finish(SolverStatus::kNumericalFailure, "non-finite values at the iterate");
-        }
-        --iteration;
-        continue;
+      } else {
+        return finish(SolverStatus::kStepFailure, "no step passed the Armijo test");
       }
-      return finish(SolverStatus::kStepFailure, "no step passed the Armijo test");
+      if (!redo()) {
+        return finish(SolverStatus::kNumericalFailure, "non-finite values at the iterate");
+      }
+      continue;
     }
     constraint_epsilon = reduced_epsilon;
     identity_only = false;

@@ -96,7 +96,8 @@ class MetricQp {
   Eigen::MatrixXd sub_, gram_, kkt_;
   Eigen::VectorXd rhs_, grad_;
   std::vector<int> support_;
-  Eigen::VectorXd h_full_, h_cur_, y_, c_tilde_, w_, shift_, piece_values_;
+  Eigen::VectorXd h_full_, h_cur_, y_, c_tilde_, shift_;
+  std::vector<char> newly_fixed_;  // per variable: fixed in this primal-dual round
 };
 
 }  // namespace fleetrhc
