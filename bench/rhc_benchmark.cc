@@ -12,7 +12,8 @@
 //
 // Solvers: "default" is the controller's default (polak_he_gn), "baseline" the first-order
 // Polak-He as it landed before it (polak_he, the paper's options, no variable scaling),
-// "scaled" that with the leverage scaling; any registry name works too. --long-horizon runs
+// "scaled" that with the leverage scaling, "nofilter" the default without the reachability
+// pair filter; any registry name works too. --long-horizon runs
 // T = 2 Delta = 14 s (N = 70) instead of T = Delta.
 #include <algorithm>
 #include <cmath>
@@ -59,6 +60,10 @@ int Usage(const std::string& problem) {
 // The controller options of a benchmark solver name (empty: unknown).
 bool Configure(const std::string& name, fleetrhc::ControllerOptions* o) {
   if (name == "default") return true;  // the controller's own defaults
+  if (name == "nofilter") {
+    o->pair_filter = false;
+    return true;
+  }
   if (name == "baseline" || name == "scaled") {
     o->solver_name = "polak_he";
     o->solver.feasibility_tolerance = 0.0;  // the landed options exactly
@@ -118,9 +123,9 @@ int main(int argc, char** argv) {
   }
 
   nlohmann::json results = nlohmann::json::array();
-  std::printf("%-8s %-9s %-18s %9s %9s %9s %8s %12s %12s %9s %5s %5s\n", "vehicles", "solver",
-              "grid", "median ms", "p95 ms", "max ms", "radius m", "cost", "ipopt cost",
-              "ratio max", "viol", "fall");
+  std::printf("%-8s %-9s %-18s %9s %9s %9s %8s %12s %12s %9s %5s %5s %6s\n", "vehicles",
+              "solver", "grid", "median ms", "p95 ms", "max ms", "radius m", "cost",
+              "ipopt cost", "ratio max", "viol", "fall", "kept");
   for (int n : sizes) {
     fleetrhc::HoldingScenarioOptions o;
     o.vehicles = n;
@@ -143,11 +148,15 @@ int main(int argc, char** argv) {
       const fleetrhc::Config& c = file.config;
       const fleetrhc::SimulationResult r =
           fleetrhc::RunSimulation(*c.fleet, c.grid, c.problem, file.scenario);
-      std::vector<double> times;
+      std::vector<double> times, step_times;
       double cost = 0.0, reference_cost = 0.0, worst_ratio = 0.0;
       int compared = 0;
+      double pieces = 0.0, pieces_kept = 0.0;
       for (const auto& s : r.steps) {
         times.push_back(s.report.solve_time_s);
+        step_times.push_back(s.report.total_time_s);
+        pieces += s.report.separation_pieces + s.report.terminal_pairs;
+        pieces_kept += s.report.separation_pieces_kept + s.report.terminal_pairs_kept;
         // Steps where both the primary solve and the reference gave a checked plan.
         if (options.reference_solver.empty() || !std::isfinite(s.report.solve_cost) ||
             !std::isfinite(s.report.reference_cost) ||
@@ -175,21 +184,29 @@ int main(int argc, char** argv) {
         std::snprintf(costs, sizeof costs, "%12.6g %12.6g %9.4f", cost, reference_cost,
                       worst_ratio);
       }
-      std::printf("%-8d %-9s %-18s %9.1f %9.1f %9.1f %8.2f %s %5zu %5d\n", n, name.c_str(), grid,
-                  1e3 * median, 1e3 * p95, 1e3 * *std::max_element(times.begin(), times.end()),
-                  radius_error, costs, r.violations.size(), r.fallbacks);
+      std::printf("%-8d %-9s %-18s %9.1f %9.1f %9.1f %8.2f %s %5zu %5d %6.3f\n", n,
+                  name.c_str(), grid, 1e3 * median, 1e3 * p95,
+                  1e3 * *std::max_element(times.begin(), times.end()), radius_error, costs,
+                  r.violations.size(), r.fallbacks, pieces > 0.0 ? pieces_kept / pieces : 1.0);
       std::fflush(stdout);
       nlohmann::json row = {{"vehicles", n},
                             {"solver", name},
                             {"median_solve_s", median},
                             {"p95_solve_s", p95},
                             {"max_solve_s", *std::max_element(times.begin(), times.end())},
+                            // the whole controller step: problem set-up (the filter's
+                            // enclosures), solve, plan check, fallbacks
+                            {"median_step_s", Quantile(step_times, 0.5)},
                             {"radius_error_m", radius_error},
                             {"violations", r.violations.size()},
                             {"fallbacks", r.fallbacks},
                             {"steps", times.size()},
                             {"horizon_s", c.grid.horizon()},
-                            {"min_distance_m", r.min_distance}};
+                            {"min_distance_m", r.min_distance},
+                            // (16)/(17) pieces in the solves over all steps, of those that
+                            // involve a commanded drone: the reachability filter's share.
+                            {"pair_pieces_kept_fraction",
+                             pieces > 0.0 ? pieces_kept / pieces : 1.0}};
       // Sums over the steps compared; null without a reference.
       row["cost"] = compared > 0 ? nlohmann::json(cost) : nlohmann::json(nullptr);
       row["ipopt_cost"] = compared > 0 ? nlohmann::json(reference_cost) : nlohmann::json(nullptr);

@@ -43,7 +43,7 @@ target_include_directories(safety_test PRIVATE ${PROJECT_SOURCE_DIR}/src)  # phi
 fleetrhc_test(viz_test viz/trajectory_figure_test.cc viz/fleet_snapshot_test.cc
               viz/line_plot_test.cc viz/replay_test.cc)
 target_link_libraries(viz_test PRIVATE fleetrhc_viz PkgConfig::CAIRO GIF::GIF)  # reads back
-fleetrhc_test(rhc_test rhc/ocp_problem_test.cc rhc/plant_test.cc rhc/controller_test.cc rhc/robust_test.cc
+fleetrhc_test(rhc_test rhc/ocp_problem_test.cc rhc/pair_filter_test.cc rhc/plant_test.cc rhc/controller_test.cc rhc/robust_test.cc
               rhc/simulation_test.cc)
 target_link_libraries(rhc_test PRIVATE fleetrhc_rhc)
 

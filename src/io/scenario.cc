@@ -129,7 +129,7 @@ void ParseEvents(const YamlReader& sim, const Config& config, Scenario* s) {
 void ParseController(const YamlReader& c, ControllerOptions* o) {
   c.RequireOnlyKeys({"solver", "time_budget_s", "fallback_budget_s", "max_iterations",
                      "optimality_tolerance", "feasibility_tolerance", "separation_margin",
-                     "polish_fallback", "scale_variables", "phi3_local_solves",
+                     "polish_fallback", "scale_variables", "pair_filter", "phi3_local_solves",
                      "phi3_max_combinations"});
   if (c.Has("solver")) {
     o->solver_name = c.String("solver");
@@ -138,6 +138,7 @@ void ParseController(const YamlReader& c, ControllerOptions* o) {
   }
   o->fallback_budget_s = PositiveNumber(c, "fallback_budget_s", o->fallback_budget_s);
   o->scale_variables = c.Boolean("scale_variables", o->scale_variables);
+  o->pair_filter = c.Boolean("pair_filter", o->pair_filter);
   o->separation_margin = c.NonNegative("separation_margin", o->separation_margin);
   o->time_budget_s = PositiveNumber(c, "time_budget_s", o->time_budget_s);
   if (c.Has("max_iterations")) {

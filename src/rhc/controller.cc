@@ -352,12 +352,17 @@ StepReport RhcController::Step(const Eigen::VectorXd& zeta, const std::vector<in
   const auto start = Clock::now();
   Problems& problems = ProblemsFor(commanded);
   for (OcpProblem* p : {problems.cost.get(), problems.max_separation.get()}) {
+    if (p->pair_filter() != options_.pair_filter) p->SetPairFilter(options_.pair_filter);
     p->SetInitialState(zeta);
     p->SetObstacleControls(obstacle_controls);
   }
   OcpProblem& ocp = *problems.cost;
   const Eigen::VectorXd warm = WarmStart(commanded, obstacle_controls);
   StepReport report;
+  report.separation_pieces = ocp.filter_stats().separation_total;
+  report.separation_pieces_kept = ocp.filter_stats().separation_kept;
+  report.terminal_pairs = ocp.filter_stats().terminal_total;
+  report.terminal_pairs_kept = ocp.filter_stats().terminal_kept;
   std::vector<Violation> violations;
   bool have_plan = false;
 

@@ -51,9 +51,24 @@ OcpProblem::OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSp
                                                             spec.safety.r + margin);
   }
   std::vector<Term> separations, constraints;
+  // A pair function's filter data: its pair, the grid points it reads, its threshold.
+  auto pair_term = [](Term t, const FleetFunction& f, Term::Role role, double threshold2) {
+    const std::vector<int> v = f.Vehicles();
+    t.role = role;
+    t.pair_i = std::min(v[0], v[1]);
+    t.pair_j = std::max(v[0], v[1]);
+    t.first_step = f.Step();
+    t.last_step = f.LastStateStep();
+    t.threshold2 = threshold2;
+    return t;
+  };
   for (const auto& piece : functions_.separations) {
-    if (Involves(*piece)) separations.push_back(MakeTerm(piece.get(), -1.0, 0.0, false));
+    if (Involves(*piece)) {
+      separations.push_back(pair_term(MakeTerm(piece.get(), -1.0, 0.0, false), *piece,
+                                      Term::Role::kSeparation, rho2));
+    }
   }
+  const double r_tight = spec.safety.r + margin;
   size_t tightened = 0;
   for (const auto& g : functions_.constraints) {
     // (17) comes first in the list, pair by pair, like tightened_terminal_.
@@ -61,20 +76,33 @@ OcpProblem::OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSp
     const FleetFunction* f =
         terminal && margin > 0.0 ? tightened_terminal_[tightened++].get() : g.get();
     if (!Involves(*g)) continue;
-    constraints.push_back(MakeTerm(f, 1.0, 0.0, false));
-    if (terminal) ++num_pairs_;
+    Term t = MakeTerm(f, 1.0, 0.0, false);
+    if (terminal) {
+      t = pair_term(std::move(t), *g, Term::Role::kTerminal, r_tight * r_tight);
+      ++num_pairs_;
+    }
+    constraints.push_back(std::move(t));
   }
   if (objective == OcpObjective::kCost) {
-    objectives_.push_back(MakeTerm(cost_.get(), 1.0, 0.0, true));
+    objective_terms_.push_back(MakeTerm(cost_.get(), 1.0, 0.0, true));
     for (Term& s : separations) {  // (16): rho_min^2 - d^2 <= 0
       s.offset = rho2;
-      constraints_.push_back(std::move(s));
+      constraint_terms_.push_back(std::move(s));
     }
   } else {
-    objectives_ = std::move(separations);  // (45): max of -d^2
-    if (objectives_.empty()) objectives_.push_back(MakeTerm(nullptr, 0.0, 0.0, false));
+    objective_terms_ = std::move(separations);  // (45): max of -d^2
+    if (objective_terms_.empty()) objective_terms_.push_back(MakeTerm(nullptr, 0.0, 0.0, false));
   }
-  for (Term& g : constraints) constraints_.push_back(std::move(g));
+  for (Term& g : constraints) constraint_terms_.push_back(std::move(g));
+
+  const int last = std::max(1, std::min(grid.sample_steps(), N));
+  enclosed_.assign(fleet.size(), false);
+  box_lo_.resize(fleet.size());
+  box_hi_.resize(fleet.size());
+  for (int i = 0; i < fleet.size(); ++i) {
+    enclosures_.push_back(std::make_unique<IntervalRollout>(fleet.model(i), grid, last));
+  }
+  UpdateFilter(false);
   scratch_.resize(full_controls_.size());
   scaling_ = Eigen::VectorXd::Ones(num_variables_);
   if (objective == OcpObjective::kCost && cost_ != nullptr) {
@@ -136,6 +164,138 @@ Eigen::VectorXd OcpProblem::LeverageScaling(const Eigen::VectorXd& controls) {
   return (max / (leverage.array() + 1e-3 * max)).sqrt().matrix();
 }
 
+void OcpProblem::SetPairFilter(bool enabled) {
+  filter_enabled_ = enabled;
+  UpdateFilter(false);
+}
+
+void OcpProblem::UpdateFilter(bool obstacles_only) {
+  const int N = grid_.steps(), d = fleet_->position_dim();
+  if (filter_enabled_) {
+    for (int i = 0; i < fleet_->size(); ++i) {
+      if (obstacles_only && is_commanded_[i]) continue;
+      IntervalRollout& rollout = *enclosures_[i];
+      const VehicleModel& model = fleet_->model(i);
+      const int m = model.InputDim(), K = rollout.steps(), offset = fleet_->control_offset(i, N);
+      input_lo_.resize(static_cast<size_t>(K) * m);
+      input_hi_.resize(input_lo_.size());
+      for (int k = 0; k < K; ++k) {
+        for (int c = 0; c < m; ++c) {
+          // A commanded vehicle: every input of the box; an obstacle: its predicted input.
+          const size_t e = static_cast<size_t>(k) * m + c;
+          input_lo_[e] = is_commanded_[i] ? model.InputLower()(c) : full_controls_(offset + e);
+          input_hi_[e] = is_commanded_[i] ? model.InputUpper()(c) : full_controls_(offset + e);
+        }
+      }
+      enclosed_[i] = zeta_.allFinite() &&
+                     rollout.Compute(zeta_.data() + fleet_->state_offset(i), input_lo_.data(),
+                                     input_hi_.data(), false);
+      if (!enclosed_[i]) continue;
+      const std::vector<int>& p = fleet_->position_indices(i);
+      box_lo_[i].resize(static_cast<size_t>(K + 1) * d);
+      box_hi_[i].resize(box_lo_[i].size());
+      for (int k = 0; k <= K; ++k) {
+        for (int a = 0; a < d; ++a) {
+          const Interval& x = rollout.State(k, p[a]);
+          enclosed_[i] = enclosed_[i] && std::isfinite(x.lo()) && std::isfinite(x.hi());
+          box_lo_[i][k * d + a] = x.lo();
+          box_hi_[i][k * d + a] = x.hi();
+        }
+      }
+    }
+  }
+  // A dropped constraint holds with room to spare: d^2 > threshold by a relative 1e-9 on
+  // top of the enclosures' outward rounding.
+  auto holds_everywhere = [&](const Term& t) {
+    return filter_enabled_ && t.pair_i >= 0 && enclosed_[t.pair_i] && enclosed_[t.pair_j] &&
+           LeastDistance2(t) > t.threshold2 * (1.0 + 1e-9) + 1e-12;
+  };
+  filter_stats_ = FilterStats{};
+  constraints_.clear();
+  for (const Term& t : constraint_terms_) {
+    const bool terminal = t.role == Term::Role::kTerminal;
+    const bool separation = t.role == Term::Role::kSeparation;
+    const bool kept = !holds_everywhere(t);
+    if (kept) constraints_.push_back(&t);
+    filter_stats_.separation_total += separation;
+    filter_stats_.separation_kept += separation && kept;
+    filter_stats_.terminal_total += terminal;
+    filter_stats_.terminal_kept += terminal && kept;
+  }
+  objectives_.clear();
+  if (objective_ == OcpObjective::kCost || !filter_enabled_) {
+    for (const Term& t : objective_terms_) objectives_.push_back(&t);
+  } else {
+    // (45) is the max of -d^2 over the pieces: a piece whose least d^2 exceeds some piece's
+    // greatest d^2 is never the max.
+    double least_greatest = std::numeric_limits<double>::infinity();
+    for (const Term& t : objective_terms_) {
+      const bool bounded = t.pair_i >= 0 && enclosed_[t.pair_i] && enclosed_[t.pair_j];
+      least_greatest = std::min(least_greatest, bounded ? GreatestDistance2(t)
+                                                        : std::numeric_limits<double>::infinity());
+    }
+    for (const Term& t : objective_terms_) {
+      const bool bounded = t.pair_i >= 0 && enclosed_[t.pair_i] && enclosed_[t.pair_j];
+      const bool kept = !(bounded && LeastDistance2(t) > least_greatest * (1.0 + 1e-9) + 1e-12);
+      if (kept) objectives_.push_back(&t);
+      filter_stats_.separation_total += t.pair_i >= 0;
+      filter_stats_.separation_kept += t.pair_i >= 0 && kept;
+    }
+  }
+}
+
+double OcpProblem::LeastDistance2(const Term& t) const {
+  // The boxes of each vehicle's positions over the term's grid points (their hull, which
+  // holds a straight segment between them), then the gap between the two boxes per axis.
+  const int d = fleet_->position_dim();
+  double sum = 0.0;
+  for (int a = 0; a < d; ++a) {
+    double lo_i = std::numeric_limits<double>::infinity(), hi_i = -lo_i, lo_j = lo_i, hi_j = hi_i;
+    for (int k = t.first_step; k <= t.last_step; ++k) {
+      lo_i = std::min(lo_i, box_lo_[t.pair_i][k * d + a]);
+      hi_i = std::max(hi_i, box_hi_[t.pair_i][k * d + a]);
+      lo_j = std::min(lo_j, box_lo_[t.pair_j][k * d + a]);
+      hi_j = std::max(hi_j, box_hi_[t.pair_j][k * d + a]);
+    }
+    const double gap = std::max({0.0, lo_i - hi_j, lo_j - hi_i});
+    sum += gap * gap;
+  }
+  return sum;
+}
+
+double OcpProblem::GreatestDistance2(const Term& t) const {
+  const int d = fleet_->position_dim();
+  double sum = 0.0;
+  for (int a = 0; a < d; ++a) {
+    double lo_i = std::numeric_limits<double>::infinity(), hi_i = -lo_i, lo_j = lo_i, hi_j = hi_i;
+    for (int k = t.first_step; k <= t.last_step; ++k) {
+      lo_i = std::min(lo_i, box_lo_[t.pair_i][k * d + a]);
+      hi_i = std::max(hi_i, box_hi_[t.pair_i][k * d + a]);
+      lo_j = std::min(lo_j, box_lo_[t.pair_j][k * d + a]);
+      hi_j = std::max(hi_j, box_hi_[t.pair_j][k * d + a]);
+    }
+    const double span = std::max(hi_i - lo_j, hi_j - lo_i);
+    sum += span * span;
+  }
+  return sum;
+}
+
+bool OcpProblem::SeparationKept(int i, int j, int k) const {
+  if (i > j) std::swap(i, j);
+  const auto& list = objective_ == OcpObjective::kCost ? constraints_ : objectives_;
+  return std::any_of(list.begin(), list.end(), [&](const Term* t) {
+    return t->role == Term::Role::kSeparation && t->pair_i == i && t->pair_j == j &&
+           t->first_step == k;
+  });
+}
+
+bool OcpProblem::TerminalKept(int i, int j) const {
+  if (i > j) std::swap(i, j);
+  return std::any_of(constraints_.begin(), constraints_.end(), [&](const Term* t) {
+    return t->role == Term::Role::kTerminal && t->pair_i == i && t->pair_j == j;
+  });
+}
+
 bool OcpProblem::Involves(const FleetFunction& f) const {
   const std::vector<int> vehicles = f.Vehicles();
   if (vehicles.empty()) return true;
@@ -172,6 +332,7 @@ void OcpProblem::SetInitialState(const Eigen::VectorXd& zeta) {
                                 " entries, expected " + std::to_string(fleet_->total_state_dim()));
   }
   zeta_ = zeta;
+  UpdateFilter(false);
 }
 
 void OcpProblem::SetObstacleControls(const Eigen::VectorXd& controls) {
@@ -180,6 +341,7 @@ void OcpProblem::SetObstacleControls(const Eigen::VectorXd& controls) {
                                 " entries, expected " + std::to_string(full_controls_.size()));
   }
   full_controls_ = controls;
+  UpdateFilter(true);
 }
 
 Eigen::VectorXd OcpProblem::Expand(const Eigen::VectorXd& x) const {
@@ -218,8 +380,8 @@ bool OcpProblem::Evaluate(const Eigen::VectorXd& x, bool with_gradients, Eigen::
   }
   FleetTrajectory& t = with_gradients ? sensitivities_ : values_;
   t.Compute(zeta_, full_controls_);
-  for (int j = 0; j < NumObjectives(); ++j) (*f)(j) = Value(objectives_[j], t);
-  for (int k = 0; k < NumConstraints(); ++k) (*g)(k) = Value(constraints_[k], t);
+  for (int j = 0; j < NumObjectives(); ++j) (*f)(j) = Value(*objectives_[j], t);
+  for (int k = 0; k < NumConstraints(); ++k) (*g)(k) = Value(*constraints_[k], t);
   return f->allFinite() && g->allFinite();
 }
 
@@ -235,11 +397,11 @@ void OcpProblem::Gradient(const Term& term, double* values) {
 }
 
 void OcpProblem::ObjectiveGradientOnSupport(int j, double* values) {
-  Gradient(objectives_[j], values);
+  Gradient(*objectives_[j], values);
 }
 
 void OcpProblem::ConstraintGradientOnSupport(int k, double* values) {
-  Gradient(constraints_[k], values);
+  Gradient(*constraints_[k], values);
 }
 
 void OcpProblem::DenseGradient(const Term& term, Eigen::Ref<Eigen::VectorXd> grad) {
@@ -250,28 +412,28 @@ void OcpProblem::DenseGradient(const Term& term, Eigen::Ref<Eigen::VectorXd> gra
 }
 
 void OcpProblem::ObjectiveGradient(int j, Eigen::Ref<Eigen::VectorXd> grad) {
-  DenseGradient(objectives_[j], grad);
+  DenseGradient(*objectives_[j], grad);
 }
 
 void OcpProblem::ConstraintGradient(int k, Eigen::Ref<Eigen::VectorXd> grad) {
-  DenseGradient(constraints_[k], grad);
+  DenseGradient(*constraints_[k], grad);
 }
 
 void OcpProblem::ObjectiveSupport(int j, std::vector<int>* indices) const {
-  *indices = objectives_[j].indices;
+  *indices = objectives_[j]->indices;
 }
 
 void OcpProblem::ConstraintSupport(int k, std::vector<int>* indices) const {
-  *indices = constraints_[k].indices;
+  *indices = constraints_[k]->indices;
 }
 
 std::string OcpProblem::ObjectiveName(int j) const {
-  const Term& t = objectives_[j];
+  const Term& t = *objectives_[j];
   return t.f == nullptr ? "zero" : t.f->Name();
 }
 
 std::string OcpProblem::ConstraintName(int k) const {
-  const Term& t = constraints_[k];
+  const Term& t = *constraints_[k];
   if (t.offset != 0.0 && t.f->Kind() != "terminal_separation") {
     std::string name = t.f->Name();  // (16) from a separation piece
     return "min_separation" + name.substr(t.f->Kind().size());

@@ -147,6 +147,7 @@ TEST(OcpProblemStructureTest, TightenedTerminalPairsMatchTheirPairs) {
   for (int i = 0; i < 4; ++i) zeta.segment(4 * i, 4) = test::UnicycleState(x[i], -50.0, 14.0, M_PI / 2);
   const Eigen::VectorXd u = Eigen::VectorXd::Zero(fleet.total_control_dim(35));
   OcpProblem p(fleet, grid, FormationSpec(), {1, 3}, OcpObjective::kCost, 1.5);
+  p.SetPairFilter(false);  // (0, 3), 140 m apart, cannot come within 27.5 m: keep it anyway
   p.SetInitialState(zeta);
   p.SetObstacleControls(u);
   Eigen::VectorXd f(p.NumObjectives()), g(p.NumConstraints());

@@ -277,5 +277,46 @@ TEST(ScenarioSolverKeyTest, NamesTheBackendOrFailsWithTheKey) {
   }
 }
 
+// controller.pair_filter switches the reachability filter; it is on by default, and a
+// closed-loop run flies the same plans without it (the filter leaves the same problem).
+TEST(ScenarioSolverKeyTest, PairFilterKeyAndTheSameFlightWithout) {
+  HoldingScenarioOptions o;
+  o.vehicles = 4;
+  o.joins = 0;
+  o.duration = 14.0;
+  const std::string text = GenerateHoldingScenario(o);
+  const std::string from = "  controller:\n";
+  ScenarioFile on = ParseScenario(text, "default");
+  EXPECT_TRUE(on.scenario.controller.pair_filter);
+  std::string off_text = text;
+  off_text.replace(off_text.find(from), from.size(), from + "    pair_filter: false\n");
+  ScenarioFile off = ParseScenario(off_text, "off");
+  EXPECT_FALSE(off.scenario.controller.pair_filter);
+  std::vector<SimulationResult> runs;
+  for (ScenarioFile* f : {&on, &off}) {
+    f->scenario.controller.time_budget_s = 60.0;  // no time-out under load
+    runs.push_back(RunSimulation(*f->config.fleet, f->config.grid, f->config.problem,
+                                 f->scenario));
+  }
+  ASSERT_EQ(runs[0].steps.size(), runs[1].steps.size());
+  for (size_t s = 0; s < runs[0].steps.size(); ++s) {
+    const StepReport& a = runs[0].steps[s].report;
+    const StepReport& b = runs[1].steps[s].report;
+    EXPECT_LT(a.separation_pieces_kept, a.separation_pieces) << "step " << s;
+    EXPECT_EQ(b.separation_pieces_kept, b.separation_pieces) << "step " << s;
+    EXPECT_EQ(a.source, PlanSource::kSolve);
+    EXPECT_NEAR(a.cost, b.cost, 1e-6 * std::max(1.0, b.cost)) << "step " << s;
+  }
+  EXPECT_TRUE(runs[0].violations.empty());
+  std::string bad = text;
+  bad.replace(bad.find(from), from.size(), from + "    pair_filter: maybe\n");
+  try {
+    ParseScenario(bad, "bad.yaml");
+    ADD_FAILURE() << "pair_filter: maybe was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("pair_filter"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace fleetrhc

@@ -59,6 +59,10 @@ struct ControllerOptions {
   // the plans track the cost far better (a formation settles) at several times the time
   // per step for large fleets (docs/results.md).
   bool scale_variables = false;
+  // Leave out of the solves the (16)/(17) pieces of pairs that cannot come within rho_min
+  // (r) over the horizon whatever the inputs (OcpProblem::SetPairFilter): the same problem,
+  // smaller for a spread fleet. Plans are still checked on every pair.
+  bool pair_filter = true;
   static PolakHeOptions DefaultSolverOptions();
   bool Validate(std::string* error) const;
 };
@@ -102,6 +106,10 @@ struct StepReport {
   SolverStatus reference_status = SolverStatus::kConverged;
   double reference_time_s = 0.0;
   double solve_cost = 0.0;  // f^0 of the primary solve's plan (NaN if it gave none)
+  // The reachability filter on the primary solve: (16) pieces in the problem of all that
+  // involve a commanded vehicle (pair x step), and the same for (17).
+  int separation_pieces = 0, separation_pieces_kept = 0;
+  int terminal_pairs = 0, terminal_pairs_kept = 0;
 };
 
 class RhcController {

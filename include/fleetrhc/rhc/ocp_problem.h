@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "fleetrhc/discretization/interval_rollout.h"
 #include "fleetrhc/discretization/rollout.h"
 #include "fleetrhc/optimization/minimax_problem.h"
 #include "fleetrhc/problem/fleet_problem.h"
@@ -69,6 +70,30 @@ class OcpProblem : public MinimaxProblem {
   };
   Separations SeparationsOf(const Eigen::VectorXd& controls);
 
+  // The reachability filter (on by default). Over every control in the input box (the
+  // obstacles at their predicted controls), IntervalRollout encloses each vehicle's
+  // positions at every grid point of [0, Delta]. A pair's (16) piece at step k is left out of
+  // the solver's problem when the two enclosures (of steps k and k + 1 for a segment piece)
+  // are farther apart than rho_min + margin, and its (17) when they are farther apart than
+  // r + margin at Delta: such a constraint holds at every point of the box, so the problem
+  // the solvers see has the same feasible set and the same solutions, and its size grows
+  // with the pairs that can meet within the horizon, not with N_v^2. For kMaxSeparation a
+  // piece is left out when its enclosures' least distance exceeds the greatest distance of
+  // another piece: it can never be the minimum. Recomputed by SetInitialState and
+  // SetObstacleControls; a vehicle whose model cannot enclose its dynamics keeps every
+  // piece. Check(), Cost() and SeparationsOf() always use every function.
+  void SetPairFilter(bool enabled);
+  bool pair_filter() const { return filter_enabled_; }
+  struct FilterStats {
+    int separation_total = 0, separation_kept = 0;  // (16) pieces (kMaxSeparation: objective)
+    int terminal_total = 0, terminal_kept = 0;      // (17)
+  };
+  const FilterStats& filter_stats() const { return filter_stats_; }
+  // Whether the solver's problem has pair (i, j)'s separation piece of step k (a grid point,
+  // or the segment of step k under the continuous separation), and its (17).
+  bool SeparationKept(int i, int j, int k) const;
+  bool TerminalKept(int i, int j) const;
+
   const std::vector<int>& commanded() const { return commanded_; }
   OcpObjective objective() const { return objective_; }
   int NumPairs() const { return num_pairs_; }  // pairs with at least one commanded vehicle
@@ -103,12 +128,22 @@ class OcpProblem : public MinimaxProblem {
     GradientSupport support;       // of f over the full stacked controls
     std::vector<int> kept;         // positions in the support's values that are variables
     std::vector<int> indices;      // their variable indices, ascending
+    // For the reachability filter: the pair of a separation piece or (17) (i < j; -1 for any
+    // other function), the grid points it reads, and its threshold on d^2 (constraints).
+    enum class Role { kOther, kSeparation, kTerminal } role = Role::kOther;
+    int pair_i = -1, pair_j = -1, first_step = 0, last_step = 0;
+    double threshold2 = 0.0;
   };
   Term MakeTerm(const FleetFunction* f, double scale, double offset, bool cost) const;
   double Value(const Term& term, const FleetTrajectory& t) const;
   void Gradient(const Term& term, double* values);  // on term.indices
   void DenseGradient(const Term& term, Eigen::Ref<Eigen::VectorXd> grad);
   bool Involves(const FleetFunction& f) const;
+  // Encloses the positions of `vehicles` (all: every vehicle) and rebuilds the kept lists.
+  void UpdateFilter(bool obstacles_only);
+  // Least and greatest d^2 between the enclosures of term's pair over its steps.
+  double LeastDistance2(const Term& term) const;
+  double GreatestDistance2(const Term& term) const;
 
   const Fleet* fleet_;
   TimeGrid grid_;
@@ -119,7 +154,8 @@ class OcpProblem : public MinimaxProblem {
   ProblemFunctions functions_;
   FunctionList tightened_terminal_;  // (17) at r + margin, when margin > 0
   std::unique_ptr<FleetFunction> cost_;
-  std::vector<Term> objectives_, constraints_;
+  std::vector<Term> objective_terms_, constraint_terms_;  // every function that involves x
+  std::vector<const Term*> objectives_, constraints_;     // those the filter keeps
   std::vector<int> variable_of_;  // full stacked index -> variable index, or -1
   int num_variables_ = 0, num_pairs_ = 0;
   double cost_scale_ = 1.0;
@@ -129,6 +165,14 @@ class OcpProblem : public MinimaxProblem {
   FleetTrajectory values_, sensitivities_;
   Partials partials_;
   std::vector<double> scratch_, dense_values_;
+  // The filter: per vehicle its rollout enclosure, whether it holds, and its position boxes
+  // (lo, hi) at k = 0..N_Delta, d entries per step.
+  bool filter_enabled_ = true;
+  FilterStats filter_stats_;
+  std::vector<std::unique_ptr<IntervalRollout>> enclosures_;
+  std::vector<bool> enclosed_;
+  std::vector<std::vector<double>> box_lo_, box_hi_;
+  std::vector<double> input_lo_, input_hi_;
 };
 
 }  // namespace fleetrhc
