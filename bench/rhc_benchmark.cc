@@ -69,6 +69,7 @@ bool Configure(const std::string& name, fleetrhc::ControllerOptions* o) {
     o->solver.feasibility_tolerance = 0.0;  // the landed options exactly
     o->solver.optimality_tolerance = 1e-6;
     o->scale_variables = name == "scaled";
+    o->pair_filter = false;  // as landed: every pair in the problem
     return true;
   }
   std::string error;

@@ -9,6 +9,8 @@ namespace fleetrhc {
 namespace {
 constexpr int kPdasRounds = 12;    // primal-dual active-set rounds before the safe method
 constexpr int kMaxRounds = 2000;   // rounds of the primal feasible method
+constexpr int kIncrementalPieces = 48;  // pieces from which the simplex dual's support is
+                                        // first found with an updated Cholesky factor
 }  // namespace
 
 MetricQp::MetricQp(int max_variables, int max_pieces)
@@ -38,20 +40,87 @@ double MetricQp::HessianRow(const Segment& s, int a, double delta,
   return value;
 }
 
+void MetricQp::StartFactor(double kappa, double ridge) {
+  std::vector<int> support;
+  support.swap(support_);
+  for (int t : support) {
+    if (!AppendToFactor(t, kappa, ridge)) break;  // keep the independent prefix
+  }
+}
+
+bool MetricQp::AppendToFactor(int piece, double kappa, double ridge) {
+  const int s = static_cast<int>(support_.size());
+  if (chol_.rows() < s + 1) chol_.conservativeResize(2 * (s + 1), 2 * (s + 1));
+  chol_row_.resize(s);
+  for (int a = 0; a < s; ++a) chol_row_(a) = gram_(support_[a], piece) + kappa;
+  const double diagonal = gram_(piece, piece) + kappa + ridge;
+  if (s > 0) {
+    chol_.topLeftCorner(s, s).triangularView<Eigen::Lower>().solveInPlace(chol_row_);
+  }
+  const double pivot2 = diagonal - chol_row_.squaredNorm();
+  if (!(pivot2 > 1e-11 * diagonal)) return false;
+  chol_.row(s).head(s) = chol_row_.transpose();
+  chol_(s, s) = std::sqrt(pivot2);
+  support_.push_back(piece);
+  return true;
+}
+
+void MetricQp::RemoveFromFactor(int position) {
+  // Dropping row and column `position` of M: the rows below it keep their first `position`
+  // entries, and their trailing block L22 takes the removed column v as a rank-one update,
+  // L22' L22'^T = L22 L22^T + v v^T (by rotations, O(s^2)).
+  const int s = static_cast<int>(support_.size()), m = s - position - 1;
+  chol_row_ = chol_.col(position).segment(position + 1, m);
+  for (int k = 0; k < m; ++k) {
+    const int kk = position + 1 + k;
+    const double lkk = chol_(kk, kk), r = std::hypot(lkk, chol_row_(k));
+    const double cosine = r / lkk, sine = chol_row_(k) / lkk;
+    chol_(kk, kk) = r;
+    for (int i = k + 1; i < m; ++i) {
+      const int ii = position + 1 + i;
+      chol_(ii, kk) = (chol_(ii, kk) + sine * chol_row_(i)) / cosine;
+      chol_row_(i) = cosine * chol_row_(i) - sine * chol_(ii, kk);
+    }
+  }
+  // Shift the rows below up by one and the columns right of `position` left by one.
+  for (int i = position; i < s - 1; ++i) {
+    for (int j = 0; j < position; ++j) chol_(i, j) = chol_(i + 1, j);
+    for (int j = position; j <= i; ++j) chol_(i, j) = chol_(i + 1, j + 1);
+  }
+  support_.erase(support_.begin() + position);
+}
+
 bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
                                 const Eigen::Ref<const Eigen::VectorXd>& c, bool warm,
-                                Eigen::Ref<Eigen::VectorXd> mu) {
+                                Eigen::Ref<Eigen::VectorXd> mu, bool incremental) {
   // max_{mu on the simplex} c^T mu - (1/2) mu^T Q mu, Q = Gt^T Gt, by a primal active set on
   // the support S of mu: on S the KKT system [Q_SS 1; 1^T 0] [mu_S; nu] = [c_S; 1]; a negative
   // entry is stepped back to 0 and leaves S; at a point with mu_S >= 0 the piece with the
   // largest c_i - (Q mu)_i above nu enters. Q is formed once (p is small).
+  //
+  // Incrementally: with 1^T mu_S = 1 the system is M mu_S = c_S + (kappa - nu) 1 for
+  // M = Q_SS + kappa 1 1^T, so mu_S = x + (kappa - nu) w with M x = c_S, M w = 1 and nu from
+  // 1^T mu_S = 1; M's Cholesky factor is updated as pieces enter and leave.
   const int p = static_cast<int>(c.size());
   gram_.noalias() = Gt.transpose() * Gt;
   const double ridge = 1e-13 * (1.0 + gram_.diagonal().maxCoeff());
+  const double kappa = 1.0 + gram_.diagonal().maxCoeff();
   support_.clear();
   if (warm && mu.size() == p && mu.minCoeff() >= 0.0 && std::abs(mu.sum() - 1.0) < 1e-9) {
     for (int t = 0; t < p; ++t) {
       if (mu(t) > 0.0) support_.push_back(t);
+    }
+  }
+  if (incremental && !support_.empty()) {
+    StartFactor(kappa, ridge);
+    // A support cut short by a dependent column: mu restarted on the kept prefix.
+    double kept = 0.0;
+    for (int t : support_) kept += mu(t);
+    if (support_.size() < static_cast<size_t>((mu.array() > 0.0).count())) {
+      if (!(kept > 0.0)) support_.clear();
+      Eigen::VectorXd restart = Eigen::VectorXd::Zero(p);
+      for (int t : support_) restart(t) = mu(t) / kept;
+      mu = restart;
     }
   }
   if (support_.empty()) {
@@ -62,19 +131,39 @@ bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
     mu.setZero();
     mu(best) = 1.0;
     support_.push_back(best);
+    if (incremental) {
+      support_.clear();
+      if (!AppendToFactor(best, kappa, ridge)) return false;
+    }
   }
+  Eigen::VectorXd solution;
   for (int iteration = 0; iteration < 10 * p + 50; ++iteration) {
     const int s = static_cast<int>(support_.size());
-    kkt_.setZero(s + 1, s + 1);
-    rhs_.resize(s + 1);
-    for (int a = 0; a < s; ++a) {
-      for (int b = 0; b < s; ++b) kkt_(a, b) = gram_(support_[a], support_[b]);
-      kkt_(a, a) += ridge;
-      kkt_(a, s) = kkt_(s, a) = 1.0;
-      rhs_(a) = c(support_[a]);
+    solution.resize(s + 1);
+    if (incremental) {
+      const auto L = chol_.topLeftCorner(s, s).triangularView<Eigen::Lower>();
+      chol_x_.resize(s);
+      chol_w_.setOnes(s);
+      for (int a = 0; a < s; ++a) chol_x_(a) = c(support_[a]);
+      L.solveInPlace(chol_x_);
+      L.transpose().solveInPlace(chol_x_);
+      L.solveInPlace(chol_w_);
+      L.transpose().solveInPlace(chol_w_);
+      const double shift = (1.0 - chol_x_.sum()) / chol_w_.sum();  // kappa - nu
+      solution.head(s) = chol_x_ + shift * chol_w_;
+      solution(s) = kappa - shift;
+    } else {
+      kkt_.setZero(s + 1, s + 1);
+      rhs_.resize(s + 1);
+      for (int a = 0; a < s; ++a) {
+        for (int b = 0; b < s; ++b) kkt_(a, b) = gram_(support_[a], support_[b]);
+        kkt_(a, a) += ridge;
+        kkt_(a, s) = kkt_(s, a) = 1.0;
+        rhs_(a) = c(support_[a]);
+      }
+      rhs_(s) = 1.0;
+      solution = kkt_.fullPivLu().solve(rhs_);
     }
-    rhs_(s) = 1.0;
-    const Eigen::VectorXd solution = kkt_.fullPivLu().solve(rhs_);
     if (!solution.allFinite()) return false;
     // Step from mu toward the support's optimum, stopping where an entry would turn negative.
     double step = 1.0;
@@ -91,13 +180,18 @@ bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
     }
     if (leaving >= 0) {
       mu(support_[leaving]) = 0.0;
-      support_.erase(support_.begin() + leaving);
-      if (support_.empty()) return false;
+      if (support_.size() == 1) return false;
+      if (incremental) {
+        RemoveFromFactor(leaving);
+      } else {
+        support_.erase(support_.begin() + leaving);
+      }
       continue;
     }
     // Optimal on S; the multiplier of sum mu = 1 is nu = c_S - Q_S mu.
     const double nu = solution(s);
-    grad_.noalias() = c - gram_ * mu;
+    grad_ = c;
+    for (int t : support_) grad_.noalias() -= mu(t) * gram_.col(t);
     int entering = -1;
     double most = 1e-12 * (1.0 + std::abs(nu));
     for (int t = 0; t < p; ++t) {
@@ -113,7 +207,11 @@ bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
       mu /= total;
       return true;
     }
-    support_.push_back(entering);
+    if (incremental) {
+      if (!AppendToFactor(entering, kappa, ridge)) return false;
+    } else {
+      support_.push_back(entering);
+    }
   }
   return false;
 }
@@ -209,16 +307,30 @@ bool MetricQp::SolveReduced(const Eigen::MatrixXd& G, const std::vector<int>& co
     return true;
   }
   const auto Gt = transformed_.topLeftCorner(nf, p);
-  if (!SolveSimplexDual(Gt, c_tilde_.head(p), warm, mu.head(p))) return false;
-  y_.head(nf).noalias() = -(Gt * mu.head(p));
-  // The certificate: P(y) >= theta >= q(mu).
-  double max_piece = -std::numeric_limits<double>::infinity();
-  for (int t = 0; t < p; ++t) {
-    max_piece = std::max(max_piece, c_tilde_(t) + Gt.col(t).dot(y_.head(nf)));
-  }
-  const double half = 0.5 * y_.head(nf).squaredNorm();
-  const double primal = max_piece + half, dual = c_tilde_.head(p).dot(mu.head(p)) - half;
-  const double gap = primal - dual;
+  // The certificate: P(y) >= theta >= q(mu), y = -Gt mu.
+  double primal = 0.0, gap = 0.0;
+  auto certify = [&] {
+    y_.head(nf).noalias() = -(Gt * mu.head(p));
+    double max_piece = -std::numeric_limits<double>::infinity();
+    for (int t = 0; t < p; ++t) {
+      max_piece = std::max(max_piece, c_tilde_(t) + Gt.col(t).dot(y_.head(nf)));
+    }
+    const double half = 0.5 * y_.head(nf).squaredNorm();
+    primal = max_piece + half;
+    gap = primal - (c_tilde_.head(p).dot(mu.head(p)) - half);
+  };
+  // With many pieces the updated factor finds the support and the LU then solves on it (one
+  // factorisation when the support is right, else it goes on from there): the factor is
+  // O(s^2) per change of the support against the LU's O(s^3), which dominated long horizons
+  // (s ~ 170 supports, 700 changes a step). It is a few digits less accurate, and where the
+  // dual is not unique the two can end at different multipliers, which the box's active set
+  // reads: with few pieces (the LU is cheap there) the LU alone keeps its path.
+  const Eigen::VectorXd start = mu.head(p);
+  const bool fast = p >= kIncrementalPieces &&
+                    SolveSimplexDual(Gt, c_tilde_.head(p), warm, mu.head(p), true);
+  if (!fast) mu.head(p) = start;
+  if (!SolveSimplexDual(Gt, c_tilde_.head(p), warm || fast, mu.head(p), false)) return false;
+  certify();
   if (!(gap <= 1e-3 * std::abs(primal) + 1e-12)) return false;
   *tight = *tight && gap <= 1e-9 * (1.0 + std::abs(primal));
   for (size_t s = 0; s < segments_.size(); ++s) {

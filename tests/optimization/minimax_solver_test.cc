@@ -130,14 +130,23 @@ TEST(MinimaxSolverTest, RegistryNamesItsSolvers) {
 //   min_h max_t w_t (c_t + <G_t, h>) + (1/2) h^T (B + delta I) h,  lower <= h <= upper,
 // which certify optimality: mu on the simplex, the pieces with mu_t > 0 attain the max, and
 // w = sum_t mu_t w_t G_t + H h is 0 on free components, >= 0 at a lower bound, <= 0 at an upper.
+// Trials 40 on have 48 to 128 pieces in up to 120 variables (the updated factor's path),
+// some exactly repeated (an affinely dependent support); there the conditions are checked
+// whether or not the solver claims `exact` (its claim is conservative: the dual's ridge on a
+// dependent support can leave a gap just above its 1e-9).
 TEST(MetricQpTest, SolutionsSatisfyTheKktConditions) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int trial = 0; trial < 40; ++trial) {
-    const int n = 6 + trial % 5, p = 1 + trial % 4;
+  for (int trial = 0; trial < 60; ++trial) {
+    const bool large = trial >= 40;
+    const int n = large ? 60 + (trial % 7) * 10 : 6 + trial % 5;
+    const int p = large ? 48 + (trial % 5) * 20 : 1 + trial % 4;
     Eigen::MatrixXd G(n, p + 1);
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j <= p; ++j) G(i, j) = u(rng);
+    }
+    if (large) {
+      for (int j = 6; j <= p; j += 10) G.col(j) = G.col(j - 1);
     }
     std::vector<int> columns;
     for (int t = 0; t < p; ++t) columns.push_back(t + 1);  // a storage column is skipped
@@ -164,7 +173,7 @@ TEST(MetricQpTest, SolutionsSatisfyTheKktConditions) {
     Eigen::VectorXd h(n), mu = Eigen::VectorXd::Zero(p);
     const MetricQpResult r = qp.Solve(G, columns, c, weights, blocks, delta, lower, upper,
                                       false, h, mu);
-    ASSERT_TRUE(r.solved && r.exact)
+    ASSERT_TRUE(r.solved && (r.exact || large))
         << "trial " << trial << ": solved " << r.solved << ", rounds " << r.rounds;
     // H explicitly.
     Eigen::MatrixXd H = delta * Eigen::MatrixXd::Identity(n, n);

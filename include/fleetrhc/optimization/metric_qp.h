@@ -76,9 +76,20 @@ class MetricQp {
                     Eigen::Ref<Eigen::VectorXd> mu, bool* tight);
   // The reduced problem's dual over the simplex for the columns Gt (no box): mu. False if it
   // did not converge.
+  // `incremental`: the support's system kept as an updated Cholesky factor (O(s^2) per
+  // change of the support); otherwise a full-pivoting LU of the bordered KKT system per
+  // change (O(s^3), the more robust: used when the factor loses a pivot or its answer does
+  // not meet the duality-gap certificate).
   bool SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
                         const Eigen::Ref<const Eigen::VectorXd>& c, bool warm,
-                        Eigen::Ref<Eigen::VectorXd> mu);
+                        Eigen::Ref<Eigen::VectorXd> mu, bool incremental);
+  // The support's system for the incremental method: M = Q_SS + kappa 1 1^T + ridge I, the
+  // Gram matrix of the columns with an entry sqrt(kappa) appended (positive definite when
+  // the support's columns are affinely independent), as M = L L^T. Append is false when the
+  // new column is (numerically) affinely dependent on the support.
+  void StartFactor(double kappa, double ridge);
+  bool AppendToFactor(int piece, double kappa, double ridge);
+  void RemoveFromFactor(int position);
   // (G mu + H h)_a: the Lagrangian's derivative in variable a of segment seg.
   double FixedDerivative(const Eigen::MatrixXd& G, const std::vector<int>& columns,
                          const Eigen::Ref<const Eigen::VectorXd>& weights, double delta,
@@ -93,7 +104,8 @@ class MetricQp {
   std::vector<int> free_begin_;     // per segment, its first entry in free_
   std::vector<Eigen::LLT<Eigen::MatrixXd>> factors_;  // of H_FF per segment
   Eigen::MatrixXd transformed_;  // L^{-1} (G_F + H_FA h_A), |F| x p
-  Eigen::MatrixXd sub_, gram_, kkt_;
+  Eigen::MatrixXd sub_, gram_, kkt_, chol_;
+  Eigen::VectorXd chol_x_, chol_w_, chol_row_;
   Eigen::VectorXd rhs_, grad_;
   std::vector<int> support_;
   Eigen::VectorXd h_full_, h_cur_, y_, c_tilde_, shift_;
