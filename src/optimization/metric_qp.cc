@@ -137,7 +137,16 @@ bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
     }
   }
   Eigen::VectorXd solution;
+  // Anti-cycling: a piece that leaves at a step of length 0 (its weight on the support came
+  // out negative at once: a near-dependent support, where the factor's answer is inexact)
+  // may not enter again until mu moves. With fewer pieces than kIncrementalPieces none is
+  // blocked: that path stays as it was (it has not been seen to cycle).
+  blocked_.assign(p, 0);
   for (int iteration = 0; iteration < 10 * p + 50; ++iteration) {
+    // A support of a few hundred pieces can take seconds of changes: the deadline holds here.
+    if (has_deadline_ && iteration % 16 == 15 && std::chrono::steady_clock::now() > deadline_) {
+      return false;
+    }
     const int s = static_cast<int>(support_.size());
     solution.resize(s + 1);
     if (incremental) {
@@ -149,6 +158,20 @@ bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
       L.transpose().solveInPlace(chol_x_);
       L.solveInPlace(chol_w_);
       L.transpose().solveInPlace(chol_w_);
+      // One step of iterative refinement of each against M itself (O(s^2)): the factor,
+      // updated through many changes, is accurate to far fewer digits than M.
+      for (Eigen::VectorXd* v : {&chol_x_, &chol_w_}) {
+        chol_row_.resize(s);
+        const double sum = v->sum();
+        for (int a = 0; a < s; ++a) {
+          double mv = kappa * sum + ridge * (*v)(a);
+          for (int b = 0; b < s; ++b) mv += gram_(support_[a], support_[b]) * (*v)(b);
+          chol_row_(a) = (v == &chol_x_ ? c(support_[a]) : 1.0) - mv;
+        }
+        L.solveInPlace(chol_row_);
+        L.transpose().solveInPlace(chol_row_);
+        *v += chol_row_;
+      }
       const double shift = (1.0 - chol_x_.sum()) / chol_w_.sum();  // kappa - nu
       solution.head(s) = chol_x_ + shift * chol_w_;
       solution(s) = kappa - shift;
@@ -175,10 +198,14 @@ bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
         leaving = a;
       }
     }
+    double moved = 0.0;
     for (int a = 0; a < s; ++a) {
+      moved = std::max(moved, std::abs(step * (solution(a) - mu(support_[a]))));
       mu(support_[a]) += step * (solution(a) - mu(support_[a]));
     }
+    if (moved > 1e-14) std::fill(blocked_.begin(), blocked_.end(), 0);
     if (leaving >= 0) {
+      if (step == 0.0 && p >= kIncrementalPieces) blocked_[support_[leaving]] = 1;
       mu(support_[leaving]) = 0.0;
       if (support_.size() == 1) return false;
       if (incremental) {
@@ -195,7 +222,7 @@ bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
     int entering = -1;
     double most = 1e-12 * (1.0 + std::abs(nu));
     for (int t = 0; t < p; ++t) {
-      if (mu(t) > 0.0) continue;
+      if (mu(t) > 0.0 || blocked_[t]) continue;
       if (grad_(t) - nu > most) {
         most = grad_(t) - nu;
         entering = t;
@@ -328,9 +355,12 @@ bool MetricQp::SolveReduced(const Eigen::MatrixXd& G, const std::vector<int>& co
   const Eigen::VectorXd start = mu.head(p);
   const bool fast = p >= kIncrementalPieces &&
                     SolveSimplexDual(Gt, c_tilde_.head(p), warm, mu.head(p), true);
-  if (!fast) mu.head(p) = start;
-  if (!SolveSimplexDual(Gt, c_tilde_.head(p), warm || fast, mu.head(p), false)) return false;
-  certify();
+  if (fast) certify();
+  if (!fast || !(gap <= 1e-9 * (1.0 + std::abs(primal)))) {
+    if (!fast) mu.head(p) = start;
+    if (!SolveSimplexDual(Gt, c_tilde_.head(p), warm || fast, mu.head(p), false)) return false;
+    certify();
+  }
   if (!(gap <= 1e-3 * std::abs(primal) + 1e-12)) return false;
   *tight = *tight && gap <= 1e-9 * (1.0 + std::abs(primal));
   for (size_t s = 0; s < segments_.size(); ++s) {
@@ -389,7 +419,11 @@ MetricQpResult MetricQp::Solve(const Eigen::MatrixXd& G, const std::vector<int>&
 
   // 1. Primal-dual active set: every violation fixed and every wrong sign freed at once.
   //    Usually optimal in a few rounds, but it can cycle.
+  auto out_of_time = [&] {
+    return has_deadline_ && std::chrono::steady_clock::now() > deadline_;
+  };
   for (int round = 0; round < kPdasRounds; ++round) {
+    if (out_of_time()) return result;
     tight = true;
     if (!SolveReduced(G, columns, c, weights, delta, lower, upper, warm, mu, &tight)) {
       return result;
@@ -432,6 +466,7 @@ MetricQpResult MetricQp::Solve(const Eigen::MatrixXd& G, const std::vector<int>&
       if (state_[a] != 0) h_cur_(a) = state_[a] < 0 ? lower(a) : upper(a);
     }
     for (int round = 0; round < kMaxRounds && !kkt; ++round, ++result.rounds) {
+      if (out_of_time()) return result;
       tight = true;
       if (!SolveReduced(G, columns, c, weights, delta, lower, upper, true, mu, &tight)) {
         return result;

@@ -276,6 +276,10 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
         c_metric(a) =
             active[a] < J ? f(active[a]) - psi0 - options.metric_gamma * psi_plus : c(a);
       }
+      if (options.max_time_s > 0.0) {
+        metric_qp->SetDeadline(start + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(options.max_time_s)));
+      }
       const MetricQpResult m = metric_qp->Solve(G, active, c_metric.head(p), weights.head(p),
                                                 blocks, floor, h_lower, h_upper, true, h, mu);
       // At an infeasible point a stationary violation is judged by Polak-He's own subproblem

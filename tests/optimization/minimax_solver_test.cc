@@ -1,6 +1,7 @@
 #include "fleetrhc/optimization/minimax_solver.h"
 
 #include <cmath>
+#include <chrono>
 #include <random>
 #include <string>
 #include <tuple>
@@ -124,6 +125,35 @@ TEST(MinimaxSolverTest, RegistryNamesItsSolvers) {
                        "ipopt_gn"),
             std::string::npos)
       << error;
+}
+
+// A deadline that has passed stops MetricQp at its first round, not solved (Polak-He then
+// takes the identity step and ends at its time limit); without one the same instance solves.
+TEST(MetricQpTest, StopsAtItsDeadline) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const int n = 40, p = 60;
+  Eigen::MatrixXd G = Eigen::MatrixXd::NullaryExpr(n, p, [&] { return u(rng); });
+  std::vector<int> columns(p);
+  for (int t = 0; t < p; ++t) columns[t] = t;
+  Eigen::VectorXd c = -Eigen::VectorXd::NullaryExpr(p, [&] { return std::abs(u(rng)); });
+  c(0) = 0.0;
+  const Eigen::VectorXd weights = Eigen::VectorXd::Ones(p);
+  std::vector<MinimaxProblem::MetricBlock> blocks(1);
+  blocks[0].begin = 0;
+  blocks[0].matrix = Eigen::MatrixXd::Identity(n, n);
+  const Eigen::VectorXd lower = Eigen::VectorXd::Constant(n, -0.1);
+  const Eigen::VectorXd upper = Eigen::VectorXd::Constant(n, 0.1);
+  Eigen::VectorXd h(n), mu = Eigen::VectorXd::Zero(p);
+  MetricQp late(n, p);
+  late.SetDeadline(std::chrono::steady_clock::now() - std::chrono::seconds(1));
+  const MetricQpResult stopped =
+      late.Solve(G, columns, c, weights, blocks, 0.01, lower, upper, false, h, mu);
+  EXPECT_FALSE(stopped.solved);
+  EXPECT_EQ(stopped.rounds, 0);
+  MetricQp free(n, p);
+  mu.setZero();
+  EXPECT_TRUE(free.Solve(G, columns, c, weights, blocks, 0.01, lower, upper, false, h, mu).solved);
 }
 
 // MetricQp on random instances: its answer satisfies the KKT conditions of the convex QP

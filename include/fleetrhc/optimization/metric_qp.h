@@ -19,6 +19,7 @@
 #ifndef FLEETRHC_OPTIMIZATION_METRIC_QP_H_
 #define FLEETRHC_OPTIMIZATION_METRIC_QP_H_
 
+#include <chrono>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -57,6 +58,13 @@ class MetricQp {
 
   // Forgets the active set (the next Solve starts from the variables at a bound).
   void Reset() { state_.clear(); }
+
+  // A Solve still running at `deadline` stops at its next round, not solved: the caller's
+  // wall-clock budget holds however many rounds the active set would take (up to 2000).
+  void SetDeadline(std::chrono::steady_clock::time_point deadline) {
+    deadline_ = deadline;
+    has_deadline_ = true;
+  }
 
  private:
   // A run of variables with one matrix: a metric block, or a gap with H = delta I.
@@ -108,8 +116,11 @@ class MetricQp {
   Eigen::VectorXd chol_x_, chol_w_, chol_row_;
   Eigen::VectorXd rhs_, grad_;
   std::vector<int> support_;
+  std::vector<char> blocked_;  // per piece: left the support at a degenerate step
   Eigen::VectorXd h_full_, h_cur_, y_, c_tilde_, shift_;
   std::vector<char> newly_fixed_;  // per variable: fixed in this primal-dual round
+  std::chrono::steady_clock::time_point deadline_;
+  bool has_deadline_ = false;
 };
 
 }  // namespace fleetrhc
