@@ -9,6 +9,7 @@ namespace fleetrhc {
 namespace {
 constexpr int kPdasRounds = 12;    // primal-dual active-set rounds before the safe method
 constexpr int kMaxRounds = 2000;   // rounds of the primal feasible method
+constexpr int kContinuationChanges = 64;  // the LU's changes of the support after it
 constexpr int kIncrementalPieces = 48;  // pieces from which the simplex dual's support is
                                         // first found with an updated Cholesky factor
 }  // namespace
@@ -92,7 +93,8 @@ void MetricQp::RemoveFromFactor(int position) {
 
 bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
                                 const Eigen::Ref<const Eigen::VectorXd>& c, bool warm,
-                                Eigen::Ref<Eigen::VectorXd> mu, bool incremental) {
+                                Eigen::Ref<Eigen::VectorXd> mu, bool incremental,
+                                int max_iterations) {
   // max_{mu on the simplex} c^T mu - (1/2) mu^T Q mu, Q = Gt^T Gt, by a primal active set on
   // the support S of mu: on S the KKT system [Q_SS 1; 1^T 0] [mu_S; nu] = [c_S; 1]; a negative
   // entry is stepped back to 0 and leaves S; at a point with mu_S >= 0 the piece with the
@@ -142,7 +144,8 @@ bool MetricQp::SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
   // may not enter again until mu moves. With fewer pieces than kIncrementalPieces none is
   // blocked: that path stays as it was (it has not been seen to cycle).
   blocked_.assign(p, 0);
-  for (int iteration = 0; iteration < 10 * p + 50; ++iteration) {
+  const int iterations = max_iterations > 0 ? max_iterations : 10 * p + 50;
+  for (int iteration = 0; iteration < iterations; ++iteration) {
     // A support of a few hundred pieces can take seconds of changes: the deadline holds here.
     if (has_deadline_ && iteration % 16 == 15 && std::chrono::steady_clock::now() > deadline_) {
       return false;
@@ -352,13 +355,31 @@ bool MetricQp::SolveReduced(const Eigen::MatrixXd& G, const std::vector<int>& co
   // (s ~ 170 supports, 700 changes a step). It is a few digits less accurate, and where the
   // dual is not unique the two can end at different multipliers, which the box's active set
   // reads: with few pieces (the LU is cheap there) the LU alone keeps its path.
+  // A run that misses the gap (the factor has drifted through its updates) or stops at its
+  // iteration cap is run once more from where it stopped, with the factor rebuilt.
   const Eigen::VectorXd start = mu.head(p);
-  const bool fast = p >= kIncrementalPieces &&
-                    SolveSimplexDual(Gt, c_tilde_.head(p), warm, mu.head(p), true);
-  if (fast) certify();
-  if (!fast || !(gap <= 1e-9 * (1.0 + std::abs(primal)))) {
-    if (!fast) mu.head(p) = start;
-    if (!SolveSimplexDual(Gt, c_tilde_.head(p), warm || fast, mu.head(p), false)) return false;
+  auto tight_gap = [&] { return gap <= 1e-9 * (1.0 + std::abs(primal)); };
+  auto on_simplex = [&] {
+    return mu.head(p).allFinite() && mu.head(p).minCoeff() >= 0.0 &&
+           std::abs(mu.head(p).sum() - 1.0) < 1e-9;
+  };
+  bool fast = false;
+  for (int run = 0; run < 2 && p >= kIncrementalPieces; ++run) {
+    if (run == 1 && !on_simplex()) break;
+    fast = SolveSimplexDual(Gt, c_tilde_.head(p), warm || run == 1, mu.head(p), true);
+    if (fast) certify();
+    if (fast && tight_gap()) break;
+  }
+  if (!fast || !tight_gap()) {
+    // From the factor's answer the LU gets a few dozen changes of the support: at a
+    // degenerate, near-stationary subproblem it was seen to take 1100 (6 s) where the
+    // caller's identity step costs milliseconds.
+    const bool from_fast = p >= kIncrementalPieces && on_simplex();
+    if (!from_fast) mu.head(p) = start;
+    if (!SolveSimplexDual(Gt, c_tilde_.head(p), warm || from_fast, mu.head(p), false,
+                          from_fast ? kContinuationChanges : 0)) {
+      return false;
+    }
     certify();
   }
   if (!(gap <= 1e-3 * std::abs(primal) + 1e-12)) return false;

@@ -90,7 +90,8 @@ class MetricQp {
   // not meet the duality-gap certificate).
   bool SolveSimplexDual(const Eigen::Ref<const Eigen::MatrixXd>& Gt,
                         const Eigen::Ref<const Eigen::VectorXd>& c, bool warm,
-                        Eigen::Ref<Eigen::VectorXd> mu, bool incremental);
+                        Eigen::Ref<Eigen::VectorXd> mu, bool incremental,
+                        int max_iterations = 0);  // 0: 10 p + 50
   // The support's system for the incremental method: M = Q_SS + kappa 1 1^T + ridge I, the
   // Gram matrix of the columns with an entry sqrt(kappa) appended (positive definite when
   // the support's columns are affinely independent), as M = L L^T. Append is false when the
