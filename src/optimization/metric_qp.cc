@@ -371,13 +371,14 @@ bool MetricQp::SolveReduced(const Eigen::MatrixXd& G, const std::vector<int>& co
     if (fast && tight_gap()) break;
   }
   if (!fast || !tight_gap()) {
-    // From the factor's answer the LU gets a few dozen changes of the support: at a
-    // degenerate, near-stationary subproblem it was seen to take 1100 (6 s) where the
-    // caller's identity step costs milliseconds.
+    // From a factor's answer that only missed the gap the LU gets a few dozen changes of the
+    // support: at a degenerate, near-stationary subproblem it was seen to take 1100 (6 s)
+    // where the caller's identity step costs milliseconds. After a factor run that failed
+    // (a dependent column, its cap) the LU gets its full count, from where that run stopped.
     const bool from_fast = p >= kIncrementalPieces && on_simplex();
     if (!from_fast) mu.head(p) = start;
     if (!SolveSimplexDual(Gt, c_tilde_.head(p), warm || from_fast, mu.head(p), false,
-                          from_fast ? kContinuationChanges : 0)) {
+                          fast ? kContinuationChanges : 0)) {
       return false;
     }
     certify();

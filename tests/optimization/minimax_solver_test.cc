@@ -175,8 +175,10 @@ TEST(MetricQpTest, SolutionsSatisfyTheKktConditions) {
     for (int i = 0; i < n; ++i) {
       for (int j = 0; j <= p; ++j) G(i, j) = u(rng);
     }
+    std::vector<int> repeated;  // pieces t that repeat piece t - 1 exactly
     if (large) {
-      for (int j = 6; j <= p; j += 10) G.col(j) = G.col(j - 1);
+      for (int t = 5; t < p; t += 10) repeated.push_back(t);
+      for (int t : repeated) G.col(t + 1) = G.col(t);  // piece t is storage column t + 1
     }
     std::vector<int> columns;
     for (int t = 0; t < p; ++t) columns.push_back(t + 1);  // a storage column is skipped
@@ -184,6 +186,10 @@ TEST(MetricQpTest, SolutionsSatisfyTheKktConditions) {
     for (int t = 0; t < p; ++t) {
       c(t) = t == 0 ? 0.0 : -std::abs(u(rng));
       weights(t) = t == 0 ? 1.0 : 1.0 + 50.0 * std::abs(u(rng));
+    }
+    for (int t : repeated) {  // the same offset and weight too: an affinely dependent pair
+      c(t) = c(t - 1);
+      weights(t) = weights(t - 1);
     }
     // Two metric blocks with a gap between them; B = A A^T is rank deficient in the first.
     std::vector<MinimaxProblem::MetricBlock> blocks(2);

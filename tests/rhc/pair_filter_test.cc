@@ -63,7 +63,8 @@ class PairFilterTest : public ::testing::TestWithParam<FilterCase> {};
 TEST_P(PairFilterTest, NeverDropsAPieceThatARolloutBringsWithinItsThreshold) {
   const auto& [name, integrator, kind] = GetParam();
   const Fleet fleet = FleetNamed(name);
-  TimeGrid grid(7.0, 35, 7.0);
+  // RK4 cases on a horizon of 2 Delta: pieces up to N_Delta < N.
+  TimeGrid grid = integrator == Integrator::kRk4 ? TimeGrid(14.0, 70, 7.0) : TimeGrid(7.0, 35, 7.0);
   grid.set_integrator(integrator);
   const int N = grid.steps(), nd = grid.sample_steps();
   ProblemSpec spec = test::FormationSpec();
@@ -77,7 +78,7 @@ TEST_P(PairFilterTest, NeverDropsAPieceThatARolloutBringsWithinItsThreshold) {
   for (int i = 0; i < fleet.size(); i += 2) commanded.push_back(i);  // the others: obstacles
 
   std::mt19937 rng(11);
-  int dropped_total = 0, close_total = 0;
+  int dropped_total = 0, close_total = 0, dropped_objectives = 0;
   for (int trial = 0; trial < 4; ++trial) {
     const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng, 150.0);
     const Eigen::VectorXd obstacles = test::RandomControls(fleet, N, &rng);
@@ -89,6 +90,8 @@ TEST_P(PairFilterTest, NeverDropsAPieceThatARolloutBringsWithinItsThreshold) {
       dropped_total += stats.separation_total - stats.separation_kept;
       if (objective == OcpObjective::kCost) {
         dropped_total += stats.terminal_total - stats.terminal_kept;
+      } else {
+        dropped_objectives += stats.separation_total - stats.separation_kept;
       }
       FleetTrajectory t(fleet, grid, RolloutOptions{false, false, -1});
       for (int sample = 0; sample < 200; ++sample) {
@@ -129,6 +132,7 @@ TEST_P(PairFilterTest, NeverDropsAPieceThatARolloutBringsWithinItsThreshold) {
     }
   }
   EXPECT_GT(dropped_total, 0) << "the spread fleet should have pairs out of reach";
+  EXPECT_GT(dropped_objectives, 0) << "(45) should lose pieces that are never the minimum";
   EXPECT_GT(close_total, 0) << "the rollouts should bring some pairs within the thresholds";
 }
 
@@ -174,7 +178,7 @@ TEST(PairFilterExactTest, HeadOnPairAtFullThrottleIsTheEdgeOfTheFilter) {
   }
 }
 
-// Nine drones on a 3 x 3 grid 130 m apart: the filter leaves out most pieces, and the
+// Nine drones on a 3 x 3 grid 130 m apart, flying east: the filter leaves out most pieces, and the
 // second-order Polak-He reaches the same plan with and without it, feasible by the check of
 // every constraint.
 TEST(PairFilterExactTest, SpreadFleetSolvesToTheSamePlan) {
@@ -185,7 +189,7 @@ TEST(PairFilterExactTest, SpreadFleetSolvesToTheSamePlan) {
   Eigen::VectorXd zeta(36);
   for (int i = 0; i < 9; ++i) {
     zeta.segment(4 * i, 4) =
-        test::UnicycleState(130.0 * (i % 3 - 1), 130.0 * (i / 3 - 1), 14.0, 0.7 * i);
+        test::UnicycleState(130.0 * (i % 3 - 1), 130.0 * (i / 3 - 1), 14.0, 0.0);
   }
   std::vector<int> all(9);
   for (int i = 0; i < 9; ++i) all[i] = i;
@@ -203,15 +207,22 @@ TEST(PairFilterExactTest, SpreadFleetSolvesToTheSamePlan) {
     } else {
       EXPECT_EQ(p.filter_stats().separation_kept, p.filter_stats().separation_total);
     }
+    p.SetCostScale(1.0 / p.Cost(u0));  // as the controller does: |f| ~ 1 at the start
+    EXPECT_TRUE(p.Check(u0, 1e-6).empty());  // straight flight is feasible: a fair start
     std::unique_ptr<MinimaxSolver> solver = MakeSolver("polak_he_gn");
     ASSERT_NE(solver, nullptr);
     const MinimaxResult result = solver->Solve(p, p.Restrict(u0));
+    EXPECT_TRUE(result.status == SolverStatus::kConverged ||
+                result.status == SolverStatus::kIterationLimit)
+        << ToString(result.status);
     const Eigen::VectorXd plan = p.Expand(result.x);
     EXPECT_TRUE(p.Check(plan, 1e-6).empty());
+    EXPECT_LT(p.Cost(plan), 0.5 * p.Cost(u0));  // the solve did something
     plans.push_back(plan);
     costs.push_back(p.Cost(plan));
   }
   EXPECT_NEAR(costs[0], costs[1], 1e-6 * std::max(1.0, costs[1]));
+  EXPECT_LT((plans[0] - plans[1]).norm(), 1e-3 * std::max(1.0, plans[1].norm()));
 }
 
 }  // namespace

@@ -139,7 +139,8 @@ class OcpProblem : public MinimaxProblem {
   void Gradient(const Term& term, double* values);  // on term.indices
   void DenseGradient(const Term& term, Eigen::Ref<Eigen::VectorXd> grad);
   bool Involves(const FleetFunction& f) const;
-  // Encloses the positions of `vehicles` (all: every vehicle) and rebuilds the kept lists.
+  // Encloses the positions of every vehicle (of the obstacles only, when only their
+  // controls changed) and rebuilds the kept lists.
   void UpdateFilter(bool obstacles_only);
   // Least and greatest d^2 between the enclosures of term's pair over its steps.
   double LeastDistance2(const Term& term) const;
