@@ -7,6 +7,7 @@
 #include <random>
 
 #include "fleetrhc/models/builtin_models.h"
+#include "fleetrhc/safety/phi3_problem.h"
 #include "fleetrhc/testing/gradient_check.h"
 #include "rhc/formation.h"
 #include "test_util.h"
@@ -162,6 +163,54 @@ TEST(OcpProblemStructureTest, TightenedTerminalPairsMatchTheirPairs) {
     EXPECT_NEAR(g(k), std::pow(26.0 + 1.5, 2) - std::pow(x[j] - x[i], 2), 1e-9) << name;
   }
   EXPECT_EQ(terminal, 5);
+}
+
+// phi3's problem (45) and OCP 2.1's max-separation objective with every vehicle commanded
+// are the same problem, built from the same function list: at random initial states and
+// controls, of both integrators and separations, the same objective pieces and constraint
+// values, and the same gradients, entry for entry (the filter off: phi3 keeps every piece).
+TEST(OcpProblemStructureTest, MaxSeparationWithEveryVehicleCommandedIsPhi3sProblem) {
+  const Fleet fleet = test::MakePaperFleet(3);
+  std::mt19937 rng(9);
+  for (const Integrator integrator : {Integrator::kEuler, Integrator::kRk4}) {
+    for (const SeparationKind kind : {SeparationKind::kGrid, SeparationKind::kContinuous}) {
+      TimeGrid grid(7.0, 35, 7.0);
+      grid.set_integrator(integrator);
+      ProblemSpec spec = test::PaperSafetySpec(26.0, kind);
+      Phi3Problem phi3(fleet, grid, spec);
+      OcpProblem ocp(fleet, grid, spec, {0, 1, 2}, OcpObjective::kMaxSeparation);
+      ocp.SetPairFilter(false);
+      ASSERT_EQ(phi3.NumVariables(), ocp.NumVariables());
+      ASSERT_EQ(phi3.NumObjectives(), ocp.NumObjectives());
+      ASSERT_EQ(phi3.NumConstraints(), ocp.NumConstraints());
+      for (int trial = 0; trial < 3; ++trial) {
+        const Eigen::VectorXd zeta = test::RandomInitialState(fleet, &rng, 60.0);
+        const Eigen::VectorXd u = test::RandomControls(fleet, grid.steps(), &rng);
+        phi3.SetInitialState(zeta);
+        ocp.SetInitialState(zeta);
+        ocp.SetObstacleControls(u);
+        Eigen::VectorXd f1(phi3.NumObjectives()), g1(phi3.NumConstraints());
+        Eigen::VectorXd f2(ocp.NumObjectives()), g2(ocp.NumConstraints());
+        ASSERT_TRUE(phi3.Evaluate(u, true, &f1, &g1));
+        ASSERT_TRUE(ocp.Evaluate(ocp.Restrict(u), true, &f2, &g2));
+        EXPECT_EQ(f1, f2);
+        EXPECT_EQ(g1, g2);
+        Eigen::VectorXd a(phi3.NumVariables()), b(ocp.NumVariables());
+        for (int j = 0; j < phi3.NumObjectives(); j += 7) {
+          EXPECT_EQ(phi3.ObjectiveName(j), ocp.ObjectiveName(j));
+          phi3.ObjectiveGradient(j, a);
+          ocp.ObjectiveGradient(j, b);
+          EXPECT_LE((a - b).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + a.cwiseAbs().maxCoeff()));
+        }
+        for (int k = 0; k < phi3.NumConstraints(); k += 5) {
+          EXPECT_EQ(phi3.ConstraintName(k), ocp.ConstraintName(k));
+          phi3.ConstraintGradient(k, a);
+          ocp.ConstraintGradient(k, b);
+          EXPECT_LE((a - b).cwiseAbs().maxCoeff(), 1e-12 * (1.0 + a.cwiseAbs().maxCoeff()));
+        }
+      }
+    }
+  }
 }
 
 }  // namespace
