@@ -304,6 +304,12 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
       }
     }
     if (!used_metric) {
+      // A metric subproblem stopped by the deadline leaves no time for the identity one
+      // (~0.2 s at 200 pieces): stop here, at the last accepted iterate.
+      if (with_metric && options.max_time_s > 0.0 &&
+          std::chrono::duration<double>(Clock::now() - start).count() > options.max_time_s) {
+        return finish(SolverStatus::kTimeLimit, "time limit reached");
+      }
       qp_result = qp.Solve(columns, c, options.delta, h_lower, h_upper, true, h, mu);
     }
     ++(used_metric ? result.metric_iterations : result.identity_iterations);
