@@ -17,17 +17,19 @@
 namespace fleetrhc {
 namespace {
 
+// Six drones; or two each of the 2-D built-ins; or fixed-wings and 3-D double integrators.
 Fleet FleetNamed(const std::string& name) {
   if (name == "drones") return test::MakePaperFleet(6);
-  if (name == "mixed2d") {
-    return Fleet({test::MakeBuiltinModel("unicycle"), test::MakeBuiltinModel("double_integrator_2d"),
-                  test::MakeBuiltinModel("kinematic_bicycle"), test::MakeBuiltinModel("unicycle"),
-                  test::MakeBuiltinModel("double_integrator_2d"),
-                  test::MakeBuiltinModel("kinematic_bicycle")});
-  }
-  return Fleet({test::MakeBuiltinModel("fixed_wing"), test::MakeBuiltinModel("double_integrator_3d"),
-                test::MakeBuiltinModel("fixed_wing"), test::MakeBuiltinModel("double_integrator_3d"),
-                test::MakeBuiltinModel("fixed_wing")});
+  const std::vector<std::string> kinds =
+      name == "mixed2d" ? std::vector<std::string>{"unicycle", "double_integrator_2d",
+                                                   "kinematic_bicycle", "unicycle",
+                                                   "double_integrator_2d", "kinematic_bicycle"}
+                        : std::vector<std::string>{"fixed_wing", "double_integrator_3d",
+                                                   "fixed_wing", "double_integrator_3d",
+                                                   "fixed_wing"};
+  std::vector<std::shared_ptr<const VehicleModel>> models;
+  for (const std::string& kind : kinds) models.push_back(test::MakeBuiltinModel(kind));
+  return Fleet(std::move(models));
 }
 
 // Controls of the commanded vehicles: uniform in the box, or bang-bang (a random vertex of
