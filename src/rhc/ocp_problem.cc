@@ -208,7 +208,7 @@ void OcpProblem::UpdateFilter(bool obstacles_only) {
   // top of the enclosures' outward rounding.
   auto holds_everywhere = [&](const Term& t) {
     return filter_enabled_ && t.pair_i >= 0 && enclosed_[t.pair_i] && enclosed_[t.pair_j] &&
-           LeastDistance2(t) > t.threshold2 * (1.0 + 1e-9) + 1e-12;
+           BoundsOf(t).least2 > t.threshold2 * (1.0 + 1e-9) + 1e-12;
   };
   filter_stats_ = FilterStats{};
   constraints_.clear();
@@ -231,12 +231,12 @@ void OcpProblem::UpdateFilter(bool obstacles_only) {
     double least_greatest = std::numeric_limits<double>::infinity();
     for (const Term& t : objective_terms_) {
       const bool bounded = t.pair_i >= 0 && enclosed_[t.pair_i] && enclosed_[t.pair_j];
-      least_greatest = std::min(least_greatest, bounded ? GreatestDistance2(t)
+      least_greatest = std::min(least_greatest, bounded ? BoundsOf(t).greatest2
                                                         : std::numeric_limits<double>::infinity());
     }
     for (const Term& t : objective_terms_) {
       const bool bounded = t.pair_i >= 0 && enclosed_[t.pair_i] && enclosed_[t.pair_j];
-      const bool kept = !(bounded && LeastDistance2(t) > least_greatest * (1.0 + 1e-9) + 1e-12);
+      const bool kept = !(bounded && BoundsOf(t).least2 > least_greatest * (1.0 + 1e-9) + 1e-12);
       if (kept) objectives_.push_back(&t);
       filter_stats_.separation_total += t.pair_i >= 0;
       filter_stats_.separation_kept += t.pair_i >= 0 && kept;
@@ -244,11 +244,12 @@ void OcpProblem::UpdateFilter(bool obstacles_only) {
   }
 }
 
-double OcpProblem::LeastDistance2(const Term& t) const {
+OcpProblem::DistanceBounds OcpProblem::BoundsOf(const Term& t) const {
   // The boxes of each vehicle's positions over the term's grid points (their hull, which
-  // holds a straight segment between them), then the gap between the two boxes per axis.
+  // holds a straight segment between them); per axis the gap between the two boxes bounds
+  // the distance below and their span bounds it above.
   const int d = fleet_->position_dim();
-  double sum = 0.0;
+  DistanceBounds bounds;
   for (int a = 0; a < d; ++a) {
     double lo_i = std::numeric_limits<double>::infinity(), hi_i = -lo_i, lo_j = lo_i, hi_j = hi_i;
     for (int k = t.first_step; k <= t.last_step; ++k) {
@@ -258,26 +259,11 @@ double OcpProblem::LeastDistance2(const Term& t) const {
       hi_j = std::max(hi_j, box_hi_[t.pair_j][k * d + a]);
     }
     const double gap = std::max({0.0, lo_i - hi_j, lo_j - hi_i});
-    sum += gap * gap;
-  }
-  return sum;
-}
-
-double OcpProblem::GreatestDistance2(const Term& t) const {
-  const int d = fleet_->position_dim();
-  double sum = 0.0;
-  for (int a = 0; a < d; ++a) {
-    double lo_i = std::numeric_limits<double>::infinity(), hi_i = -lo_i, lo_j = lo_i, hi_j = hi_i;
-    for (int k = t.first_step; k <= t.last_step; ++k) {
-      lo_i = std::min(lo_i, box_lo_[t.pair_i][k * d + a]);
-      hi_i = std::max(hi_i, box_hi_[t.pair_i][k * d + a]);
-      lo_j = std::min(lo_j, box_lo_[t.pair_j][k * d + a]);
-      hi_j = std::max(hi_j, box_hi_[t.pair_j][k * d + a]);
-    }
     const double span = std::max(hi_i - lo_j, hi_j - lo_i);
-    sum += span * span;
+    bounds.least2 += gap * gap;
+    bounds.greatest2 += span * span;
   }
-  return sum;
+  return bounds;
 }
 
 bool OcpProblem::SeparationKept(int i, int j, int k) const {

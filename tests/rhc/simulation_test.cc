@@ -3,6 +3,8 @@
 #include "fleetrhc/rhc/simulation.h"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -250,22 +252,29 @@ TEST(SimulationTest, StoppingEarlyKeepsTheFinishedSteps) {
 namespace fleetrhc {
 namespace {
 
-// controller.solver picks the primary solve's backend by registry name; an unknown name is an
-// input error naming the key, the value and the names there are.
-TEST(ScenarioSolverKeyTest, NamesTheBackendOrFailsWithTheKey) {
+// A generated holding pattern of 4 drones over 14 s, with `lines` added to its controller
+// section (none: the generator's own).
+std::string HoldingScenarioWith(const std::string& lines = "") {
   HoldingScenarioOptions o;
   o.vehicles = 4;
   o.joins = 0;
   o.duration = 14.0;
-  const std::string text = GenerateHoldingScenario(o);
+  std::string text = GenerateHoldingScenario(o);
   const std::string from = "  controller:\n";
-  ASSERT_NE(text.find(from), std::string::npos);
-  EXPECT_EQ(ParseScenario(text, "default").scenario.controller.solver_name, "polak_he_gn");
-  std::string chosen = text;
-  chosen.replace(chosen.find(from), from.size(), from + "    solver: polak_he\n");
-  EXPECT_EQ(ParseScenario(chosen, "chosen").scenario.controller.solver_name, "polak_he");
-  std::string unknown = text;
-  unknown.replace(unknown.find(from), from.size(), from + "    solver: newton\n");
+  const size_t at = text.find(from);
+  if (at == std::string::npos) throw std::logic_error("the generator wrote no controller section");
+  return text.replace(at, from.size(), from + lines);
+}
+
+// controller.solver picks the primary solve's backend by registry name; an unknown name is an
+// input error naming the key, the value and the names there are.
+TEST(ScenarioSolverKeyTest, NamesTheBackendOrFailsWithTheKey) {
+  EXPECT_EQ(ParseScenario(HoldingScenarioWith(), "default").scenario.controller.solver_name,
+            "polak_he_gn");
+  EXPECT_EQ(ParseScenario(HoldingScenarioWith("    solver: polak_he\n"), "chosen")
+                .scenario.controller.solver_name,
+            "polak_he");
+  const std::string unknown = HoldingScenarioWith("    solver: newton\n");
   try {
     ParseScenario(unknown, "unknown.yaml");
     ADD_FAILURE() << "an unknown solver was accepted";
@@ -280,17 +289,9 @@ TEST(ScenarioSolverKeyTest, NamesTheBackendOrFailsWithTheKey) {
 // controller.pair_filter switches the reachability filter; it is on by default, and a
 // closed-loop run flies the same plans without it (the filter leaves the same problem).
 TEST(ScenarioSolverKeyTest, PairFilterKeyAndTheSameFlightWithout) {
-  HoldingScenarioOptions o;
-  o.vehicles = 4;
-  o.joins = 0;
-  o.duration = 14.0;
-  const std::string text = GenerateHoldingScenario(o);
-  const std::string from = "  controller:\n";
-  ScenarioFile on = ParseScenario(text, "default");
+  ScenarioFile on = ParseScenario(HoldingScenarioWith(), "default");
   EXPECT_TRUE(on.scenario.controller.pair_filter);
-  std::string off_text = text;
-  off_text.replace(off_text.find(from), from.size(), from + "    pair_filter: false\n");
-  ScenarioFile off = ParseScenario(off_text, "off");
+  ScenarioFile off = ParseScenario(HoldingScenarioWith("    pair_filter: false\n"), "off");
   EXPECT_FALSE(off.scenario.controller.pair_filter);
   std::vector<SimulationResult> runs;
   for (ScenarioFile* f : {&on, &off}) {
@@ -308,8 +309,7 @@ TEST(ScenarioSolverKeyTest, PairFilterKeyAndTheSameFlightWithout) {
     EXPECT_NEAR(a.cost, b.cost, 1e-6 * std::max(1.0, b.cost)) << "step " << s;
   }
   EXPECT_TRUE(runs[0].violations.empty());
-  std::string bad = text;
-  bad.replace(bad.find(from), from.size(), from + "    pair_filter: maybe\n");
+  const std::string bad = HoldingScenarioWith("    pair_filter: maybe\n");
   try {
     ParseScenario(bad, "bad.yaml");
     ADD_FAILURE() << "pair_filter: maybe was accepted";

@@ -143,8 +143,10 @@ class OcpProblem : public MinimaxProblem {
   // controls changed) and rebuilds the kept lists.
   void UpdateFilter(bool obstacles_only);
   // Least and greatest d^2 between the enclosures of term's pair over its steps.
-  double LeastDistance2(const Term& term) const;
-  double GreatestDistance2(const Term& term) const;
+  struct DistanceBounds {
+    double least2 = 0.0, greatest2 = 0.0;
+  };
+  DistanceBounds BoundsOf(const Term& term) const;
 
   const Fleet* fleet_;
   TimeGrid grid_;
