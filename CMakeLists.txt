@@ -133,6 +133,7 @@ target_link_libraries(fleetrhc_ipopt PUBLIC fleetrhc_optimization)
 
 # phi3 (42), psi (43) and certification: assembles problems from the layers below.
 fleetrhc_library(safety
+  src/safety/fleet_minimax.cc
   src/safety/phi3_problem.cc
   src/safety/phi3.cc
   src/safety/phi3_bound.cc
@@ -162,7 +163,6 @@ endif()
 
 # The controller of Algorithm 2.1: OCP 2.1, the fallback chain, the plant, scenarios.
 fleetrhc_library(rhc
-  src/rhc/ocp_problem.cc
   src/rhc/controller.cc
   src/rhc/plant.cc
   src/rhc/simulation.cc

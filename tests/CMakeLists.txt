@@ -37,7 +37,7 @@ fleetrhc_test(ipopt_test optimization/ipopt_backend_test.cc optimization/minimax
               optimization/test_problems.cc)
 target_link_libraries(ipopt_test PRIVATE fleetrhc_ipopt)
 fleetrhc_test(safety_test safety/phi3_test.cc safety/phi3_bound_test.cc safety/initial_state_sampler_test.cc
-              safety/psi_search_test.cc)
+              safety/psi_search_test.cc safety/fleet_minimax_test.cc)
 target_link_libraries(safety_test PRIVATE fleetrhc_safety)
 target_include_directories(safety_test PRIVATE ${PROJECT_SOURCE_DIR}/src)  # phi3_starts.h
 fleetrhc_test(viz_test viz/trajectory_figure_test.cc viz/fleet_snapshot_test.cc

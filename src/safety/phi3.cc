@@ -164,8 +164,17 @@ Phi3Solver::Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSp
     : Phi3Solver(fleet, grid, PlanningSpec(spec, grid.sample_time()), options) {}
 
 Phi3Solver::Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const PlanningSpec& planning,
-                       const Phi3Options& options)
-    : fleet_(&fleet), grid_(grid), planning_(planning), options_(options) {
+                       const Phi3Options& options, std::shared_ptr<Phi3Descriptions> shared)
+    : fleet_(&fleet),
+      grid_(grid),
+      planning_(planning),
+      options_(options),
+      descriptions_(shared != nullptr
+                        ? std::move(shared)
+                        : std::make_shared<Phi3Descriptions>(fleet, grid, planning.problem())) {
+  if (&descriptions_->fleet() != &fleet) {
+    throw std::invalid_argument("phi3: the shared problem descriptions are of another fleet");
+  }
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("phi3 options: " + error);
   if (fleet.size() < 2) {
@@ -180,9 +189,7 @@ Phi3Solver::~Phi3Solver() = default;
 Phi3Problem& Phi3Solver::ProblemFor(double r) {
   auto it = problems_.find(r);
   if (it == problems_.end()) {
-    ProblemSpec at_r = spec();
-    at_r.safety.r = r;
-    it = problems_.emplace(r, std::make_unique<Phi3Problem>(*fleet_, grid_, at_r)).first;
+    it = problems_.emplace(r, std::make_unique<Phi3Problem>(descriptions_->At(r))).first;
   }
   return *it->second;
 }

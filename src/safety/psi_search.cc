@@ -237,10 +237,14 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
   Phi3Options confirm = ConfirmingPhi3Options(options_, rho_planned);
   const Phi3Options settled = confirm;
   confirm.refutation_threshold = rho_planned * rho_planned;
+  descriptions_ = std::make_shared<Phi3Descriptions>(fleet, grid, planning_.problem());
   for (int t = 0; t < threads_; ++t) {
-    solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_, options_.phi3));
-    confirm_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_, confirm));
-    settled_solvers_.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning_, settled));
+    solvers_.push_back(
+        std::make_unique<Phi3Solver>(fleet, grid, planning_, options_.phi3, descriptions_));
+    confirm_solvers_.push_back(
+        std::make_unique<Phi3Solver>(fleet, grid, planning_, confirm, descriptions_));
+    settled_solvers_.push_back(
+        std::make_unique<Phi3Solver>(fleet, grid, planning_, settled, descriptions_));
   }
   // The structured stages' sub-fleets: one per kind of pair and one per cluster (their solvers
   // on first use: SubfleetSolver is called from the worker threads, so the slots exist from
@@ -260,6 +264,7 @@ PsiSearch::PsiSearch(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec
                                    });
     if (known) return;
     p->fleet = std::make_unique<Fleet>(std::move(models));
+    p->descriptions = std::make_shared<Phi3Descriptions>(*p->fleet, grid, planning_.problem());
     p->options = options_.phi3;
     p->confirm = robust;
     p->solvers.resize(threads_);
@@ -284,7 +289,7 @@ Phi3Solver& PsiSearch::SubfleetSolver(const std::vector<int>& vehicles, int thre
     std::unique_ptr<Phi3Solver>& solver = (confirm ? p->confirm_solvers : p->solvers).at(thread);
     if (!solver) {
       solver = std::make_unique<Phi3Solver>(*p->fleet, grid_, planning_,
-                                            confirm ? p->confirm : p->options);
+                                            confirm ? p->confirm : p->options, p->descriptions);
     }
     return *solver;
   }

@@ -1,181 +1,28 @@
 // Optimal Control Problem 2.1 (14)-(18) for the vehicles the controller commands, as a
-// constrained min-max problem for the solvers of `optimization`:
-//
-//   kCost:           min_u  s f^0(zeta, u)
-//                    s.t.   rho_min^2 - d^2_ij(k) <= 0 over [0, Delta]     (16)
-//                           r^2 - d^2_ij(N_Delta) <= 0                     (17)
-//                           x_i(N_Delta) in S                              (18)
-//                           state bounds (53)-(54) at k = 1..N, [(22)/(38)] (15)
-//   kMaxSeparation:  min_u  max_{ij,k} -d^2_ij(k)  s.t. (17), (18), (15)   (the phi3 problem (45))
-//
-// The decision variables are the controls of the commanded vehicles only. Every other vehicle
-// of the fleet is an obstacle: its controls are fixed (its predicted motion), and only the
-// functions that involve at least one commanded vehicle are kept, so the commanded vehicles
-// keep rho_min from it over [0, Delta] and r at Delta, while its own terminal set and bounds
-// do not constrain the problem. The cost charges the commanded vehicles only, times the
-// scale s (the controller sets s so that the solver starts near |f| = 1: (55) is ~1e8 m^4
-// per vehicle and second 100 m off the circle).
+// constrained min-max problem for the solvers of `optimization`: the fleet's min-max problem
+// (safety/fleet_minimax.h, which states both objectives) with the commanded vehicles'
+// controls as variables and every other vehicle an obstacle on its predicted controls. The
+// cost charges the commanded vehicles only, times the scale s (the controller sets s so that
+// the solver starts near |f| = 1: (55) is ~1e8 m^4 per vehicle and second 100 m off the
+// circle). The reachability filter is on by default.
 #ifndef FLEETRHC_RHC_OCP_PROBLEM_H_
 #define FLEETRHC_RHC_OCP_PROBLEM_H_
 
-#include <memory>
-#include <string>
 #include <vector>
 
-#include "fleetrhc/discretization/interval_rollout.h"
-#include "fleetrhc/discretization/rollout.h"
-#include "fleetrhc/optimization/minimax_problem.h"
-#include "fleetrhc/problem/fleet_problem.h"
+#include "fleetrhc/safety/fleet_minimax.h"
 
 namespace fleetrhc {
 
-enum class OcpObjective { kCost, kMaxSeparation };
-
-class OcpProblem : public MinimaxProblem {
+class OcpProblem : public FleetMinimaxWorkspace {
  public:
   // `fleet` must outlive the problem. `commanded`: fleet indices, ascending, at least one.
   // `margin` (m, >= 0) tightens (16) and (17) in the solver's constraints to rho_min + margin
   // and r + margin (Check() keeps the nominal values): room for what the model does not see.
   OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
-             std::vector<int> commanded, OcpObjective objective, double margin = 0.0);
-
-  // The measured states of every vehicle (stacked, fleet.h).
-  void SetInitialState(const Eigen::VectorXd& zeta);
-  // Full stacked controls over the horizon; the obstacles' entries are their predicted
-  // inputs (the commanded vehicles' entries are ignored).
-  void SetObstacleControls(const Eigen::VectorXd& controls);
-  void SetCostScale(double scale) { cost_scale_ = scale; }
-
-  // The solver's variables are x = u_commanded / d (entrywise), d > 0: a diagonal change of
-  // variables that conditions the first-order Polak-He step (default d = 1).
-  void SetVariableScaling(const Eigen::VectorXd& scaling);
-  // A scaling that evens out how far each input moves the positions over the horizon, at
-  // full controls `controls` (from the current initial state).
-  Eigen::VectorXd LeverageScaling(const Eigen::VectorXd& controls);
-
-  // x (scaled commanded controls) <-> full stacked controls (obstacles' entries from
-  // SetObstacleControls).
-  Eigen::VectorXd Expand(const Eigen::VectorXd& x) const;
-  Eigen::VectorXd Restrict(const Eigen::VectorXd& controls) const;
-
-  // f^0 of the commanded vehicles at full controls (unscaled; 0 without a cost).
-  double Cost(const Eigen::VectorXd& controls);
-  // Every constraint of kCost ((15)-(18), (16) included) at full controls: the violated ones
-  // (g > tolerance), independently of any solver's bookkeeping. Empty when feasible.
-  std::vector<Violation> Check(const Eigen::VectorXd& controls, double tolerance);
-  // min over the kept pairs of the separation over [0, Delta] (by the separation in force),
-  // m, and over the kept pairs of the distance at Delta, m (+inf without pairs).
-  struct Separations {
-    double min_distance = 0.0, terminal_distance = 0.0;
-  };
-  Separations SeparationsOf(const Eigen::VectorXd& controls);
-
-  // The reachability filter (on by default). Over every control in the input box (the
-  // obstacles at their predicted controls), IntervalRollout encloses each vehicle's
-  // positions at every grid point of [0, Delta]. A pair's (16) piece at step k is left out of
-  // the solver's problem when the two enclosures (of steps k and k + 1 for a segment piece)
-  // are farther apart than rho_min + margin, and its (17) when they are farther apart than
-  // r + margin at Delta: such a constraint holds at every point of the box, so the problem
-  // the solvers see has the same feasible set and the same solutions, and its size grows
-  // with the pairs that can meet within the horizon, not with N_v^2. For kMaxSeparation a
-  // piece is left out when its enclosures' least distance exceeds the greatest distance of
-  // another piece: it can never be the minimum. Recomputed by SetInitialState and
-  // SetObstacleControls; a vehicle whose model cannot enclose its dynamics keeps every
-  // piece. Check(), Cost() and SeparationsOf() always use every function.
-  void SetPairFilter(bool enabled);
-  bool pair_filter() const { return filter_enabled_; }
-  struct FilterStats {
-    int separation_total = 0, separation_kept = 0;  // (16) pieces (kMaxSeparation: objective)
-    int terminal_total = 0, terminal_kept = 0;      // (17)
-  };
-  const FilterStats& filter_stats() const { return filter_stats_; }
-  // Whether the solver's problem has pair (i, j)'s separation piece of step k (a grid point,
-  // or the segment of step k under the continuous separation), and its (17).
-  bool SeparationKept(int i, int j, int k) const;
-  bool TerminalKept(int i, int j) const;
-
-  const std::vector<int>& commanded() const { return commanded_; }
-  OcpObjective objective() const { return objective_; }
-  int NumPairs() const { return num_pairs_; }  // pairs with at least one commanded vehicle
-
-  int NumVariables() const override { return num_variables_; }
-  int NumObjectives() const override { return static_cast<int>(objectives_.size()); }
-  int NumConstraints() const override { return static_cast<int>(constraints_.size()); }
-  void Bounds(Eigen::VectorXd* lower, Eigen::VectorXd* upper) const override;
-  bool Evaluate(const Eigen::VectorXd& x, bool with_gradients, Eigen::VectorXd* f,
-                Eigen::VectorXd* g) override;
-  void ObjectiveGradient(int j, Eigen::Ref<Eigen::VectorXd> grad) override;
-  void ConstraintGradient(int k, Eigen::Ref<Eigen::VectorXd> grad) override;
-  void ObjectiveSupport(int j, std::vector<int>* indices) const override;
-  void ConstraintSupport(int k, std::vector<int>* indices) const override;
-  bool HasSparseGradients() const override { return true; }
-  void ObjectiveGradientOnSupport(int j, double* values) override;
-  void ConstraintGradientOnSupport(int k, double* values) override;
-  // kCost with a cost that has a Gauss-Newton model (every cost of problem/costs.h): one
-  // block per commanded vehicle, scaled like the objective (cost scale, variable scaling).
-  bool HasObjectiveMetric() const override { return has_metric_; }
-  bool ObjectiveMetric(std::vector<MetricBlock>* blocks) override;
-  std::string ObjectiveName(int j) const override;
-  std::string ConstraintName(int k) const override;
-
- private:
-  // value = scale * f + offset, or the constant `offset` when f is null; `cost` terms are
-  // multiplied by the cost scale as well.
-  struct Term {
-    const FleetFunction* f = nullptr;
-    double scale = 1.0, offset = 0.0;
-    bool cost = false;
-    GradientSupport support;       // of f over the full stacked controls
-    std::vector<int> kept;         // positions in the support's values that are variables
-    std::vector<int> indices;      // their variable indices, ascending
-    // For the reachability filter: the pair of a separation piece or (17) (i < j; -1 for any
-    // other function), the grid points it reads, and its threshold on d^2 (constraints).
-    enum class Role { kOther, kSeparation, kTerminal } role = Role::kOther;
-    int pair_i = -1, pair_j = -1, first_step = 0, last_step = 0;
-    double threshold2 = 0.0;
-  };
-  Term MakeTerm(const FleetFunction* f, double scale, double offset, bool cost) const;
-  double Value(const Term& term, const FleetTrajectory& t) const;
-  void Gradient(const Term& term, double* values);  // on term.indices
-  void DenseGradient(const Term& term, Eigen::Ref<Eigen::VectorXd> grad);
-  bool Involves(const FleetFunction& f) const;
-  // Encloses the positions of every vehicle (of the obstacles only, when only their
-  // controls changed) and rebuilds the kept lists.
-  void UpdateFilter(bool obstacles_only);
-  // Least and greatest d^2 between the enclosures of term's pair over its steps.
-  struct DistanceBounds {
-    double least2 = 0.0, greatest2 = 0.0;
-  };
-  DistanceBounds BoundsOf(const Term& term) const;
-
-  const Fleet* fleet_;
-  TimeGrid grid_;
-  ProblemSpec spec_;
-  std::vector<int> commanded_;
-  std::vector<bool> is_commanded_;
-  OcpObjective objective_;
-  ProblemFunctions functions_;
-  FunctionList tightened_terminal_;  // (17) at r + margin, when margin > 0
-  std::unique_ptr<FleetFunction> cost_;
-  std::vector<Term> objective_terms_, constraint_terms_;  // every function that involves x
-  std::vector<const Term*> objectives_, constraints_;     // those the filter keeps
-  std::vector<int> variable_of_;  // full stacked index -> variable index, or -1
-  int num_variables_ = 0, num_pairs_ = 0;
-  double cost_scale_ = 1.0;
-  bool has_metric_ = false;
-  Eigen::VectorXd scaling_;  // d, per variable
-  Eigen::VectorXd zeta_, full_controls_;
-  FleetTrajectory values_, sensitivities_;
-  Partials partials_;
-  std::vector<double> scratch_, dense_values_;
-  // The filter: per vehicle its rollout enclosure, whether it holds, and its position boxes
-  // (lo, hi) at k = 0..N_Delta, d entries per step.
-  bool filter_enabled_ = true;
-  FilterStats filter_stats_;
-  std::vector<std::unique_ptr<IntervalRollout>> enclosures_;
-  std::vector<bool> enclosed_;
-  std::vector<std::vector<double>> box_lo_, box_hi_;
-  std::vector<double> input_lo_, input_hi_;
+             std::vector<int> commanded, OcpObjective objective, double margin = 0.0)
+      : FleetMinimaxWorkspace(FleetMinimax::Create(fleet, grid, spec, std::move(commanded),
+                                                   objective, margin)) {}
 };
 
 }  // namespace fleetrhc

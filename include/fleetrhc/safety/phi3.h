@@ -159,8 +159,10 @@ class Phi3Solver {
  public:
   // phi3 of the problem the solvers see: `planning`'s nominal problem, from initial states of
   // its InitialRegionFor.
+  // `shared`: descriptions of (45) for the same fleet, grid and planning problem that other
+  // threads' solvers use too (null: this solver builds its own).
   Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const PlanningSpec& planning,
-             const Phi3Options& options = {});
+             const Phi3Options& options = {}, std::shared_ptr<Phi3Descriptions> shared = nullptr);
   // phi3 of `spec` with its disturbance bound, if any: of PlanningSpec(spec, Delta).
   Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
              const Phi3Options& options = {});
@@ -195,7 +197,8 @@ class Phi3Solver {
   TimeGrid grid_;
   PlanningSpec planning_;
   Phi3Options options_;
-  std::map<double, std::unique_ptr<Phi3Problem>> problems_;
+  std::shared_ptr<Phi3Descriptions> descriptions_;
+  std::map<double, std::unique_ptr<Phi3Problem>> problems_;  // this solver's workspaces
   std::map<double, std::unique_ptr<Phi3BoundSolver>> bounds_;
   std::unique_ptr<internal::StartLibrary> starts_;
   std::chrono::steady_clock::time_point solve_start_;

@@ -291,12 +291,14 @@ class PsiSearch {
   PlanningSpec planning_;
   PsiOptions options_;
   int threads_;
+  std::shared_ptr<Phi3Descriptions> descriptions_;  // (45), shared by every thread's solvers
   std::vector<std::unique_ptr<Phi3Solver>> solvers_;          // one per thread
   std::vector<std::unique_ptr<Phi3Solver>> confirm_solvers_;  // one per thread
   std::vector<std::unique_ptr<Phi3Solver>> settled_solvers_;  // the same, no refutation proof
   struct Subfleet {
     std::vector<const VehicleModel*> models;
     std::unique_ptr<Fleet> fleet;
+    std::shared_ptr<Phi3Descriptions> descriptions;
     Phi3Options options, confirm;
     std::vector<std::unique_ptr<Phi3Solver>> solvers, confirm_solvers;  // one per thread
   };
