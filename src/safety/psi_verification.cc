@@ -36,16 +36,43 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
     v.message = "nothing to verify";
     return;
   }
-  v.performed = true;
   // phi3's problem, as in PsiSearch: the robust one under a disturbance bound.
   const PlanningSpec planning(spec, grid.sample_time());
   const ProblemSpec& planned = planning.problem();
+  const double rho = planned.safety.rho_min;
+  // A refutation an upper bound already proves (phi3 <= bound < rho_min^2 at a candidate)
+  // stands whatever the verifiers find: they only raise values, and not above a proven bound.
+  // Re-solving the least value (often a configuration with no feasible control found, which
+  // every verifier then fails to find at length) cannot change the verdict.
+  const auto proving = std::min_element(
+      result->candidates.begin(), result->candidates.end(),
+      [](const Phi3Record& a, const Phi3Record& b) { return a.upper_bound < b.upper_bound; });
+  if (proving->upper_bound < rho * rho) {
+    const double proven = proving->upper_bound;
+    std::stable_sort(result->candidates.begin(), result->candidates.end(),
+                     [](const Phi3Record& a, const Phi3Record& b) { return a.value < b.value; });
+    const Phi3Record& least = result->candidates.front();
+    result->worst = least;
+    result->psi = least.value;
+    result->psi_distance = std::sqrt(std::max(0.0, least.value));
+    result->psi_upper_bound = proven;
+    result->refuted = true;
+    result->certified = false;
+    std::ostringstream m;
+    m << "not needed: psi(r) <= " << result->psi_upper_bound
+      << " m^2 < rho_min^2 is proven by an upper bound; the least value found ("
+      << least.value << " m^2) is not re-solved";
+    v.message = m.str();
+    return;
+  }
+  v.performed = true;
   const double phi3_r = result->r + (planned.safety.r - spec.safety.r);
   std::vector<std::unique_ptr<Phi3Solver>> solvers;
+  auto descriptions = std::make_shared<Phi3Descriptions>(fleet, grid, planned);
   for (const Phi3Verifier& verifier : verifiers) {
     Phi3Options options = verifier.options;
     options.refutation_threshold = planned.safety.rho_min * planned.safety.rho_min;
-    solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning, options));
+    solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning, options, descriptions));
   }
   const size_t nv = solvers.size();
   std::vector<Phi3Record>& list = result->candidates;
@@ -100,7 +127,6 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
   v.verified = next[at] >= nv && solved[at] == nv;
   v.verifier_phi3 = verifier_value[at];
   v.relative_excess = excess_at[at];
-  const double rho = planned.safety.rho_min;
   result->worst = list[at];
   result->psi = list[at].value;
   result->psi_distance = std::sqrt(std::max(0.0, list[at].value));

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <random>
 #include <set>
@@ -584,6 +585,56 @@ TEST(VerifyWorstCasesTest, RaisesUnderestimatesAndMovesOnToTheNextCandidate) {
   result.candidates[other].value = 0.5 * truth[least];
   VerifyWorstCases(p.fleet, p.grid, p.spec, verifier, 1, 1e-3, &result);
   EXPECT_FALSE(result.verification.verified);
+}
+
+// A refutation already proven by an upper bound is not re-solved: the verifiers could only
+// raise the least value, never above the proof. Without the proof the same candidates are
+// re-solved, and the underestimate is raised.
+TEST(VerifyWorstCasesTest, AProvenRefutationNeedsNoVerifier) {
+  DroneProblem p(2, 35);
+  p.spec.safety.rho_min = 5.0;
+  const double r = 23.0;
+  // The exact head-on pair at v_max, r apart: the pair relaxation proves phi3 < (4.5 m)^2.
+  const Eigen::VectorXd zeta =
+      States({{-0.5 * r, 0.0, 16.0, 0.0}, {0.5 * r, 0.0, 16.0, M_PI}});
+  Phi3Solver solver(p.fleet, p.grid, p.spec);
+  const Phi3Result phi3 = solver.Solve(zeta, r);
+  ASSERT_EQ(phi3.status, Phi3Status::kOptimal);
+  ASSERT_LT(phi3.upper_bound, 25.0);
+  auto candidates = [&](bool proven) {
+    PsiResult result;
+    result.status = PsiStatus::kOk;
+    result.r = r;
+    Phi3Record record;
+    record.zeta = zeta;
+    record.r = r;
+    record.status = Phi3Status::kLocal;
+    record.value = 0.25 * phi3.phi3;  // an underestimate, below the proven one
+    record.controls = phi3.controls;
+    result.candidates.push_back(record);
+    record.value = phi3.phi3;
+    record.upper_bound = proven ? phi3.upper_bound : std::numeric_limits<double>::infinity();
+    result.candidates.push_back(record);
+    result.worst = result.candidates.front();
+    result.psi = result.worst.value;
+    return result;
+  };
+  const std::vector<Phi3Verifier> verifier = {{"polak-he", Phi3Options{}}};
+  PsiResult proven = candidates(true);
+  VerifyWorstCases(p.fleet, p.grid, p.spec, verifier, 8, 1e-3, &proven);
+  EXPECT_FALSE(proven.verification.performed);
+  EXPECT_EQ(proven.verification.checked, 0);
+  EXPECT_TRUE(proven.refuted);
+  EXPECT_FALSE(proven.certified);
+  EXPECT_EQ(proven.psi_upper_bound, phi3.upper_bound);
+  EXPECT_EQ(proven.psi, 0.25 * phi3.phi3);  // the least value found, reported as found
+  EXPECT_TRUE(test::Contains(proven.verification.message, "not needed"));
+  PsiResult unproven = candidates(false);
+  VerifyWorstCases(p.fleet, p.grid, p.spec, verifier, 8, 1e-3, &unproven);
+  EXPECT_TRUE(unproven.verification.performed);
+  EXPECT_GE(unproven.verification.corrected, 1);
+  EXPECT_NEAR(unproven.psi, phi3.phi3, 1e-3 * phi3.phi3);
+  EXPECT_TRUE(unproven.refuted);  // the verifier's own bound proves it now
 }
 
 // Bisection: r* certified, the r below it not, within the resolution.
