@@ -327,7 +327,10 @@ json StagesToJson(const std::vector<PsiStage>& stages) {
 
 json VerificationToJson(const PsiVerification& v) {
   json doc = {{"performed", v.performed}};
-  if (!v.performed) return doc;
+  if (!v.performed) {
+    if (!v.message.empty()) doc["message"] = v.message;
+    return doc;
+  }
   doc["verifiers"] = v.verifiers;
   doc["verified"] = v.verified;
   doc["checked"] = v.checked;

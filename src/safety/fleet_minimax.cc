@@ -155,7 +155,8 @@ FleetMinimax::Term FleetMinimax::MakeTerm(const FleetFunction* f, double scale, 
 FleetMinimaxWorkspace::FleetMinimaxWorkspace(std::shared_ptr<const FleetMinimax> problem,
                                              bool pair_filter)
     : problem_(std::move(problem)),
-      p_(*problem_),
+      p_(problem_ != nullptr ? *problem_
+                             : throw std::invalid_argument("FleetMinimaxWorkspace: no problem")),
       scaling_(Eigen::VectorXd::Ones(p_.num_variables_)),
       zeta_(Eigen::VectorXd::Zero(p_.fleet_->total_state_dim())),
       full_controls_(Eigen::VectorXd::Zero(p_.variable_of_.size())),
@@ -163,14 +164,6 @@ FleetMinimaxWorkspace::FleetMinimaxWorkspace(std::shared_ptr<const FleetMinimax>
       sensitivities_(*p_.fleet_, p_.grid_),
       scratch_(p_.variable_of_.size()),
       filter_enabled_(pair_filter) {
-  const Fleet& fleet = *p_.fleet_;
-  const int last = std::max(1, std::min(p_.grid_.sample_steps(), p_.grid_.steps()));
-  enclosed_.assign(fleet.size(), false);
-  box_lo_.resize(fleet.size());
-  box_hi_.resize(fleet.size());
-  for (int i = 0; i < fleet.size(); ++i) {
-    enclosures_.push_back(std::make_unique<IntervalRollout>(fleet.model(i), p_.grid_, last));
-  }
   UpdateFilter(false);
 }
 
@@ -232,6 +225,17 @@ void FleetMinimaxWorkspace::SetPairFilter(bool enabled) {
 
 void FleetMinimaxWorkspace::UpdateFilter(bool obstacles_only) {
   const int N = p_.grid_.steps(), d = p_.fleet_->position_dim();
+  if (filter_enabled_ && enclosures_.empty()) {  // built on first use
+    const Fleet& fleet = *p_.fleet_;
+    const int last = std::max(1, std::min(p_.grid_.sample_steps(), N));
+    enclosed_.assign(fleet.size(), false);
+    box_lo_.resize(fleet.size());
+    box_hi_.resize(fleet.size());
+    for (int i = 0; i < fleet.size(); ++i) {
+      enclosures_.push_back(std::make_unique<IntervalRollout>(fleet.model(i), p_.grid_, last));
+    }
+    obstacles_only = false;
+  }
   if (filter_enabled_) {
     for (int i = 0; i < p_.fleet_->size(); ++i) {
       if (obstacles_only && p_.is_commanded_[i]) continue;

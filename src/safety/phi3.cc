@@ -172,8 +172,20 @@ Phi3Solver::Phi3Solver(const Fleet& fleet, const TimeGrid& grid, const PlanningS
       descriptions_(shared != nullptr
                         ? std::move(shared)
                         : std::make_shared<Phi3Descriptions>(fleet, grid, planning.problem())) {
-  if (&descriptions_->fleet() != &fleet) {
-    throw std::invalid_argument("phi3: the shared problem descriptions are of another fleet");
+  // The shared descriptions must be of this solver's problem (the terminal separation
+  // aside, which each description sets).
+  const TimeGrid& g = descriptions_->grid();
+  const SafetySpec& a = descriptions_->spec().safety;
+  const SafetySpec& b = planning.problem().safety;
+  const bool same_grid = g.steps() == grid.steps() && g.horizon() == grid.horizon() &&
+                         g.sample_time() == grid.sample_time() &&
+                         g.integrator() == grid.integrator();
+  const bool same_safety = a.rho_min == b.rho_min && a.separation == b.separation &&
+                           a.terminal_set.radius == b.terminal_set.radius &&
+                           a.terminal_set.center == b.terminal_set.center;
+  if (&descriptions_->fleet() != &fleet || !same_grid || !same_safety) {
+    throw std::invalid_argument(
+        "phi3: the shared problem descriptions are of another fleet, grid or problem");
   }
   std::string error;
   if (!options_.Validate(&error)) throw std::invalid_argument("phi3 options: " + error);

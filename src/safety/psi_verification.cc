@@ -48,20 +48,14 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
       result->candidates.begin(), result->candidates.end(),
       [](const Phi3Record& a, const Phi3Record& b) { return a.upper_bound < b.upper_bound; });
   if (proving->upper_bound < rho * rho) {
-    const double proven = proving->upper_bound;
-    std::stable_sort(result->candidates.begin(), result->candidates.end(),
-                     [](const Phi3Record& a, const Phi3Record& b) { return a.value < b.value; });
-    const Phi3Record& least = result->candidates.front();
-    result->worst = least;
-    result->psi = least.value;
-    result->psi_distance = std::sqrt(std::max(0.0, least.value));
-    result->psi_upper_bound = proven;
+    // The search's worst case (its least usable value) and psi stay as it found them.
+    result->psi_upper_bound = proving->upper_bound;
     result->refuted = true;
     result->certified = false;
     std::ostringstream m;
     m << "not needed: psi(r) <= " << result->psi_upper_bound
-      << " m^2 < rho_min^2 is proven by an upper bound; the least value found ("
-      << least.value << " m^2) is not re-solved";
+      << " m^2 < rho_min^2 is proven by an upper bound; the search's worst case ("
+      << result->psi << " m^2) is not re-solved";
     v.message = m.str();
     return;
   }

@@ -171,6 +171,14 @@ TEST(FleetMinimaxTest, Phi3SolversShareDescriptions) {
   const DroneProblem other(3, 35, 24.0);
   EXPECT_THROW(Phi3Solver(other.fleet, d.grid, planning, options, descriptions),
                std::invalid_argument);
+  const TimeGrid finer(7.0, 70, 7.0);
+  EXPECT_THROW(Phi3Solver(d.fleet, finer, planning, options, descriptions),
+               std::invalid_argument);
+  ProblemSpec wider = d.spec;
+  wider.safety.rho_min = 5.0;
+  EXPECT_THROW(Phi3Solver(d.fleet, d.grid, PlanningSpec(wider, 7.0), options, descriptions),
+               std::invalid_argument);
+  EXPECT_THROW(Phi3Problem(std::shared_ptr<const FleetMinimax>()), std::invalid_argument);
   EXPECT_THROW(Phi3Problem(FleetMinimax::Create(d.fleet, d.grid, d.spec, {0, 1},
                                                 OcpObjective::kMaxSeparation)),
                std::invalid_argument);

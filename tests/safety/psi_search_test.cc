@@ -627,7 +627,10 @@ TEST(VerifyWorstCasesTest, AProvenRefutationNeedsNoVerifier) {
   EXPECT_TRUE(proven.refuted);
   EXPECT_FALSE(proven.certified);
   EXPECT_EQ(proven.psi_upper_bound, phi3.upper_bound);
-  EXPECT_EQ(proven.psi, 0.25 * phi3.phi3);  // the least value found, reported as found
+  // The search's worst case and psi, as the search left them.
+  EXPECT_EQ(proven.psi, 0.25 * phi3.phi3);
+  EXPECT_EQ(proven.worst.value, 0.25 * phi3.phi3);
+  EXPECT_EQ(proven.worst.controls, phi3.controls);
   EXPECT_TRUE(test::Contains(proven.verification.message, "not needed"));
   PsiResult unproven = candidates(false);
   VerifyWorstCases(p.fleet, p.grid, p.spec, verifier, 8, 1e-3, &unproven);

@@ -22,7 +22,8 @@ class OcpProblem : public FleetMinimaxWorkspace {
   OcpProblem(const Fleet& fleet, const TimeGrid& grid, const ProblemSpec& spec,
              std::vector<int> commanded, OcpObjective objective, double margin = 0.0)
       : FleetMinimaxWorkspace(FleetMinimax::Create(fleet, grid, spec, std::move(commanded),
-                                                   objective, margin)) {}
+                                                   objective, margin),
+                              /*pair_filter=*/true) {}
 };
 
 }  // namespace fleetrhc

@@ -49,8 +49,10 @@ class FleetMinimax : public std::enable_shared_from_this<FleetMinimax> {
   // Every vehicle of `fleet`, ascending.
   static std::vector<int> EveryVehicle(const Fleet& fleet);
 
-  // A new evaluation state for this problem (it keeps the problem alive).
-  std::unique_ptr<FleetMinimaxWorkspace> CreateWorkspace(bool pair_filter = true) const;
+  // A new evaluation state for this problem (it keeps the problem alive), with the
+  // reachability filter on or off (FleetMinimaxWorkspace::SetPairFilter; phi3's Phi3Problem
+  // keeps it off, the controller's OcpProblem on).
+  std::unique_ptr<FleetMinimaxWorkspace> CreateWorkspace(bool pair_filter) const;
 
   const Fleet& fleet() const { return *fleet_; }
   const TimeGrid& grid() const { return grid_; }
@@ -104,9 +106,9 @@ class FleetMinimax : public std::enable_shared_from_this<FleetMinimax> {
 // One thread's evaluation of a FleetMinimax: the MinimaxProblem a solver works on.
 class FleetMinimaxWorkspace : public MinimaxProblem {
  public:
-  // `pair_filter`: whether the reachability filter (SetPairFilter) starts on.
-  explicit FleetMinimaxWorkspace(std::shared_ptr<const FleetMinimax> problem,
-                                 bool pair_filter = true);
+  // `pair_filter`: whether the reachability filter (SetPairFilter) starts on. `problem` must
+  // not be null (std::invalid_argument).
+  FleetMinimaxWorkspace(std::shared_ptr<const FleetMinimax> problem, bool pair_filter);
 
   const FleetMinimax& problem() const { return *problem_; }
   const Fleet& fleet() const { return problem_->fleet(); }

@@ -41,6 +41,8 @@ class Phi3Descriptions {
   // (45) with spec.safety.r = r.
   std::shared_ptr<const FleetMinimax> At(double r);
   const Fleet& fleet() const { return *fleet_; }
+  const TimeGrid& grid() const { return grid_; }
+  const ProblemSpec& spec() const { return spec_; }
 
  private:
   const Fleet* fleet_;
