@@ -13,7 +13,9 @@ Usage:
   scripts/attack_triangles.py CONFIG R [--samples 600] [--seed 1] [--cli build/apps/fleetrhc/fleetrhc]
       [--out ATTACK.json] [--jobs 2] [--refine 3] [--separation grid|continuous]
 The first three vehicles form the triangle (their model: the config's first fleet entry);
-any others are put far out, on S's edge. ATTACK.json is a ZETA.json for `fleetrhc phi3`,
+any others are put far out, on S's edge. Under a disturbance bound (safety.disturbance) the
+states are measurements, and their pairs may be 2 eta closer than r (docs/robust.md): the
+triangle's sides are then at least r - 2 eta. ATTACK.json is a ZETA.json for `fleetrhc phi3`,
 `rollout` and `challenge`.
 """
 import argparse
@@ -64,12 +66,13 @@ def setup(args):
         a = math.pi + (k + 1) * 2 * math.pi / (4 * (count - 2))
         others.append([centre[0] + 0.95 * radius * math.cos(a),
                        centre[1] + 0.95 * radius * math.sin(a), vlo, a + math.pi / 2])
-    return dict(vlo=vlo, vhi=vhi, centre=centre, others=others,
+    eta = float(cfg["safety"].get("disturbance", {}).get("position_error", 0.0))
+    return dict(vlo=vlo, vhi=vhi, centre=centre, others=others, side=args.r - 2 * eta,
                 extra=2 * vhi * sigma / 2)  # up to half a step of head-on closure
 
 
 def states(x):
-    r = ARGS.r
+    r = SETUP["side"]
     d01, d02, ang, t0, t1, t2, s0, s1, s2 = x
     p = [(0.0, 0.0), (d01, 0.0), (d02 * math.cos(ang), d02 * math.sin(ang))]
     if math.dist(p[1], p[2]) < r:
@@ -117,7 +120,7 @@ def init(args, s):
 
 
 def sample(rng):
-    r, extra = ARGS.r, SETUP["extra"]
+    r, extra = SETUP["side"], SETUP["extra"]
     vlo, vhi = SETUP["vlo"], SETUP["vhi"]
     speed = lambda: vhi if rng.random() < 0.5 else rng.uniform(vlo, vhi)
     side = lambda: r + (rng.uniform(0, extra) if rng.random() < 0.7 else 0.0)
@@ -127,7 +130,7 @@ def sample(rng):
 
 
 def refine(pool, x, v):
-    vlo, vhi, r = SETUP["vlo"], SETUP["vhi"], ARGS.r
+    vlo, vhi, r = SETUP["vlo"], SETUP["vhi"], SETUP["side"]
     step = [0.5, 0.5, 0.03, 0.04, 0.04, 0.04, (vhi - vlo) / 6] + [(vhi - vlo) / 6] * 2
     for _ in range(60):
         probes = []
