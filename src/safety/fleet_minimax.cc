@@ -224,6 +224,8 @@ void FleetMinimaxWorkspace::SetPairFilter(bool enabled) {
 }
 
 void FleetMinimaxWorkspace::UpdateFilter(bool obstacles_only) {
+  // Without the filter the lists are every term whatever the initial state: built once.
+  if (!filter_enabled_ && every_term_kept_) return;
   const int N = p_.grid_.steps(), d = p_.fleet_->position_dim();
   if (filter_enabled_ && enclosures_.empty()) {  // built on first use
     const Fleet& fleet = *p_.fleet_;
@@ -313,6 +315,7 @@ void FleetMinimaxWorkspace::UpdateFilter(bool obstacles_only) {
   };
   values_of(objectives_, &objective_values_);
   values_of(constraints_, &constraint_values_);
+  every_term_kept_ = !filter_enabled_;
 }
 
 FleetMinimaxWorkspace::DistanceBounds FleetMinimaxWorkspace::BoundsOf(const Term& t) const {

@@ -65,7 +65,7 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
   auto descriptions = std::make_shared<Phi3Descriptions>(fleet, grid, planned);
   for (const Phi3Verifier& verifier : verifiers) {
     Phi3Options options = verifier.options;
-    options.refutation_threshold = planned.safety.rho_min * planned.safety.rho_min;
+    options.refutation_threshold = rho * rho;
     solvers.push_back(std::make_unique<Phi3Solver>(fleet, grid, planning, options, descriptions));
   }
   const size_t nv = solvers.size();

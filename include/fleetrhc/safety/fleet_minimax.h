@@ -246,6 +246,7 @@ class FleetMinimaxWorkspace : public MinimaxProblem {
   // The filter: per vehicle its rollout enclosure, whether it holds, and its position boxes
   // (lo, hi) at k = 0..N_Delta, d entries per step.
   bool filter_enabled_ = true;
+  bool every_term_kept_ = false;  // the lists hold every term (built with the filter off)
   FilterStats filter_stats_;
   std::vector<std::unique_ptr<IntervalRollout>> enclosures_;
   std::vector<bool> enclosed_;
