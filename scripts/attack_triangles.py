@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""An independent attack on a certified separation r: three vehicles converging.
+"""An independent attack on a certified separation r: three (or more) vehicles converging.
 
 It shares nothing with the psi search but the `fleetrhc phi3` command: its own
-parametrisation (a general triangle with sides >= r, each vehicle aimed at the centroid and
-turned by its own twist, its own speed), random global sampling, then a pattern search from
+parametrisation (a general triangle with sides >= r, or with --vehicles 4 a general
+quadrilateral with every pair >= r; each vehicle aimed at the centroid and turned by its own
+twist, its own speed), random global sampling, then a pattern search from
 the best few. Every move is taken only when a wider multi-start (48 structured starts plus
 the random ones) confirms it: a screening phi3 that under-solves would otherwise draw the
 walk into holes that are not worst cases. The final configuration is re-solved with 128
@@ -11,8 +12,8 @@ structured and with 256 random starts; the least of those is the attack's value.
 
 Usage:
   scripts/attack_triangles.py CONFIG R [--samples 600] [--seed 1] [--cli build/apps/fleetrhc/fleetrhc]
-      [--out ATTACK.json] [--jobs 2] [--refine 3] [--separation grid|continuous]
-The first three vehicles form the triangle (their model: the config's first fleet entry);
+      [--out ATTACK.json] [--jobs 2] [--refine 3] [--separation grid|continuous] [--vehicles 3]
+The first K = --vehicles vehicles form the polygon (their model: the config's first fleet entry);
 any others are put far out, on S's edge. Under a disturbance bound (safety.disturbance) the
 states are measurements, and their pairs may be 2 eta closer than r (docs/robust.md): the
 triangle's sides are then at least r - 2 eta. ATTACK.json is a ZETA.json for `fleetrhc phi3`,
@@ -45,6 +46,7 @@ def parse():
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--refine", type=int, default=3, help="pattern searches from the best samples")
     p.add_argument("--separation", default=None, help="grid | continuous (default: the config's)")
+    p.add_argument("--vehicles", type=int, default=3, help="vehicles converging (3 or 4)")
     return p.parse_args()
 
 
@@ -53,8 +55,10 @@ def setup(args):
     entries = cfg["fleet"]
     first = entries[0]
     count = sum(int(e.get("count", 1)) for e in entries)
-    if count < 3:
-        sys.exit(f"{args.config}: fleet has {count} vehicles; a triangle needs 3")
+    if args.vehicles not in (3, 4):
+        sys.exit(f"--vehicles: found {args.vehicles}, expected 3 or 4")
+    if count < args.vehicles:
+        sys.exit(f"{args.config}: fleet has {count} vehicles; the attack needs {args.vehicles}")
     ts = cfg["safety"]["terminal_set"]
     centre = [float(c) for c in ts.get("center", [0.0, 0.0])]
     radius = float(ts["radius"])
@@ -62,8 +66,8 @@ def setup(args):
     sigma = float(grid["horizon"]) / int(grid["steps"])
     vlo, vhi = float(first["v_min"]), float(first["v_max"])
     others = []
-    for k in range(count - 3):  # far out, evenly on the far side of S, at their lowest speed
-        a = math.pi + (k + 1) * 2 * math.pi / (4 * (count - 2))
+    for k in range(count - args.vehicles):  # far out, evenly on the far side of S, at their lowest speed
+        a = math.pi + (k + 1) * 2 * math.pi / (4 * (count - args.vehicles + 1))
         others.append([centre[0] + 0.95 * radius * math.cos(a),
                        centre[1] + 0.95 * radius * math.sin(a), vlo, a + math.pi / 2])
     eta = float(cfg["safety"].get("disturbance", {}).get("position_error", 0.0))
@@ -71,16 +75,28 @@ def setup(args):
                 extra=2 * vhi * sigma / 2)  # up to half a step of head-on closure
 
 
+# x = [d01, d02, a2, d03, a3, ..., twist_0 .. twist_K-1, speed_0 .. speed_K-1]: vertex i >= 1 at
+# distance d0i from vertex 0, at angle a_i from the direction of vertex 1 (a_1 = 0). For K = 3
+# that is [d01, d02, angle, t0, t1, t2, s0, s1, s2].
+def vertices(x):
+    k = ARGS.vehicles
+    p = [(0.0, 0.0), (x[0], 0.0)]
+    for i in range(2, k):
+        d, a = x[2 * i - 3], x[2 * i - 2]
+        p.append((d * math.cos(a), d * math.sin(a)))
+    return p
+
+
 def states(x):
-    r = SETUP["side"]
-    d01, d02, ang, t0, t1, t2, s0, s1, s2 = x
-    p = [(0.0, 0.0), (d01, 0.0), (d02 * math.cos(ang), d02 * math.sin(ang))]
-    if math.dist(p[1], p[2]) < r:
+    k = ARGS.vehicles
+    p = vertices(x)
+    if any(math.dist(p[i], p[j]) < SETUP["side"] for i in range(k) for j in range(i + 1, k)):
         return None
-    cx = sum(q[0] for q in p) / 3
-    cy = sum(q[1] for q in p) / 3
+    cx = sum(q[0] for q in p) / k
+    cy = sum(q[1] for q in p) / k
+    twists, speeds = x[2 * k - 3:3 * k - 3], x[3 * k - 3:]
     out = []
-    for (px, py), t, s in zip(p, (t0, t1, t2), (s0, s1, s2)):
+    for (px, py), t, s in zip(p, twists, speeds):
         h = math.atan2(cy - py, cx - px) + t
         out.append([px - cx + SETUP["centre"][0], py - cy + SETUP["centre"][1],
                     min(SETUP["vhi"], max(SETUP["vlo"], s)), h])
@@ -124,23 +140,33 @@ def sample(rng):
     vlo, vhi = SETUP["vlo"], SETUP["vhi"]
     speed = lambda: vhi if rng.random() < 0.5 else rng.uniform(vlo, vhi)
     side = lambda: r + (rng.uniform(0, extra) if rng.random() < 0.7 else 0.0)
-    return [side(), side(), rng.uniform(math.pi / 3 - 0.3, math.pi / 3 + 0.3),
-            rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3),
-            speed(), speed(), speed()]
+    k = ARGS.vehicles
+    motion = lambda: [rng.uniform(-0.3, 0.3) for _ in range(k)] + [speed() for _ in range(k)]
+    if k == 3:
+        return [side(), side(), rng.uniform(math.pi / 3 - 0.3, math.pi / 3 + 0.3)] + motion()
+    # A parallelogram 0-1-2-3 (sides near r, angle 60..95 deg at vertex 0) and squeezed or
+    # stretched from it: vertex 2 moved off 1 + 3 by up to a tenth of r.
+    a, b, alpha = side(), side(), rng.uniform(math.radians(60), math.radians(95))
+    p3 = (b * math.cos(alpha), b * math.sin(alpha))
+    jitter = 0.1 * r if rng.random() < 0.5 else 0.0
+    p2 = (a + p3[0] + rng.uniform(-jitter, jitter), p3[1] + rng.uniform(-jitter, jitter))
+    return [a, math.hypot(*p2), math.atan2(p2[1], p2[0]), b, alpha] + motion()
 
 
 def refine(pool, x, v):
-    vlo, vhi, r = SETUP["vlo"], SETUP["vhi"], SETUP["side"]
-    step = [0.5, 0.5, 0.03, 0.04, 0.04, 0.04, (vhi - vlo) / 6] + [(vhi - vlo) / 6] * 2
+    vlo, vhi, k = SETUP["vlo"], SETUP["vhi"], ARGS.vehicles
+    shape = [0.5] + [0.5, 0.03] * (k - 2)  # distances and angles alternate after d01
+    step = shape + [0.04] * k + [(vhi - vlo) / 6] * k
+    twist = range(2 * k - 3, 3 * k - 3)
     for _ in range(60):
         probes = []
-        for c in range(9):
+        for c in range(len(x)):
             for sign in (1, -1):
                 y = list(x)
                 y[c] += sign * step[c]
-                if c < 2:
-                    y[c] = max(r, y[c])
-                if c >= 6:
+                if c < 2 * k - 3 and (c == 0 or c % 2 == 1):  # a distance from vertex 0
+                    y[c] = max(SETUP["side"], y[c])
+                if c >= 3 * k - 3:
                     y[c] = min(vhi, max(vlo, y[c]))
                 if y != x:
                     probes.append(y)
@@ -152,7 +178,7 @@ def refine(pool, x, v):
             v, x = min(moves)
         else:
             step = [s / 2 for s in step]
-            if max(step[3:6]) < 0.002:
+            if max(step[c] for c in twist) < 0.002:
                 break
     return v, x
 

@@ -46,6 +46,7 @@ struct SearchArgs {
   int attack_samples = -1;  // -1: the command's default (psi: none; certify, sweep: automatic)
   int attack_walks = 4;
   bool no_db = false, quiet = false, no_verify = false, early_stop = false;
+  bool full_evaluations = false;
   bool full_search = false;  // certify and sweep: early_stop unless this is set
 };
 
@@ -107,6 +108,10 @@ void AddSearchOptions(CLI::App& app, SearchArgs* args) {
   app.add_flag("--no-verify", args->no_verify,
                "Skip the re-verification of each worst case (Polak-He from 64 distinct starts, "
                "then IPOPT's multi-start, both with the relaxation bound)");
+  app.add_flag("--full-evaluations", args->full_evaluations,
+               "Evaluate every phi3 to the end, also where the search only needs to know that "
+               "it is above the value a probe must beat (the default stops there: the same "
+               "moves, faster)");
   app.add_flag("--quiet", args->quiet, "No progress on stderr");
   app.add_option("--seeds", args->seeds,
                  "Configurations to start from, before the random vectors (repeatable): a psi "
@@ -233,6 +238,7 @@ Search PrepareSearch(const SearchArgs& args, bool worker, const std::string* con
   s.options.pair_evaluations = args.pair_evaluations;
   s.options.cluster_evaluations = args.cluster_evaluations;
   s.options.stop_when_refuted = args.early_stop;
+  s.options.partial_evaluations = !args.full_evaluations;
 
   // The store is valid for one problem (StoreFingerprint: the config's contents, the
   // separation in force and the phi3 settings).

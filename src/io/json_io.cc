@@ -372,6 +372,7 @@ json PsiResultToJson(const Fleet& fleet, int steps, const PsiResult& result) {
   doc["confirmations"] = result.confirmations;
   doc["optimal"] = result.optimal;
   doc["local"] = result.local;
+  doc["partial"] = result.partial;
   doc["infeasible"] = result.infeasible;
   doc["failed"] = result.failed;
   doc["unresolved"] = result.unresolved;

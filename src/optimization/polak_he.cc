@@ -38,6 +38,7 @@ bool PolakHeOptions::Validate(std::string* error) const {
     return fail("max_step_reductions", max_step_reductions, "an integer >= 1");
   }
   if (!(max_time_s >= 0.0)) return fail("max_time_s", max_time_s, "a time >= 0 s (0 = none)");
+  if (std::isnan(target)) return fail("target", target, "a number (-inf: none)");
   if (!(metric_constraint_weight >= 1.0) || !std::isfinite(metric_constraint_weight)) {
     return fail("metric_constraint_weight", metric_constraint_weight, "a finite number >= 1");
   }
@@ -195,6 +196,9 @@ MinimaxResult SolvePolakHe(MinimaxProblem& problem, const Eigen::VectorXd& x0,
       return finish(SolverStatus::kTimeLimit, "time limit reached");
     }
     const bool feasible = psi <= options.feasibility_tolerance;
+    if (feasible && psi0 <= options.target) {
+      return finish(SolverStatus::kTargetReached, "a feasible iterate reached the target");
+    }
     // Epsilon-active pieces, their offsets c and gradients (columns of G).
     active.clear();
     for (int j = 0; j < J; ++j) {

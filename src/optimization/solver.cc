@@ -16,6 +16,7 @@ std::string ToString(SolverStatus status) {
     case SolverStatus::kInfeasible: return "infeasible";
     case SolverStatus::kNumericalFailure: return "numerical_failure";
     case SolverStatus::kInvalidInput: return "invalid_input";
+    case SolverStatus::kTargetReached: return "target_reached";
   }
   return "unknown";
 }

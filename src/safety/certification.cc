@@ -59,6 +59,7 @@ void MergeAttack(const PsiResult& attack, PsiResult* at) {
   at->corrected += attack.corrected;
   at->optimal += attack.optimal;
   at->local += attack.local;
+  at->partial += attack.partial;
   at->infeasible += attack.infeasible;
   at->failed += attack.failed;
   at->unresolved += attack.unresolved;

@@ -127,6 +127,35 @@ void ClusterGeometry(const ClusterEncounter& e, const Eigen::VectorXd& centre, d
                      std::vector<Eigen::VectorXd>* velocities) {
   const int k = static_cast<int>(e.speeds.size());
   const int d = static_cast<int>(centre.size());
+  positions->clear();
+  velocities->clear();
+  if (!e.polygon.empty()) {
+    std::vector<double> x(k, 0.0), y(k, 0.0);
+    for (int m = 1; m < k; ++m) {
+      const size_t at = m == 1 ? 0 : static_cast<size_t>(2 * m - 3);
+      // A hair beyond, as below: a distance held at exactly r stays at least r after rounding.
+      const double distance = at < e.polygon.size() ? e.polygon[at] * (1.0 + 1e-12) + 1e-12 : NAN;
+      const double angle = m == 1 ? 0.0 : at + 1 < e.polygon.size() ? e.polygon[at + 1] : NAN;
+      x[m] = distance * std::cos(rotation + angle);
+      y[m] = distance * std::sin(rotation + angle);
+    }
+    double cx = 0.0, cy = 0.0;
+    for (int m = 0; m < k; ++m) {
+      cx += x[m] / k;
+      cy += y[m] / k;
+    }
+    for (int m = 0; m < k; ++m) {
+      Eigen::VectorXd p = centre;
+      p(0) += x[m] - cx;
+      p(1) += y[m] - cy;
+      const double toward = std::atan2(cy - y[m], cx - x[m]) +
+                            (m < static_cast<int>(e.twists.size()) ? e.twists[m] : 0.0);
+      positions->push_back(p);
+      velocities->push_back(
+          Planar(d, e.speeds[m] * std::cos(toward), e.speeds[m] * std::sin(toward)));
+    }
+    return;
+  }
   // A hair beyond the side, as for pairs: rounding cannot put a neighbour below r.
   const double side = e.side * (1.0 + 1e-12) + 1e-12;
   std::vector<double> angles(k);
@@ -142,8 +171,6 @@ void ClusterGeometry(const ClusterEncounter& e, const Eigen::VectorXd& centre, d
     }
   }
   const double radius = chord > 1e-9 ? side / chord : INFINITY;
-  positions->clear();
-  velocities->clear();
   for (int m = 0; m < k; ++m) {
     const double angle = rotation + angles[m];
     Eigen::VectorXd p = centre;

@@ -37,7 +37,7 @@ Eigen::VectorXd Take(const std::vector<double>& in, size_t* at) {
 
 std::vector<double> EncodeTask(long id, int problem, const Phi3Task& t) {
   std::vector<double> m = {static_cast<double>(id), static_cast<double>(problem), t.r,
-                           t.confirm ? (t.refute ? 1.0 : 2.0) : 0.0};
+                           t.confirm ? (t.refute ? 1.0 : 2.0) : 0.0, t.enough};
   Append(&m, t.zeta);
   Append(&m, t.warm);
   return m;
@@ -260,7 +260,8 @@ void ServePhi3Tasks(const std::function<PsiSearch&(int problem)>& search, int th
         item.task.r = m.at(2);
         item.task.confirm = m.at(3) != 0.0;
         item.task.refute = m.at(3) != 2.0;
-        size_t at = 4;
+        item.task.enough = m.at(4);
+        size_t at = 5;
         item.task.zeta = Take(m, &at);
         item.task.warm = Take(m, &at);
         std::lock_guard<std::mutex> lock(mutex);

@@ -227,6 +227,7 @@ MinimaxResult Phi3Solver::SolveLocal(const Eigen::VectorXd& zeta, const Eigen::V
 MinimaxResult Phi3Solver::LocalSolve(Phi3Problem& problem, const Eigen::VectorXd& u0) {
   if (options_.backend == Phi3Backend::kIpopt) return SolveWithIpopt(problem, u0, options_.ipopt);
   PolakHeOptions ph = options_.polak_he;
+  if (std::isfinite(enough_)) ph.target = -enough_;  // (45) minimises -phi2
   if (deadline_s_ > 0.0) {
     const double left = std::max(1e-3, deadline_s_ - Seconds());
     ph.max_time_s = ph.max_time_s > 0.0 ? std::min(ph.max_time_s, left) : left;
@@ -307,11 +308,12 @@ bool Phi3Solver::Repair(Phi3Problem& problem, const std::vector<int>& pinned,
 }
 
 Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
-                             const Eigen::VectorXd* warm_start) {
+                             const Eigen::VectorXd* warm_start, double enough) {
   using Clock = std::chrono::steady_clock;
   const auto start = Clock::now();
   solve_start_ = start;
   deadline_s_ = options_.max_time_s;
+  enough_ = std::isnan(enough) ? INFINITY : enough;
   Phi3Result result;
   result.r = r_override > 0.0 ? r_override : spec().safety.r;
   std::string error, note;
@@ -412,6 +414,7 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
     }
     result.starts.push_back(entry);
     if (deadline_s_ > 0.0 && Seconds() >= deadline_s_) return true;  // the budget is spent
+    if (best_start >= 0 && best >= enough_) return true;  // all the caller needs to know
     if (best_start >= 0 && best >= apriori.upper_bound * (1.0 - 1e-12)) {
       proven = true;  // the a-priori bound is met
       return true;
@@ -496,7 +499,8 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
     result.min_distance_grid = std::sqrt(grid_sep.distance_squared);
     result.min_distance_continuous = std::sqrt(cont_sep.distance_squared);
     result.verified = feasible && std::abs(in_force - best) <= 1e-9 * (1.0 + std::abs(best));
-    if (!proven && proving() && !tried_bound) try_bound(0);
+    const bool enough_known = best >= enough_;
+    if (!proven && proving() && !tried_bound && !enough_known) try_bound(0);
     proven = result.upper_bound <= best * (1.0 + options_.optimality_gap);
     // Below the refutation threshold and not proven: is phi3 < threshold provable?
     const double threshold = options_.refutation_threshold;
@@ -516,6 +520,9 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
       result.status = proven ? Phi3Status::kOptimal : Phi3Status::kLocal;
       m << "best of " << result.starts.size() << " local solves (" << result.distinct_maxima
         << " distinct local maxima)";
+      if (enough_known && !proven) {
+        m << ", stopped at phi3 >= " << enough_ << " m^2 as asked (a lower bound)";
+      }
       if (proven) {
         m << ", proven within " << (result.upper_bound / best - 1.0) << " by the "
           << result.bound.method << " bound";

@@ -10,13 +10,16 @@ namespace fleetrhc::internal {
 namespace {
 constexpr int kScreenBatch = 16;
 
-// One batch of random vectors; false when no vector could be drawn.
+// One batch of random vectors; false when no vector could be drawn. Each is evaluated only
+// as far as it could still be among the 4 x descents best points of the pool (the starts the
+// descents and polls take first; one taken past them is completed then).
 bool ScreenBatch(PsiEngine& engine, int count) {
+  const double enough = engine.PoolRank(4 * engine.options().descents);
   std::vector<PsiEngine::Request> batch;
   for (int s = 0; s < count; ++s) {
     Eigen::VectorXd zeta;
     if (!engine.NextSample(&zeta)) break;
-    batch.push_back({zeta, nullptr});
+    batch.push_back({zeta, nullptr, enough});
   }
   if (batch.empty()) return false;
   engine.Evaluate(batch);
@@ -64,9 +67,9 @@ void RunDescents(PsiEngine& engine, int reserve) {
         if (next == engine.pool().end()) continue;
       }
       next->taken = true;
-      slot.active = true;
       slot.zeta = next->zeta;
-      slot.record = next->record;
+      slot.record = engine.Complete(next->zeta, next->record);  // `next` may move: pool grows
+      slot.active = Usable(slot.record);
       slot.step = 0.25;
       ++engine.result().restarts;
       if (budget() <= 0) break;
@@ -94,7 +97,8 @@ void RunDescents(PsiEngine& engine, int reserve) {
         slot.step *= 0.25;
       }
       if (!slot.active) continue;
-      trials.push_back({y, &slot.record.controls});
+      // A trial counts only when it improves on the slot's point.
+      trials.push_back({y, &slot.record.controls, ValueOf(slot.record)});
       owner.push_back(s);
     }
     if (trials.empty()) continue;

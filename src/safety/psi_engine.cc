@@ -11,9 +11,15 @@ namespace fleetrhc::internal {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// A record of a request with `enough` that stopped there (Phi3Solver::Solve).
+bool IsPartial(const Phi3Record& record, double enough) {
+  return enough < kInf && record.status == Phi3Status::kLocal && record.value >= enough;
+}
 }  // namespace
 
 bool Usable(const Phi3Record& record) { return record.status != Phi3Status::kFailed; }
+
 
 double ValueOf(const Phi3Record& record) { return Usable(record) ? record.value : kInf; }
 
@@ -140,10 +146,23 @@ std::vector<Phi3Record> PsiEngine::Solve(std::vector<Request>& requests, bool co
     const Eigen::VectorXd* warm = options().warm_start || confirm ? requests[q].warm : nullptr;
     if (warm != nullptr && warm->size() == 0) warm = nullptr;
     requests[q].warm = warm;
+    // No request needs more than the strategy asked for, nor less than the worst so far (a
+    // value must beat it to be a candidate worst case).
+    double& enough = requests[q].enough;
+    enough = !(enough < kInf) || !options().partial_evaluations
+                 ? kInf
+                 : std::max(enough, have_best_ ? result_.worst.value : kInf);
     keys[q] = (confirm ? "confirm:" : "") + EvaluationKey(phi3_r_, requests[q].zeta, warm);
+    if (enough < kInf) {
+      std::ostringstream suffix;
+      suffix.precision(17);
+      suffix << "|enough=" << enough;
+      keys[q] += suffix.str();
+    }
     Phi3Record found;
     if (store_ != nullptr && store_->Find(keys[q], &found) && found.r == phi3_r_ &&
         found.zeta.size() == requests[q].zeta.size() && found.zeta == requests[q].zeta) {
+      found.partial = IsPartial(found, enough);
       records[q] = std::move(found);
       if (!confirm) ++result_.reused;
     } else {
@@ -154,10 +173,11 @@ std::vector<Phi3Record> PsiEngine::Solve(std::vector<Request>& requests, bool co
   for (size_t t = 0; t < todo.size(); ++t) {
     const Request& q = requests[todo[t]];
     tasks[t] = {phi3_r_, q.zeta, q.warm != nullptr ? *q.warm : Eigen::VectorXd(), confirm,
-                !refutation_proven_};
+                !refutation_proven_, q.enough};
   }
   auto finish = [&](int t, Phi3Record record) {
     const int q = todo[t];
+    record.partial = IsPartial(record, requests[q].enough);
     records[q] = std::move(record);
     if (store_ != nullptr) store_->Save(keys[q], records[q]);
   };
@@ -182,7 +202,9 @@ std::vector<Phi3Record> PsiEngine::Evaluate(std::vector<Request> requests) {
     // Failed evaluations are confirmed too: the search must not be blind where the first
     // multi-start found no feasible control.
     if (records[q].value < best || !Usable(records[q])) {
-      confirm.push_back({records[q].zeta, &records[q].controls});
+      // Only as far as the strategy needs, as the first evaluation (a confirmation that
+      // stops there would not have gone below it).
+      confirm.push_back({records[q].zeta, &records[q].controls, requests[q].enough});
       which.push_back(static_cast<int>(q));
     }
   }
@@ -210,9 +232,26 @@ std::vector<Phi3Record> PsiEngine::Evaluate(std::vector<Request> requests) {
   return records;
 }
 
-Phi3Record PsiEngine::EvaluateOne(const Eigen::VectorXd& zeta, const Eigen::VectorXd* warm) {
-  std::vector<Phi3Record> records = Evaluate({Request{zeta, warm}});
+Phi3Record PsiEngine::EvaluateOne(const Eigen::VectorXd& zeta, const Eigen::VectorXd* warm,
+                                   double enough) {
+  std::vector<Phi3Record> records = Evaluate({Request{zeta, warm, enough}});
   return records.empty() ? Phi3Record{} : records[0];
+}
+
+Phi3Record PsiEngine::Complete(const Eigen::VectorXd& zeta, const Phi3Record& record) {
+  if (!record.partial) return record;
+  if (remaining() <= 0) return Phi3Record{};
+  // Copies: the arguments may live in the pool, which the evaluation grows.
+  const Eigen::VectorXd at = zeta, warm = record.controls;
+  return EvaluateOne(at, &warm);
+}
+
+double PsiEngine::PoolRank(int rank) const {
+  std::vector<double> values;
+  for (const Point& p : pool_) values.push_back(p.record.value);
+  if (rank < 1 || static_cast<int>(values.size()) < rank) return kInf;
+  std::nth_element(values.begin(), values.begin() + (rank - 1), values.end());
+  return values[rank - 1];
 }
 
 void PsiEngine::SortPool() {
@@ -247,7 +286,10 @@ void PsiEngine::Account(const Phi3Record& record) {
   Keep(record);
   switch (record.status) {
     case Phi3Status::kOptimal: ++result_.optimal; break;
-    case Phi3Status::kLocal: ++result_.local; break;
+    case Phi3Status::kLocal:
+      ++result_.local;
+      result_.partial += record.partial ? 1 : 0;
+      break;
     case Phi3Status::kInfeasible: ++result_.infeasible; break;
     case Phi3Status::kFailed: ++result_.failed; break;
   }
@@ -343,7 +385,8 @@ void PsiEngine::Finish() {
                       !result_.refuted_early && !result_.refuted;
   std::ostringstream out;
   out << ToString(options().method) << ": " << result_.evaluations << " phi3 evaluations ("
-      << result_.optimal << " optimal, " << result_.local << " local, " << result_.infeasible
+      << result_.optimal << " optimal, " << result_.local << " local (" << result_.partial
+      << " stopped once above what the search needed), " << result_.infeasible
       << " infeasible, " << result_.failed << " failed; " << result_.confirmations
       << " candidate worst cases re-solved with " << options().confirm_starts << " starts, "
       << result_.corrected << " raised)";

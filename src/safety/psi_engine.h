@@ -6,6 +6,7 @@
 #define FLEETRHC_SRC_SAFETY_PSI_ENGINE_H_
 
 #include <chrono>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -24,6 +25,11 @@ class PsiEngine {
   struct Request {
     Eigen::VectorXd zeta;
     const Eigen::VectorXd* warm = nullptr;  // controls to start from (owned by the caller)
+    // m^2: the strategy needs phi3 only up to here (a poll or a line search compares with
+    // its current point, whose value is at least the worst so far): the evaluation stops at
+    // the first control keeping it (Phi3Record::partial). Never below the worst so far, so a
+    // partial value is never a candidate worst case.
+    double enough = std::numeric_limits<double>::infinity();
   };
   // An evaluated configuration a strategy may start from.
   struct Point {
@@ -50,7 +56,13 @@ class PsiEngine {
   // in request order. Values below the worst case so far are replaced by confirmed ones.
   // Every usable result joins the pool.
   std::vector<Phi3Record> Evaluate(std::vector<Request> requests);
-  Phi3Record EvaluateOne(const Eigen::VectorXd& zeta, const Eigen::VectorXd* warm);
+  Phi3Record EvaluateOne(const Eigen::VectorXd& zeta, const Eigen::VectorXd* warm,
+                         double enough = std::numeric_limits<double>::infinity());
+  // A point to start from, evaluated in full (re-evaluated, warm, when it was partial).
+  Phi3Record Complete(const Eigen::VectorXd& zeta, const Phi3Record& record);
+  // For random vectors: the value of the pool's `rank`-th best point (infinity while the pool
+  // is smaller): a vector above it cannot be among the starts the strategies take first.
+  double PoolRank(int rank) const;
   void BeginStage(const std::string& name);
   // The pool of evaluated points, best first (stable: ties keep evaluation order); `taken`
   // marks those a strategy already started from.

@@ -28,6 +28,7 @@ void RunHookeJeeves(PsiEngine& engine, bool from_pool) {
         have = true;
         break;
       }
+      if (have) base = engine.Complete(x, base);  // after the loop: the pool may grow
     }
     if (!have) {
       if (!engine.NextSample(&x)) return;
@@ -43,7 +44,7 @@ void RunHookeJeeves(PsiEngine& engine, bool from_pool) {
       for (int c = 0; c < n; ++c) {
         for (double sign : {1.0, -1.0}) {
           if (engine.Probe(x, sign * step * scales(c) * Eigen::VectorXd::Unit(n, c), &y)) {
-            probes.push_back({y, &base.controls});
+            probes.push_back({y, &base.controls, ValueOf(base)});  // a move must improve
             coordinate.push_back(c);
           }
         }
@@ -72,7 +73,7 @@ void RunHookeJeeves(PsiEngine& engine, bool from_pool) {
       Phi3Record next = values[best];
       const int improving = static_cast<int>((combined.array() != 0.0).count());
       if (improving > 1 && engine.Probe(x, combined, &y) && y != next_x) {
-        Phi3Record joint = engine.EvaluateOne(y, &base.controls);
+        Phi3Record joint = engine.EvaluateOne(y, &base.controls, ValueOf(next));
         if (ValueOf(joint) < ValueOf(next)) {
           next_x = y;
           next = std::move(joint);
@@ -80,7 +81,7 @@ void RunHookeJeeves(PsiEngine& engine, bool from_pool) {
       }
       // Pattern move: repeat the successful move once more.
       if (engine.remaining() > 0 && engine.Probe(next_x, next_x - x, &y)) {
-        Phi3Record pattern = engine.EvaluateOne(y, &next.controls);
+        Phi3Record pattern = engine.EvaluateOne(y, &next.controls, ValueOf(next));
         if (ValueOf(pattern) < ValueOf(next)) {
           next_x = y;
           next = std::move(pattern);

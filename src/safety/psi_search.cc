@@ -115,8 +115,9 @@ std::string EvaluationKey(double r, const Eigen::VectorXd& zeta, const Eigen::Ve
 
 std::string StoreFingerprint(const std::string& config_hash, const ProblemSpec& spec,
                              const PsiOptions& options) {
-  // 3: upper bounds, status local; 4: confirmations prove only below rho_min^2
-  constexpr const char* kFormat = "psi-store-4";
+  // 3: upper bounds, status local; 4: confirmations prove only below rho_min^2; 5: partial
+  // evaluations (their keys carry `enough`)
+  constexpr const char* kFormat = "psi-store-5";
   std::ostringstream text;
   text.precision(17);
   auto phi3 = [&](const char* name, const Phi3Options& o) {
@@ -134,7 +135,8 @@ std::string StoreFingerprint(const std::string& config_hash, const ProblemSpec& 
          << ph.max_step_reductions << "\n";
   };
   text << kFormat << "\nconfig " << config_hash << "\nseparation "
-       << ToString(spec.safety.separation) << "\nwarm " << options.warm_start << "\n";
+       << ToString(spec.safety.separation) << "\nwarm " << options.warm_start << "\npartial "
+       << options.partial_evaluations << "\n";
   phi3("phi3", options.phi3);
   phi3("confirm", ConfirmingPhi3Options(options, spec.safety.rho_min));
   return HashHex(text.str());
@@ -301,7 +303,7 @@ Phi3Record PsiSearch::EvaluateTask(const Phi3Task& task, int thread) {
                        : task.refute  ? *confirm_solvers_.at(thread)
                                       : *settled_solvers_.at(thread);
   const Phi3Result phi3 =
-      solver.Solve(task.zeta, task.r, task.warm.size() > 0 ? &task.warm : nullptr);
+      solver.Solve(task.zeta, task.r, task.warm.size() > 0 ? &task.warm : nullptr, task.enough);
   Phi3Record record;
   record.r = task.r;
   record.zeta = task.zeta;

@@ -60,6 +60,7 @@ void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
       for (int c = 0; c < n; ++c) {
         for (double sign : {1.0, -1.0}) {
           Point p = walks[w].at;
+          p.enough = walks[w].at.value;  // a probe counts only when it improves on the walk
           if (move(&p, c, sign * walks[w].step[c])) {
             probes.push_back(p);
             owner.push_back(static_cast<int>(w));
@@ -139,8 +140,8 @@ void SortConfirmedFirst(std::vector<Point>* points) {
   });
 }
 
-// Evaluates sub-fleet configurations in parallel within a budget, screened or confirmed;
-// counts them in the result. Past the budget a probe is not evaluated (infinity) and a point
+// Evaluates sub-fleet configurations in parallel within a budget, screened or confirmed, each
+// only up to its `enough` (PsiOptions::partial_evaluations); counts them in the result. Past the budget a probe is not evaluated (infinity) and a point
 // to confirm keeps its screened value, unconfirmed: the grid of a small budget must not erase
 // the starts it found (their fleet embeddings are confirmed by the engine anyway). A
 // configuration that cannot be built is infinity.
@@ -163,7 +164,9 @@ void EvaluateSubfleet(PsiEngine& engine, const std::vector<int>& vehicles, int b
       p.value = kInf;
       return;
     }
-    const Phi3Result res = search.SubfleetSolver(vehicles, thread, confirm).Solve(zeta, r);
+    const double enough = engine.options().partial_evaluations ? p.enough : kInf;
+    const Phi3Result res =
+        search.SubfleetSolver(vehicles, thread, confirm).Solve(zeta, r, nullptr, enough);
     p.value = res.status == Phi3Status::kFailed ? kInf : res.phi3;
   });
   *used += count;
@@ -185,6 +188,8 @@ struct StagePoint {
   double radius = 0.0, heading = 0.0;
   double value = kInf;
   bool confirmed = false;  // value from the confirming phi3
+  // m^2: a screening needs the value only up to here (a walk's probe: the walk's value).
+  double enough = kInf;
 };
 
 // The pair stage's variables: the encounter (D, angle, miss, speed_a, speed_b), its midpoint
@@ -492,6 +497,13 @@ class ClusterStage {
     centre(0) += p.radius;
     std::vector<Eigen::VectorXd> positions, velocities;
     ClusterGeometry(p.e, centre, p.heading, &positions, &velocities);
+    if (!p.e.polygon.empty()) {  // the vertices are free: every pair must keep r
+      for (size_t a = 0; a < positions.size(); ++a) {
+        for (size_t b = a + 1; b < positions.size(); ++b) {
+          if (!((positions[a] - positions[b]).norm() >= separation_)) return false;
+        }
+      }
+    }
     int size = 0;
     for (int m : members_) size += fleet.state_dim(m);
     zeta->resize(size);
@@ -630,31 +642,94 @@ class ClusterStage {
     return shaped;
   }
 
-  // `count` points drawn at random (the attack): the side r, or r plus up to half a step of
-  // closure; each vertex moved up to 0.35 rad along the circle (general polygons); each
-  // vehicle turned up to 0.3 rad, at its upper speed bound or anywhere in its range; at the
-  // centre of S, heading anywhere. Reproducible from `seed` alone.
-  std::vector<ClusterPoint> Random(int count, uint64_t seed) const {
+  // `count` random polygons (the attack; ClusterEncounter::polygon): a triangle with its two
+  // sides from vertex 0 each exactly r or up to half a step of closure more and the angle
+  // between them 60 deg +- 0.3 rad; four vehicles on a parallelogram of such sides with an
+  // angle of 60 to 95 deg, half of them with the fourth vertex moved up to r / 10 (squeezed
+  // and stretched); five or more on a circle, each vertex moved up to 0.35 rad along it. Each
+  // vehicle turned up to 0.3 rad from the centroid, at its upper speed bound or anywhere in
+  // its range; at the centre of S. Reproducible from `seed` alone.
+  std::vector<ClusterPoint> RandomPolygons(int count, uint64_t seed) const {
     const int k = static_cast<int>(members_.size());
     uint64_t draws = 0;
     auto uniform = [&](double lo, double hi) {
       const uint64_t bits = SplitMix64(seed ^ SplitMix64(draws++));
       return lo + (hi - lo) * static_cast<double>(bits >> 11) * 0x1.0p-53;
     };
+    auto side = [&] {
+      return uniform(0.0, 1.0) < 0.7 ? separation_ + uniform(0.0, 0.5 * closure_) : separation_;
+    };
     std::vector<ClusterPoint> points;
     for (int q = 0; q < count; ++q) {
       ClusterPoint p;
-      p.e.side = uniform(0.0, 1.0) < 0.7 ? separation_ + uniform(0.0, 0.5 * closure_)
-                                          : separation_;
+      if (k == 3) {
+        p.e.polygon = {side(), side(), uniform(M_PI / 3.0 - 0.3, M_PI / 3.0 + 0.3)};
+      } else if (k == 4) {
+        const double a = side(), b = side(), angle = uniform(M_PI / 3.0, 95.0 * M_PI / 180.0);
+        const double jitter = uniform(0.0, 1.0) < 0.5 ? 0.1 * separation_ : 0.0;
+        const double x2 = a + b * std::cos(angle) + uniform(-jitter, jitter);
+        const double y2 = b * std::sin(angle) + uniform(-jitter, jitter);
+        p.e.polygon = {a, std::hypot(x2, y2), std::atan2(y2, x2), b, angle};
+      } else {
+        ClusterEncounter circle;
+        circle.side = side();
+        for (int m = 0; m < k; ++m) circle.offsets.push_back(uniform(-0.35, 0.35));
+        circle.speeds.assign(k, 1.0);
+        std::vector<Eigen::VectorXd> at, velocities;
+        ClusterGeometry(circle, Eigen::Vector2d::Zero(), 0.0, &at, &velocities);
+        const Eigen::Vector2d base = at[0].head<2>(), one = at[1].head<2>() - base;
+        const double reference = std::atan2(one.y(), one.x());
+        p.e.polygon.push_back(one.norm());
+        for (int m = 2; m < k; ++m) {
+          const Eigen::Vector2d v = at[m].head<2>() - base;
+          p.e.polygon.push_back(v.norm());
+          p.e.polygon.push_back(std::atan2(v.y(), v.x()) - reference);
+        }
+      }
+      for (int m = 0; m < k; ++m) p.e.twists.push_back(uniform(-0.3, 0.3));
       for (int m = 0; m < k; ++m) {
-        p.e.twists.push_back(uniform(-0.3, 0.3));
-        p.e.offsets.push_back(uniform(-0.35, 0.35));
         p.e.speeds.push_back(uniform(0.0, 1.0) < 0.5 ? hi_[m] : uniform(lo_[m], hi_[m]));
       }
-      p.heading = uniform(0.0, 2.0 * M_PI);
+      p.e.side = separation_;
+      p.e.offsets.assign(k, 0.0);
       points.push_back(p);
     }
     return points;
+  }
+
+  // The attack's walks, in the polygon's coordinates: each distance from vertex 0 (held at r
+  // or more: two sides of a triangle can sit exactly at r), each angle, twist and speed; at
+  // the centre of S. `confirmed` as for Refine.
+  void RefinePolygons(std::vector<ClusterPoint>* starts, std::vector<ClusterPoint>* seen,
+                      int confirmed) {
+    const int k = static_cast<int>(members_.size()), shape = 2 * k - 3;
+    std::vector<double> initial, minimum;
+    for (int c = 0; c < shape; ++c) {
+      const bool distance = c == 0 || c % 2 == 1;
+      initial.push_back(distance ? closure_ / 12.0 : 0.03);
+      minimum.push_back(distance ? 1e-4 * closure_ : 1e-4);
+    }
+    MotionSteps(1.0 / 6.0, &initial, &minimum);
+    auto move = [&](ClusterPoint* p, int c, double delta) {
+      auto clamp = [&](double* x, double lo, double hi) {
+        const double old = *x;
+        *x = std::clamp(*x + delta, lo, hi);
+        return *x != old;
+      };
+      if (c < shape) {
+        const bool distance = c == 0 || c % 2 == 1;
+        return distance ? clamp(&p->e.polygon[c], separation_, kInf)
+                        : clamp(&p->e.polygon[c], -2.0 * M_PI, 2.0 * M_PI);
+      }
+      if (c < shape + k) return clamp(&p->e.twists[c - shape], -M_PI / 2.0, M_PI / 2.0);
+      const int m = c - shape - k;
+      return clamp(&p->e.speeds[m], lo_[m], hi_[m]);
+    };
+    PatternSearch(starts, seen, initial, minimum, move,
+                  [&](std::vector<ClusterPoint>* probes, bool confirm) {
+                    Evaluate(probes, confirm);
+                  },
+                  [&] { return used_ < budget_ && !Refuting(); }, confirmed);
   }
 
   // The walks. `placed`: also where in S the cluster is and its heading (else it stays where
@@ -665,14 +740,7 @@ class ClusterStage {
     const int k = static_cast<int>(members_.size());
     const double R = engine_.domain().region().radius;
     std::vector<double> initial = {closure_ / 8.0}, minimum = {1e-4};
-    for (int m = 0; m < k; ++m) {
-      initial.push_back(0.04);
-      minimum.push_back(1e-4);
-    }
-    for (int m = 0; m < k; ++m) {
-      initial.push_back(std::max(hi_[m] - lo_[m], 1e-9) / 4.0);
-      minimum.push_back(1e-4 * std::max(hi_[m] - lo_[m], 1e-9));
-    }
+    MotionSteps(1.0 / 4.0, &initial, &minimum);
     for (int mode = 0; mode < 2; ++mode) {  // the shape: two modes of moving the vertices
       initial.push_back(0.06);
       minimum.push_back(1e-4);
@@ -723,6 +791,20 @@ class ClusterStage {
   const std::vector<int>& members() const { return members_; }
 
  private:
+  // The walks' first and least steps of each twist (rad) and speed (`fraction` of its range).
+  void MotionSteps(double fraction, std::vector<double>* initial,
+                   std::vector<double>* minimum) const {
+    const int k = static_cast<int>(members_.size());
+    for (int m = 0; m < k; ++m) {
+      initial->push_back(0.04);
+      minimum->push_back(1e-4);
+    }
+    for (int m = 0; m < k; ++m) {
+      initial->push_back(std::max(hi_[m] - lo_[m], 1e-9) * fraction);
+      minimum->push_back(1e-4 * std::max(hi_[m] - lo_[m], 1e-9));
+    }
+  }
+
   // rad: a vertex moves at most this far along the circle (its neighbours stay distinct for
   // k <= 6, whose vertices are pi / 3 apart at least).
   static constexpr double kMaxOffset = 0.5;
@@ -756,8 +838,27 @@ std::vector<std::vector<int>> AimableClusters(PsiEngine& engine) {
 }
 
 // Screens `points`, then confirms the least `confirmed` finite ones; confirmed first after.
+// In batches: once 4 x `confirmed` are screened, the rest only as far as they could still be
+// among that many least (the confirmed ones and the walks' starts come from there).
 void ScreenThenConfirm(ClusterStage& stage, std::vector<ClusterPoint>* points, int confirmed) {
-  stage.Evaluate(points, false);
+  const int rank = 4 * confirmed;
+  std::vector<double> screened;
+  for (size_t start = 0; start < points->size(); start += kBatch) {
+    double enough = kInf;
+    if (static_cast<int>(screened.size()) >= rank) {
+      std::nth_element(screened.begin(), screened.begin() + (rank - 1), screened.end());
+      enough = screened[rank - 1];
+    }
+    std::vector<ClusterPoint> batch(points->begin() + start,
+                                    points->begin() + std::min(points->size(), start + kBatch));
+    for (ClusterPoint& p : batch) p.enough = enough;
+    stage.Evaluate(&batch, false);
+    for (size_t q = 0; q < batch.size(); ++q) {
+      batch[q].enough = kInf;
+      (*points)[start + q] = batch[q];
+      screened.push_back(batch[q].value);
+    }
+  }
   std::stable_sort(points->begin(), points->end(),
                    [](const ClusterPoint& a, const ClusterPoint& b) { return a.value < b.value; });
   std::vector<ClusterPoint> best;
@@ -854,7 +955,7 @@ void RunAttack(PsiEngine& engine) {
                                                 : std::max(1, o.attack_samples / 4);
     ClusterStage stage(engine, clusters[c], 3 * samples);
     std::vector<ClusterPoint> seen =
-        stage.Random(samples, SplitMix64(o.seed ^ 0xa77ac4ULL) + c);
+        stage.RandomPolygons(samples, SplitMix64(o.seed ^ 0xa77ac4ULL) + c);
     ScreenThenConfirm(stage, &seen, 2 * o.attack_walks);
     std::vector<ClusterPoint> starts;
     for (const ClusterPoint& p : seen) {
@@ -864,7 +965,7 @@ void RunAttack(PsiEngine& engine) {
       }
       starts.push_back(p);
     }
-    stage.Refine(&starts, &seen, false, 2);
+    stage.RefinePolygons(&starts, &seen, 2);
     EmbedEnds(engine, stage, starts, &configurations);
     if (stage.Refuting()) {
       EvaluateAll(engine, configurations);

@@ -1,5 +1,6 @@
 #include "fleetrhc/optimization/polak_he.h"
 
+#include <algorithm>
 #include <cmath>
 #include <thread>
 
@@ -111,6 +112,51 @@ TEST(PolakHeTest, LimitsAreReportedAsStatuses) {
   options.max_iterations = 1000;
   options.max_evaluations = 3;
   EXPECT_EQ(SolvePolakHe(*problem, tp.info.x0, options).status, SolverStatus::kEvaluationLimit);
+}
+
+// A target between the start's value and the optimum: the solve stops at the first feasible
+// iterate at or below it, an iterate of the untargeted run (the same path up to there), with
+// fewer iterations; a target below the optimum changes nothing.
+TEST(PolakHeTest, ATargetStopsAtTheFirstFeasibleIterateReachingIt) {
+  for (const char* name : {"CB2", "RosenSuzuki"}) {
+    const TestProblem tp = test::FindTestProblem(name);
+    auto problem = tp.make();
+    PolakHeOptions options;
+    options.max_iterations = 5000;
+    options.max_evaluations = 200000;
+    const MinimaxResult full = SolvePolakHe(*problem, tp.info.x0, options);
+    ASSERT_EQ(full.status, SolverStatus::kConverged) << name;
+    // The first logged feasible objective more than a tenth of the way from the optimum.
+    double target = NAN;
+    int at = -1;
+    for (size_t i = 0; i < full.log.size(); ++i) {
+      if (full.log[i].violation <= 0.0 && full.log[i].objective > full.objective + 1e-3) {
+        target = full.log[i].objective;
+        at = static_cast<int>(i);
+      }
+    }
+    ASSERT_GE(at, 0) << name << ": no feasible iterate before the optimum";
+    options.target = target;
+    const MinimaxResult stopped = SolvePolakHe(*problem, tp.info.x0, options);
+    EXPECT_EQ(stopped.status, SolverStatus::kTargetReached) << name << ": " << stopped.message;
+    EXPECT_LE(stopped.objective, target) << name;
+    EXPECT_LE(stopped.max_violation, 0.0) << name;
+    EXPECT_LT(stopped.iterations, full.iterations) << name;
+    const auto reached = std::find_if(full.log.begin(), full.log.end(), [&](const auto& e) {
+      return e.violation <= 0.0 && e.objective <= target;
+    });
+    ASSERT_NE(reached, full.log.end());
+    EXPECT_EQ(stopped.objective, reached->objective) << name << ": the untargeted path";
+    options.target = full.objective - 1.0;
+    const MinimaxResult below = SolvePolakHe(*problem, tp.info.x0, options);
+    EXPECT_EQ(below.status, SolverStatus::kConverged) << name;
+    EXPECT_EQ(below.objective, full.objective) << name;
+  }
+  PolakHeOptions nan;
+  nan.target = NAN;
+  std::string error;
+  EXPECT_FALSE(nan.Validate(&error));
+  EXPECT_EQ(error.rfind("target", 0), 0u) << error;
 }
 
 TEST(PolakHeTest, ConcurrentSolvesGiveTheSequentialResults) {

@@ -431,6 +431,33 @@ TEST(Phi3Test, ProveBelowRunsTheRelaxationOnlyUnderItsThreshold) {
   EXPECT_NE(error.find("prove_below"), std::string::npos);
 }
 
+// `enough`: a caller asking only whether phi3 is below some value. Below the head-on pair's
+// 20.0873 m^2 the multi-start stops at the first control keeping it: a verified lower bound
+// (local, and at most the full value), found with fewer local iterations; at or above the
+// value nothing changes, to the bit.
+TEST(Phi3Test, EnoughStopsAtTheFirstControlKeepingIt) {
+  DroneProblem s(2, 35, 23.0);
+  const Eigen::VectorXd zeta = States({{0, 11.5, 16, -M_PI / 2}, {0, -11.5, 16, M_PI / 2}});
+  Phi3Options options;
+  options.prove = false;
+  Phi3Solver solver(s.fleet, s.grid, s.spec, options);
+  const Phi3Result full = solver.Solve(zeta);
+  ASSERT_NEAR(full.phi3, 20.0873, 1e-4) << full.message;
+  const Phi3Result part = solver.Solve(zeta, 0.0, nullptr, 12.0);
+  EXPECT_EQ(part.status, Phi3Status::kLocal) << part.message;
+  EXPECT_GE(part.phi3, 12.0);
+  EXPECT_LE(part.phi3, full.phi3);
+  EXPECT_TRUE(part.verified) << "the control keeps what it claims";
+  EXPECT_NE(part.message.find("stopped at phi3 >= 12"), std::string::npos) << part.message;
+  EXPECT_LT(part.iterations, full.iterations);
+  EXPECT_TRUE(part.zeta_gradient.size() == 0) << "not a local maximum: no envelope gradient";
+  const Phi3Result same = solver.Solve(zeta, 0.0, nullptr, full.phi3 * 1.5);
+  EXPECT_EQ(same.phi3, full.phi3);
+  EXPECT_EQ(same.status, full.status);
+  EXPECT_EQ(same.controls, full.controls);
+  EXPECT_EQ(same.starts.size(), full.starts.size());
+}
+
 TEST(Phi3Test, OptionsAreValidated) {
   Phi3Options o;
   o.local_solves = 0;

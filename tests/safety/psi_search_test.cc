@@ -81,8 +81,6 @@ TEST(InitialStateDomainTest, RepairBringsNearbyPointsIntoIrAndLeavesInnerPointsA
   EXPECT_GT(domain.scales()(3), 1.0);  // heading spread ~ 2 pi
 }
 
-// d phi3 / d zeta from the multipliers (the envelope theorem) against central differences of
-// phi3 itself, each re-solved locally from the solution's controls.
 // The cluster geometry: the closest two vehicles exactly `side` apart (a hair more) whatever
 // the shape; the regular polygon without offsets; every vehicle aimed at the circle's centre
 // turned by its twist, at its speed.
@@ -120,6 +118,48 @@ TEST(ClusterGeometryTest, ClosestPairIsTheSideForEveryShapeAndHeadingsAimAtTheCe
   }
 }
 
+// A polygon given by its vertices (the attack's coordinates): each vertex at its distance and
+// angle from vertex 0, the first side along the rotation, a hair beyond so that a side held
+// at r stays r; the vertices' centroid at the centre; every vehicle aimed at the centroid
+// turned by its twist.
+TEST(ClusterGeometryTest, APolygonPutsEachVertexAtItsDistanceAndAngleFromTheFirst) {
+  const Eigen::VectorXd centre = Eigen::Vector2d(3.0, -2.0);
+  const double rotation = 0.7;
+  for (const std::vector<double>& polygon :
+       {std::vector<double>{27.5, 27.5, 1.17}, std::vector<double>{27.5, 47.0, 0.55, 27.5, 1.2}}) {
+    const int k = static_cast<int>(polygon.size() + 3) / 2;
+    ClusterEncounter e;
+    e.polygon = polygon;
+    for (int m = 0; m < k; ++m) {
+      e.twists.push_back(0.05 * m - 0.04);
+      e.speeds.push_back(13.0 + m);
+    }
+    std::vector<Eigen::VectorXd> p, v;
+    ClusterGeometry(e, centre, rotation, &p, &v);
+    ASSERT_EQ(static_cast<int>(p.size()), k);
+    Eigen::VectorXd centroid = Eigen::Vector2d::Zero();
+    for (const Eigen::VectorXd& q : p) centroid += q / k;
+    EXPECT_NEAR((centroid - centre).norm(), 0.0, 1e-9);
+    for (int m = 1; m < k; ++m) {
+      const Eigen::VectorXd from = p[m] - p[0];
+      const double distance = m == 1 ? polygon[0] : polygon[2 * m - 3];
+      const double angle = m == 1 ? 0.0 : polygon[2 * m - 2];
+      EXPECT_GE(from.norm(), distance);
+      EXPECT_NEAR(from.norm(), distance, 1e-9);
+      EXPECT_NEAR(std::remainder(std::atan2(from(1), from(0)) - rotation - angle, 2.0 * M_PI),
+                  0.0, 1e-12);
+    }
+    for (int m = 0; m < k; ++m) {
+      const Eigen::VectorXd in = (centre - p[m]).normalized();
+      const double turned = std::atan2(in(0) * v[m](1) - in(1) * v[m](0), in.dot(v[m]));
+      EXPECT_NEAR(turned, e.twists[m], 1e-9);
+      EXPECT_NEAR(v[m].norm(), e.speeds[m], 1e-9);
+    }
+  }
+}
+
+// d phi3 / d zeta from the multipliers (the envelope theorem) against central differences of
+// phi3 itself, each re-solved locally from the solution's controls.
 TEST(Phi3ZetaGradientTest, MatchesFiniteDifferencesOfPhi3) {
   DroneProblem p(2, 20);
   Phi3Solver solver(p.fleet, p.grid, p.spec);
@@ -382,6 +422,33 @@ TEST(PsiSearchTest, AttackStageIsWithinItsBudgetAndDeterministicAcrossThreadCoun
   const PsiResult one = PsiSearch(p.fleet, p.grid, p.spec, o).Run(25.0, nullptr);
   EXPECT_EQ(one.psi, two.psi);
   EXPECT_EQ(one.worst.zeta, two.worst.zeta);
+}
+
+// Partial evaluations change no move: a probe stopped at the value it had to beat would not
+// have beaten it evaluated to the end, and one that beats it is never stopped. So the paper's
+// Hooke-Jeeves (from random vectors, every base evaluated in full) makes the same moves and
+// finds the same worst case both ways; the partial run stops some probes early, the full run
+// none.
+TEST(PsiSearchTest, PartialEvaluationsMakeTheSameMoves) {
+  DroneProblem p(3, 35, 25.0);
+  PsiOptions o = SmallSearch(PsiMethod::kHookeJeeves, 40, 2);
+  o.edge_starts = 0;
+  const PsiResult partial = PsiSearch(p.fleet, p.grid, p.spec, o).Run(25.0, nullptr);
+  o.partial_evaluations = false;
+  const PsiResult full = PsiSearch(p.fleet, p.grid, p.spec, o).Run(25.0, nullptr);
+  ASSERT_EQ(partial.status, PsiStatus::kOk) << partial.message;
+  ASSERT_EQ(full.status, PsiStatus::kOk) << full.message;
+  EXPECT_EQ(partial.psi, full.psi);
+  EXPECT_EQ(partial.worst.zeta, full.worst.zeta);
+  EXPECT_EQ(partial.history, full.history);
+  EXPECT_EQ(partial.evaluations, full.evaluations);
+  auto partials = [](const PsiResult& r) {
+    return std::count_if(r.candidates.begin(), r.candidates.end(),
+                         [](const Phi3Record& c) { return c.partial; });
+  };
+  EXPECT_GT(partials(partial), 0);
+  EXPECT_EQ(partials(full), 0);
+  EXPECT_FALSE(partial.worst.partial);
 }
 
 // A fleet of two kinds gets a cluster of every kind of triple, quadruple, ..., the fastest first:

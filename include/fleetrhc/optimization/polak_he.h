@@ -13,6 +13,7 @@
 #ifndef FLEETRHC_OPTIMIZATION_POLAK_HE_H_
 #define FLEETRHC_OPTIMIZATION_POLAK_HE_H_
 
+#include <limits>
 #include <string>
 
 #include "fleetrhc/optimization/minimax_problem.h"
@@ -49,6 +50,9 @@ struct PolakHeOptions {
   int max_evaluations = 20000;  // Evaluate() calls, including line-search trials
   int max_step_reductions = 80;  // beta^80 ~ 2e-6
   double max_time_s = 0.0;       // wall-clock limit; 0 = none
+  // Stop (kTargetReached) at the first feasible iterate with psi0 <= target: a caller that
+  // only needs to know whether the optimum is below some value (-inf: never).
+  double target = -std::numeric_limits<double>::infinity();
   SimplexQpOptions qp;
   PolakHeMetric metric = PolakHeMetric::kIdentity;
   // Levenberg-Marquardt regularisation of the metric: (1 + r) B on the diagonal plus

@@ -22,6 +22,7 @@ enum class SolverStatus {
                       // the constraint violation): no feasible point was found
   kNumericalFailure,  // non-finite values, or the subproblem could not be solved
   kInvalidInput,      // options out of range, or an x0 / problem the solver cannot take
+  kTargetReached,     // a feasible iterate reached the caller's target (PolakHeOptions::target)
 };
 std::string ToString(SolverStatus status);
 

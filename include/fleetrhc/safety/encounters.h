@@ -59,9 +59,17 @@ bool EmbedPair(const InitialStateDomain& domain, int a, int b, const PairEncount
 // `side` (>= r) apart; vehicle m flying at speeds[m] (m/s) toward the circle's centre turned
 // by twists[m] (rad; 0: straight at it). Three drones converging so decide psi where no pair
 // alone would; the offsets give every triangle (and the cyclic polygons).
+//
+// With `polygon` (2k - 3 numbers) the vertices are given instead: vertex 0 at the origin,
+// vertex 1 polygon[0] from it along the rotation, vertex i >= 2 polygon[2i - 3] from vertex 0
+// at the angle polygon[2i - 2] (rad) from vertex 1's direction; every vehicle flies toward
+// the vertices' centroid (placed at `centre`) turned by its twist; `side` and `offsets` are
+// unused. Every polygon, and a pair's distance from vertex 0 is one coordinate: a search can
+// hold two sides of a triangle exactly at r, where its worst cases sit.
 struct ClusterEncounter {
   double side = 0.0;
   std::vector<double> twists, speeds, offsets;
+  std::vector<double> polygon;
 };
 
 // The cluster's positions and velocities (first two axes), its centre at `centre`, the

@@ -30,6 +30,10 @@ struct Phi3Record {
   Eigen::VectorXd controls;        // the solution (empty when none was found)
   Eigen::VectorXd zeta_gradient;   // d phi3 / d zeta from the multipliers (empty if unknown)
   double time_s = 0.0;             // wall time of the evaluation
+  // Stopped once a control kept `enough` (PsiEngine::Request): `value` is a lower bound at
+  // least that, not a local maximum, and there is no zeta_gradient. Derived from the key's
+  // `enough` and the value, so not stored.
+  bool partial = false;
 };
 
 // Evaluations keyed by a string the search derives from (r, zeta, warm start). Find and Save

@@ -168,9 +168,13 @@ class Phi3Solver {
              const Phi3Options& options = {});
   ~Phi3Solver();
   // phi3(r, zeta); r > 0 overrides spec.safety.r. A warm start (controls, e.g. the solution
-  // at a nearby zeta) is one more local solve, run before the combinations'.
+  // at a nearby zeta) is one more local solve, run before the combinations'. `enough` (m^2):
+  // the caller only needs to know whether phi3 is below it (a search comparing with the best
+  // so far), so the multi-start, and each local solve, ends at the first feasible control
+  // keeping it; the value is then that control's, `local`, a lower bound >= enough.
   Phi3Result Solve(const Eigen::VectorXd& zeta, double r = 0.0,
-                   const Eigen::VectorXd* warm_start = nullptr);
+                   const Eigen::VectorXd* warm_start = nullptr,
+                   double enough = std::numeric_limits<double>::infinity());
   // A local solve of (45) from given controls (no multi-start).
   MinimaxResult SolveLocal(const Eigen::VectorXd& zeta, const Eigen::VectorXd& u0, double r = 0.0);
   // Tries to prove phi3(r, zeta) <= target with the a-priori bound and the relaxations of the
@@ -203,6 +207,7 @@ class Phi3Solver {
   std::unique_ptr<internal::StartLibrary> starts_;
   std::chrono::steady_clock::time_point solve_start_;
   double deadline_s_ = 0.0;  // s after solve_start_; 0: none
+  double enough_ = std::numeric_limits<double>::infinity();  // of the current Solve, m^2
 };
 
 }  // namespace fleetrhc
