@@ -221,6 +221,8 @@ MinimaxResult Phi3Solver::SolveLocal(const Eigen::VectorXd& zeta, const Eigen::V
                                      double r) {
   Phi3Problem& problem = ProblemFor(r > 0.0 ? r : spec().safety.r);
   problem.SetInitialState(zeta);
+  deadline_s_ = 0.0;  // neither the last Solve's budget nor its `enough`
+  enough_ = INFINITY;
   return LocalSolve(problem, u0);
 }
 

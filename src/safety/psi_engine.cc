@@ -12,9 +12,11 @@ namespace fleetrhc::internal {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// A record of a request with `enough` that stopped there (Phi3Solver::Solve).
+// A record of a request with `enough` that stopped there (Phi3Solver::Solve stops at the
+// first value reaching it, so every such value did; one the a-priori bound proved as well
+// counts too: it has no zeta-gradient).
 bool IsPartial(const Phi3Record& record, double enough) {
-  return enough < kInf && record.status == Phi3Status::kLocal && record.value >= enough;
+  return enough < kInf && Usable(record) && record.value >= enough;
 }
 }  // namespace
 
@@ -243,19 +245,27 @@ Phi3Record PsiEngine::Complete(const Eigen::VectorXd& zeta, const Phi3Record& re
   if (remaining() <= 0) return Phi3Record{};
   // Copies: the arguments may live in the pool, which the evaluation grows.
   const Eigen::VectorXd at = zeta, warm = record.controls;
-  return EvaluateOne(at, &warm);
+  const size_t before = pool_.size();
+  Phi3Record full = EvaluateOne(at, &warm);
+  for (size_t p = before; p < pool_.size(); ++p) pool_[p].taken = true;  // started from now
+  return full;
 }
 
 double PsiEngine::PoolRank(int rank) const {
   std::vector<double> values;
-  for (const Point& p : pool_) values.push_back(p.record.value);
+  for (const Point& p : pool_) {
+    if (!p.taken && !p.record.partial) values.push_back(p.record.value);
+  }
   if (rank < 1 || static_cast<int>(values.size()) < rank) return kInf;
   std::nth_element(values.begin(), values.begin() + (rank - 1), values.end());
   return values[rank - 1];
 }
 
 void PsiEngine::SortPool() {
+  // Full values first: a partial one is a lower bound just above what its probe had to beat,
+  // often a point next to one already searched from.
   std::stable_sort(pool_.begin(), pool_.end(), [](const Point& a, const Point& b) {
+    if (a.record.partial != b.record.partial) return b.record.partial;
     return a.record.value < b.record.value;
   });
 }

@@ -131,10 +131,12 @@ void PatternSearch(std::vector<Point>* starts, std::vector<Point>* seen,
   for (size_t w = 0; w < walks.size(); ++w) (*starts)[w] = walks[w].at;
 }
 
-// Orders points for the embeddings: confirmed values first, then screened ones, least first.
+// Orders points for the embeddings: full confirmed values first, then full screened ones,
+// then partial ones (lower bounds of probes that lost), least first.
 template <class Point>
 void SortConfirmedFirst(std::vector<Point>* points) {
   std::stable_sort(points->begin(), points->end(), [](const Point& a, const Point& b) {
+    if (a.partial != b.partial) return b.partial;
     if (a.confirmed != b.confirmed) return a.confirmed;
     return a.value < b.value;
   });
@@ -152,6 +154,7 @@ void EvaluateSubfleet(PsiEngine& engine, const std::vector<int>& vehicles, int b
   for (int q = std::max(0, count); q < static_cast<int>(points->size()); ++q) {
     if (!confirm) (*points)[q].value = kInf;
     (*points)[q].confirmed = false;
+    (*points)[q].partial = false;
   }
   if (count <= 0) return;
   PsiSearch& search = engine.search();
@@ -168,6 +171,7 @@ void EvaluateSubfleet(PsiEngine& engine, const std::vector<int>& vehicles, int b
     const Phi3Result res =
         search.SubfleetSolver(vehicles, thread, confirm).Solve(zeta, r, nullptr, enough);
     p.value = res.status == Phi3Status::kFailed ? kInf : res.phi3;
+    p.partial = enough < kInf && p.value >= enough && std::isfinite(p.value);
   });
   *used += count;
   engine.CountSubfleetEvaluations(count);
@@ -190,6 +194,7 @@ struct StagePoint {
   bool confirmed = false;  // value from the confirming phi3
   // m^2: a screening needs the value only up to here (a walk's probe: the walk's value).
   double enough = kInf;
+  bool partial = false;  // stopped there: `value` is a lower bound at least `enough`
 };
 
 // The pair stage's variables: the encounter (D, angle, miss, speed_a, speed_b), its midpoint
@@ -644,7 +649,7 @@ class ClusterStage {
 
   // `count` random polygons (the attack; ClusterEncounter::polygon): a triangle with its two
   // sides from vertex 0 each exactly r or up to half a step of closure more and the angle
-  // between them 60 deg +- 0.3 rad; four vehicles on a parallelogram of such sides with an
+  // between them 60 deg +- 0.3 rad, at least what keeps the third side r; four vehicles on a parallelogram of such sides with an
   // angle of 60 to 95 deg, half of them with the fourth vertex moved up to r / 10 (squeezed
   // and stretched); five or more on a circle, each vertex moved up to 0.35 rad along it. Each
   // vehicle turned up to 0.3 rad from the centroid, at its upper speed bound or anywhere in
@@ -663,7 +668,12 @@ class ClusterStage {
     for (int q = 0; q < count; ++q) {
       ClusterPoint p;
       if (k == 3) {
-        p.e.polygon = {side(), side(), uniform(M_PI / 3.0 - 0.3, M_PI / 3.0 + 0.3)};
+        // The angle at vertex 0 no smaller than keeps the third side r (law of cosines).
+        const double a = side(), b = side();
+        const double least = std::acos(std::clamp(
+            (a * a + b * b - separation_ * separation_) / (2.0 * a * b), -1.0, 1.0)) + 1e-9;
+        const double lo = std::max(M_PI / 3.0 - 0.3, least);
+        p.e.polygon = {a, b, uniform(lo, std::max(lo, M_PI / 3.0 + 0.3))};
       } else if (k == 4) {
         const double a = side(), b = side(), angle = uniform(M_PI / 3.0, 95.0 * M_PI / 180.0);
         const double jitter = uniform(0.0, 1.0) < 0.5 ? 0.1 * separation_ : 0.0;
@@ -842,15 +852,16 @@ std::vector<std::vector<int>> AimableClusters(PsiEngine& engine) {
 // among that many least (the confirmed ones and the walks' starts come from there).
 void ScreenThenConfirm(ClusterStage& stage, std::vector<ClusterPoint>* points, int confirmed) {
   const int rank = 4 * confirmed;
+  const size_t batch_size = static_cast<size_t>(std::max(kBatch, rank));
   std::vector<double> screened;
-  for (size_t start = 0; start < points->size(); start += kBatch) {
+  for (size_t start = 0; start < points->size(); start += batch_size) {
     double enough = kInf;
     if (static_cast<int>(screened.size()) >= rank) {
       std::nth_element(screened.begin(), screened.begin() + (rank - 1), screened.end());
       enough = screened[rank - 1];
     }
-    std::vector<ClusterPoint> batch(points->begin() + start,
-                                    points->begin() + std::min(points->size(), start + kBatch));
+    std::vector<ClusterPoint> batch(
+        points->begin() + start, points->begin() + std::min(points->size(), start + batch_size));
     for (ClusterPoint& p : batch) p.enough = enough;
     stage.Evaluate(&batch, false);
     for (size_t q = 0; q < batch.size(); ++q) {

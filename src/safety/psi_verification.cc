@@ -105,6 +105,7 @@ void VerifyWorstCases(const Fleet& fleet, const TimeGrid& grid, const ProblemSpe
         record.min_distance_continuous = check.min_distance_continuous;
         record.zeta_gradient = check.zeta_gradient;
         record.upper_bound = bound;
+        record.partial = false;
         excess_at[at] = 0.0;
         solved[at] = 1;  // the raising verifier's own value; those after it still to come
         break;
