@@ -245,27 +245,25 @@ Phi3Record PsiEngine::Complete(const Eigen::VectorXd& zeta, const Phi3Record& re
   if (remaining() <= 0) return Phi3Record{};
   // Copies: the arguments may live in the pool, which the evaluation grows.
   const Eigen::VectorXd at = zeta, warm = record.controls;
-  const size_t before = pool_.size();
-  Phi3Record full = EvaluateOne(at, &warm);
-  for (size_t p = before; p < pool_.size(); ++p) pool_[p].taken = true;  // started from now
-  return full;
+  // The full record joins the pool untaken: another strategy may start from it too (it is
+  // in the store, so that costs no solve).
+  return EvaluateOne(at, &warm);
 }
 
 double PsiEngine::PoolRank(int rank) const {
   std::vector<double> values;
-  for (const Point& p : pool_) {
-    if (!p.taken && !p.record.partial) values.push_back(p.record.value);
-  }
+  for (const Point& p : pool_) values.push_back(p.record.value);
   if (rank < 1 || static_cast<int>(values.size()) < rank) return kInf;
   std::nth_element(values.begin(), values.begin() + (rank - 1), values.end());
   return values[rank - 1];
 }
 
 void PsiEngine::SortPool() {
-  // Full values first: a partial one is a lower bound just above what its probe had to beat,
-  // often a point next to one already searched from.
+  // By value, partial ones among the full: a partial value (just above what its probe had to
+  // beat) ranks as the full one would, next to the worst points (ordering them last cut the
+  // descents and polls off the valleys: on the paper's fleet their bests went from 4.09 to
+  // 4.22 and 6.80 m).
   std::stable_sort(pool_.begin(), pool_.end(), [](const Point& a, const Point& b) {
-    if (a.record.partial != b.record.partial) return b.record.partial;
     return a.record.value < b.record.value;
   });
 }

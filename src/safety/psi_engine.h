@@ -60,13 +60,12 @@ class PsiEngine {
                          double enough = std::numeric_limits<double>::infinity());
   // A point to start from, evaluated in full (re-evaluated, warm, when it was partial).
   Phi3Record Complete(const Eigen::VectorXd& zeta, const Phi3Record& record);
-  // For random vectors: the value of the `rank`-th best untaken, full point of the pool
-  // (infinity while there are fewer): a vector above it cannot be among the starts the
-  // strategies take first.
+  // For random vectors: the value of the pool's `rank`-th best point (infinity while the pool
+  // is smaller): a vector above it cannot be among the starts the strategies take first.
   double PoolRank(int rank) const;
   void BeginStage(const std::string& name);
-  // The pool of evaluated points, best first, partial ones after every full one (stable:
-  // ties keep evaluation order); `taken` marks those a strategy already started from.
+  // The pool of evaluated points, best first (stable: ties keep evaluation order); `taken`
+  // marks those a strategy already started from.
   std::vector<Point>& pool() { return pool_; }
   void SortPool();
   // The next random vector of I(r) (every other one with its closest pair moved to r), after
