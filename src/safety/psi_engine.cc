@@ -22,7 +22,6 @@ bool IsPartial(const Phi3Record& record, double enough) {
 
 bool Usable(const Phi3Record& record) { return record.status != Phi3Status::kFailed; }
 
-
 double ValueOf(const Phi3Record& record) { return Usable(record) ? record.value : kInf; }
 
 PsiEngine::PsiEngine(PsiSearch& search, double r, EvaluationStore* store,
@@ -294,13 +293,11 @@ void PsiEngine::Account(const Phi3Record& record) {
   Keep(record);
   switch (record.status) {
     case Phi3Status::kOptimal: ++result_.optimal; break;
-    case Phi3Status::kLocal:
-      ++result_.local;
-      result_.partial += record.partial ? 1 : 0;
-      break;
+    case Phi3Status::kLocal: ++result_.local; break;
     case Phi3Status::kInfeasible: ++result_.infeasible; break;
     case Phi3Status::kFailed: ++result_.failed; break;
   }
+  result_.partial += record.partial ? 1 : 0;
   if (record.status == Phi3Status::kFailed) ++result_.unresolved;
   if (!Usable(record)) return;
   if (stage_ >= 0) {

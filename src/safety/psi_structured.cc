@@ -143,10 +143,11 @@ void SortConfirmedFirst(std::vector<Point>* points) {
 }
 
 // Evaluates sub-fleet configurations in parallel within a budget, screened or confirmed, each
-// only up to its `enough` (PsiOptions::partial_evaluations); counts them in the result. Past the budget a probe is not evaluated (infinity) and a point
-// to confirm keeps its screened value, unconfirmed: the grid of a small budget must not erase
-// the starts it found (their fleet embeddings are confirmed by the engine anyway). A
-// configuration that cannot be built is infinity.
+// only up to its `enough` (PsiOptions::partial_evaluations); counts them in the result. Past
+// the budget a probe is not evaluated (infinity) and a point to confirm keeps its screened
+// value, unconfirmed: the grid of a small budget must not erase the starts it found (their
+// fleet embeddings are confirmed by the engine anyway). A configuration that cannot be built
+// is infinity.
 template <class Point, class Build>
 void EvaluateSubfleet(PsiEngine& engine, const std::vector<int>& vehicles, int budget, int* used,
                       std::vector<Point>* points, bool confirm, Build build) {
@@ -165,6 +166,7 @@ void EvaluateSubfleet(PsiEngine& engine, const std::vector<int>& vehicles, int b
     p.confirmed = confirm;
     if (!build(p, &zeta)) {
       p.value = kInf;
+      p.partial = false;
       return;
     }
     const double enough = engine.options().partial_evaluations ? p.enough : kInf;
@@ -649,11 +651,11 @@ class ClusterStage {
 
   // `count` random polygons (the attack; ClusterEncounter::polygon): a triangle with its two
   // sides from vertex 0 each exactly r or up to half a step of closure more and the angle
-  // between them 60 deg +- 0.3 rad, at least what keeps the third side r; four vehicles on a parallelogram of such sides with an
-  // angle of 60 to 95 deg, half of them with the fourth vertex moved up to r / 10 (squeezed
-  // and stretched); five or more on a circle, each vertex moved up to 0.35 rad along it. Each
-  // vehicle turned up to 0.3 rad from the centroid, at its upper speed bound or anywhere in
-  // its range; at the centre of S. Reproducible from `seed` alone.
+  // between them 60 deg +- 0.3 rad, at least what keeps the third side r; four vehicles on a
+  // parallelogram of such sides with an angle of 60 to 95 deg, half of them with the fourth
+  // vertex moved up to r / 10 (squeezed and stretched); five or more on a circle, each vertex
+  // moved up to 0.35 rad along it. Each vehicle turned up to 0.3 rad from the centroid, at its
+  // upper speed bound or anywhere in its range; at the centre of S. Reproducible from `seed`.
   std::vector<ClusterPoint> RandomPolygons(int count, uint64_t seed) const {
     const int k = static_cast<int>(members_.size());
     uint64_t draws = 0;

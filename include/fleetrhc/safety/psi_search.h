@@ -63,7 +63,7 @@ struct PsiOptions {
   // A poll's probe, a line search's trial, a walk's probe or a random vector is evaluated only
   // as far as the strategy needs: it stops at the first control keeping the value it must
   // beat (Phi3Record::partial; at least the worst so far, so never a candidate worst case). A
-  // value above that changes no decision of the search. False: every evaluation to the end.
+  // value above that changes no move of the search. False: every evaluation to the end.
   bool partial_evaluations = true;
   // Hooke-Jeeves: from a vector of I(r), poll +-step*scale along every coordinate; move to the
   // best improving probe (or the combination of the improving moves), then try the pattern
@@ -195,7 +195,7 @@ struct PsiResult {
   int confirmations = 0;      // candidate worst cases re-solved with confirm_starts starts
   int corrected = 0;          // of which the wider multi-start raised by > 1e-6 relative
   int optimal = 0, local = 0, infeasible = 0, failed = 0;  // their statuses
-  int partial = 0;  // of the local ones, stopped where the search needed no more (partial)
+  int partial = 0;  // of them, stopped where the search needed no more (Phi3Record::partial)
   // Failed evaluations (no feasible control found, phi3 unknown and possibly 0 (42)): psi is
   // not certified while any remain (e.g. a wind that pushes a vehicle at the edge of S out).
   int unresolved = 0;
