@@ -82,25 +82,37 @@ StartLibrary::StartLibrary(const Fleet& fleet, const TimeGrid& grid)
     bool ignores = grid_.integrator() == Integrator::kEuler;
     for (int row : fleet.position_indices(i)) ignores = ignores && dfdu.row(row).isZero(0.0);
     v.position_lags_input = ignores;
+    v.state_bounds = model.StateBounds();
+    const int n = model.StateDim();
+    for (Eigen::VectorXd* buffer : {&v.step.k1, &v.step.k2, &v.step.k3, &v.step.k4,
+                                    &v.step.stage, &v.step.x, &v.step.next}) {
+      buffer->resize(n);
+    }
+    v.step.level.resize(model.InputDim());
+    v.step.blend.resize(model.InputDim());
+    v.step.controls.resize(static_cast<Eigen::Index>(grid_.steps()) * model.InputDim());
   }
 }
 
 namespace {
 
-// One step of the grid's integrator for a single vehicle (as the rollout does it).
+// One step of the grid's integrator for a single vehicle (as the rollout does it), in
+// buffers sized once: the start library rolls out hundreds of manoeuvres per phi3.
 void StepOnce(const VehicleModel& model, const TimeGrid& grid, const Eigen::VectorXd& x,
-              const Eigen::VectorXd& u, Eigen::VectorXd* next) {
+              const Eigen::VectorXd& u, StepBuffers& b, Eigen::VectorXd* next) {
   const double sigma = grid.step();
-  Eigen::VectorXd k1(x.size()), k2(x.size()), k3(x.size()), k4(x.size());
-  model.Dynamics(x, u, k1);
+  model.Dynamics(x, u, b.k1);
   if (grid.integrator() == Integrator::kEuler) {
-    *next = x + sigma * k1;
+    *next = x + sigma * b.k1;
     return;
   }
-  model.Dynamics(x + 0.5 * sigma * k1, u, k2);
-  model.Dynamics(x + 0.5 * sigma * k2, u, k3);
-  model.Dynamics(x + sigma * k3, u, k4);
-  *next = x + (sigma / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  b.stage = x + 0.5 * sigma * b.k1;
+  model.Dynamics(b.stage, u, b.k2);
+  b.stage = x + 0.5 * sigma * b.k2;
+  model.Dynamics(b.stage, u, b.k3);
+  b.stage = x + sigma * b.k3;
+  model.Dynamics(b.stage, u, b.k4);
+  *next = x + (sigma / 6.0) * (b.k1 + 2.0 * b.k2 + 2.0 * b.k3 + b.k4);
 }
 
 bool WithinStateBounds(const VehicleModel& model, const std::vector<StateBound>& bounds,
@@ -119,27 +131,34 @@ double StartLibrary::Rollout(Vehicle& v, const Eigen::VectorXd& zeta_i, const Ma
   const int N = grid_.steps(), nd = grid_.sample_steps();
   const int dim = static_cast<int>(v.levels[0].size());
   const VehicleModel& model = v.alone->model(0);
-  const std::vector<StateBound> bounds = model.StateBounds();
+  const std::vector<StateBound>& bounds = v.state_bounds;
   const Eigen::VectorXd& zero = v.levels[0];
+  StepBuffers& b = v.step;
   // A governor keeps the state bounds where it can: an input that would break one at the next
   // step is blended toward the zero input (e.g. no more acceleration at v_max), so that a
   // manoeuvre's evasive side is not spoilt by a violation the repair could not undo.
-  Eigen::VectorXd u(N * dim), x = zeta_i, next(x.size());
+  Eigen::VectorXd& u = b.controls;
+  Eigen::VectorXd& x = b.x;
+  Eigen::VectorXd& next = b.next;
+  Eigen::VectorXd& level = b.level;
+  x = zeta_i;
   for (int k = 0; k < N; ++k) {
-    Eigen::VectorXd level = v.levels[k < m.hold ? m.level : m.rest];
-    StepOnce(model, grid_, x, level, &next);
+    level = v.levels[k < m.hold ? m.level : m.rest];
+    StepOnce(model, grid_, x, level, b, &next);
     if (!bounds.empty() && !WithinStateBounds(model, bounds, next)) {
       double lo = 0.0, hi = 1.0;  // the blend that keeps the bounds, by bisection
       for (int it = 0; it < 12; ++it) {
         const double mid = 0.5 * (lo + hi);
-        StepOnce(model, grid_, x, zero + mid * (level - zero), &next);
+        b.blend = zero + mid * (level - zero);
+        StepOnce(model, grid_, x, b.blend, b, &next);
         (WithinStateBounds(model, bounds, next) ? lo : hi) = mid;
       }
-      level = zero + lo * (level - zero);
-      StepOnce(model, grid_, x, level, &next);
+      b.blend = zero + lo * (level - zero);
+      level = b.blend;
+      StepOnce(model, grid_, x, level, b, &next);
     }
     u.segment(k * dim, dim) = level;
-    x = next;
+    x.swap(next);
   }
   if (controls != nullptr) std::copy(u.data(), u.data() + u.size(), controls);
   v.trajectory->Compute(zeta_i, u);
@@ -165,9 +184,13 @@ void StartLibrary::Build(const Eigen::VectorXd& zeta, const ProblemSpec& spec, d
   kind_ = spec.safety.separation;
   tolerance_ = tolerance;
   // Each vehicle's own constraints (S, state bounds, holding pattern): the one-vehicle
-  // problem's, which has no pairs.
-  for (int i = 0; i < nv; ++i) {
-    vehicles_[i].functions = BuildProblemFunctions(*vehicles_[i].alone, grid_, spec, 1);
+  // problem's, which has no pairs. Built once per spec and r (a solver's problem at each r).
+  const std::pair<const ProblemSpec*, double> key(&spec, spec.safety.r);
+  if (key != functions_for_) {
+    for (int i = 0; i < nv; ++i) {
+      vehicles_[i].functions = BuildProblemFunctions(*vehicles_[i].alone, grid_, spec, 1);
+    }
+    functions_for_ = key;
   }
   // Velocities at the zero input, and how far each vehicle can get: straight-line encounter
   // times give the evasive holds.
@@ -217,6 +240,7 @@ void StartLibrary::Build(const Eigen::VectorXd& zeta, const ProblemSpec& spec, d
     std::vector<double> buffer((nd + 1) * d);
     const size_t control_size = static_cast<size_t>(N) * fleet.input_dim(i);
     std::vector<double> used(control_size);
+    std::vector<double> trial((nd + 1) * d), trial_controls(control_size);
     v.controls.clear();
     for (int level = 0; level < static_cast<int>(v.levels.size()); ++level) {
       for (int hold : holds) {
@@ -226,7 +250,6 @@ void StartLibrary::Build(const Eigen::VectorXd& zeta, const ProblemSpec& spec, d
         if (m.violation > tolerance && hold < N) {
           // Back into S: the rest level that ends least outside it.
           Manoeuvre best = m;
-          std::vector<double> trial((nd + 1) * d), trial_controls(control_size);
           for (int rest = 1; rest < static_cast<int>(v.levels.size()); ++rest) {
             Manoeuvre c{level, hold, rest, 0.0};
             c.violation = Rollout(v, zi, c, trial.data(), trial_controls.data());
@@ -431,6 +454,19 @@ void StartLibrary::Search(int depth, double separation, double committed, double
 }
 
 void StartLibrary::Offer(const Combination& offered) {
+  // A combination no better than a full list's worst changes nothing in it (neither a new
+  // entry nor a replacement of one with the same sides): checked before the sides are.
+  auto below = [&](const std::vector<Combination>& list, double Combination::*score) {
+    if (static_cast<int>(list.size()) < capacity_) return false;
+    for (const Combination& o : list) {
+      if (offered.*score > o.*score) return false;
+    }
+    return true;
+  };
+  if (below(all_, &Combination::separation) && below(committed_, &Combination::committed) &&
+      (!offered.feasible || below(feasible_, &Combination::separation))) {
+    return;
+  }
   // The combination's critical vehicles: those of the pairs within twice its least squared
   // separation (full or committed). Two combinations are the same start when their critical
   // vehicles evade to the same sides: variants that differ only in how hard or how long, or

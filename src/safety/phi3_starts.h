@@ -17,6 +17,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -50,6 +51,11 @@ struct Combination {
   std::vector<char> critical;  // per vehicle: in a pair near the least separation
 };
 
+// Work vectors of one vehicle's rollouts (sized once).
+struct StepBuffers {
+  Eigen::VectorXd k1, k2, k3, k4, stage, x, next, level, blend, controls;
+};
+
 class StartLibrary {
  public:
   // `fleet` must outlive the library.
@@ -57,7 +63,8 @@ class StartLibrary {
 
   // Manoeuvres and tables at zeta for `spec` (its r, S, state bounds, holding pattern and
   // separation). Pairs whose every entry exceeds `cap` (an upper bound on phi3) cannot bind
-  // and are left out of the search.
+  // and are left out of the search. The vehicles' own constraints are rebuilt only when
+  // `spec` is another object or has another r: a spec must not change while it is in use.
   void Build(const Eigen::VectorXd& zeta, const ProblemSpec& spec, double cap, double tolerance);
 
   // Up to `count` combinations with distinct evasive levels, in turn the best feasible
@@ -85,6 +92,8 @@ class StartLibrary {
     std::vector<double> controls;            // per manoeuvre: N x m, as governed
     bool in_play = false;
     bool position_lags_input = false;  // Euler, and h's position rows ignore u
+    std::vector<StateBound> state_bounds;   // the model's
+    StepBuffers step;
   };
   struct PairTable {
     int i = 0, j = 0;
@@ -118,6 +127,7 @@ class StartLibrary {
   TimeGrid grid_;
   std::vector<Vehicle> vehicles_;
   std::vector<PairTable> pairs_;
+  std::pair<const ProblemSpec*, double> functions_for_{nullptr, 0.0};  // Vehicle::functions'
   SeparationKind kind_ = SeparationKind::kGrid;
   double tolerance_ = 1e-6;
   // Search state.
