@@ -344,6 +344,11 @@ Phi3Result Phi3Solver::Solve(const Eigen::VectorXd& zeta, double r_override,
     starts_->Build(zeta, problem.spec(), apriori.upper_bound, tol);
     combinations =
         starts_->Best(options_.local_solves, options_.max_combinations, &result.combinations);
+    // The roundabouts right after the best combination, so that the adaptive stop (after
+    // min_local_solves) never skips them.
+    std::vector<internal::Combination> rotations = starts_->Rotations(combinations);
+    combinations.insert(combinations.begin() + std::min<size_t>(1, combinations.size()),
+                        rotations.begin(), rotations.end());
   }
 
   // 2. Local solves: the warm start first, then the combinations in order, each repaired with

@@ -671,6 +671,46 @@ std::vector<Combination> StartLibrary::Best(int count, int max_visits, int* visi
   return out;
 }
 
+std::vector<Combination> StartLibrary::Rotations(const std::vector<Combination>& known) const {
+  std::vector<Combination> out;
+  if (order_.size() < 3) return out;
+  for (int sense : {1, -1}) {
+    Combination c;
+    c.manoeuvre = choice_;  // Best's choice for the vehicles not in play
+    bool complete = true;
+    for (int i : order_) {
+      const Vehicle& v = vehicles_[i];
+      int pick = -1;
+      for (int x = 0; x < static_cast<int>(v.manoeuvres.size()); ++x) {
+        const Manoeuvre& m = v.manoeuvres[x];
+        const int lateral = m.side > 1 ? 1 : (m.side < -1 ? -1 : 0);  // side = 3 lateral + vertical
+        if (lateral != sense) continue;
+        // Feasible first (a vehicle near S's edge may turn one way only briefly), then the
+        // longest hold, then the least violation.
+        const Manoeuvre* p = pick < 0 ? nullptr : &v.manoeuvres[pick];
+        const bool ok = m.violation <= tolerance_;
+        const bool p_ok = p != nullptr && p->violation <= tolerance_;
+        if (p == nullptr || (ok && !p_ok) ||
+            (ok == p_ok && (m.hold > p->hold ||
+                            (m.hold == p->hold && m.violation < p->violation - 1e-12)))) {
+          pick = x;
+        }
+      }
+      if (pick < 0) {
+        complete = false;  // a vehicle that cannot turn this way
+        break;
+      }
+      c.manoeuvre[i] = pick;
+    }
+    if (!complete) continue;
+    const bool seen = std::any_of(known.begin(), known.end(), [&](const Combination& o) {
+      return o.manoeuvre == c.manoeuvre;
+    });
+    if (!seen) out.push_back(std::move(c));
+  }
+  return out;
+}
+
 void StartLibrary::Controls(const Combination& c, Eigen::VectorXd* u,
                             std::vector<int>* pinned) const {
   const Fleet& fleet = *fleet_;

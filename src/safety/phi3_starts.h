@@ -73,6 +73,15 @@ class StartLibrary {
   // at most max_visits search nodes (the number visited in *visits).
   std::vector<Combination> Best(int count, int max_visits, int* visits);
 
+  // After Best: the roundabouts, when three or more vehicles are in play. In each, every
+  // vehicle in play turns the same way (first left, then right, as seen from above: its
+  // longest feasible hold of that lateral side, else the least violating one), the others
+  // as in Best.
+  // A converging cluster's best escape is often such a rotation, which the pair tables score
+  // poorly (their constant turns meet again late in the horizon) and a local solve from it
+  // reaches in a few dozen iterations. Those equal to one of `known` are left out.
+  std::vector<Combination> Rotations(const std::vector<Combination>& known) const;
+
   // The stacked controls of a combination, and per vehicle the steps to hold fixed while a
   // violation later in the horizon is repaired (its evasive part, up to its encounters).
   void Controls(const Combination& c, Eigen::VectorXd* u, std::vector<int>* pinned) const;

@@ -383,6 +383,61 @@ TEST(Phi3StartsTest, HeadOnPairGetsBothEvasiveSides) {
   EXPECT_NEAR(solver.Solve(zeta).phi3, 20.0873, 1e-4);
 }
 
+// Three drones converging on a triangle (two sides of 27.98 and 27.5 m, all at v_max, each
+// turned a little off the centroid) and one far away: an attack's walk ended here (session 13)
+// because the structured starts found only 4.0178 m. Every vehicle turning left (a
+// roundabout) keeps 5.7234 m; the pair tables score that poorly, since their constant turns
+// meet again late in the horizon.
+Eigen::VectorXd ConvergingTriangle() {
+  return States({{-13.109203603501674, -8.349562802412605, 16.0, 0.6850339967678412},
+                 {14.868816506140606, -8.349562802412605, 16.0, 2.641008043222255},
+                 {-1.759612902638933, 16.699125604825205, 16.0, -1.5428607244111623},
+                 {-100.76271631908304, -100.76271631908301, 13.0, 5.497787143782138}});
+}
+
+// The start library offers both roundabouts of a converging cluster: every vehicle in play
+// turning one way, then every one the other way.
+TEST(Phi3StartsTest, ConvergingClusterGetsBothRoundabouts) {
+  DroneProblem s(4, 35, 27.5);
+  internal::StartLibrary library(s.fleet, s.grid);
+  library.Build(ConvergingTriangle(), s.spec, std::numeric_limits<double>::infinity(), 1e-6);
+  int visits = 0;
+  const std::vector<internal::Combination> best = library.Best(6, 30000, &visits);
+  const std::vector<internal::Combination> rotations = library.Rotations(best);
+  ASSERT_EQ(rotations.size(), 2u);
+  // Describe: "i:(acceleration,yaw)xhold", yaw code 1 lower bound (right), 2 upper (left).
+  for (int r = 0; r < 2; ++r) {
+    const std::string d = library.Describe(rotations[r]);
+    for (int i = 0; i < 3; ++i) {
+      const size_t at = d.find(std::to_string(i) + ":(");
+      ASSERT_NE(at, std::string::npos) << d;
+      EXPECT_EQ(d[d.find(',', at) + 1], r == 0 ? '2' : '1') << "vehicle " << i << " in " << d;
+    }
+  }
+}
+
+// ... and phi3 at default settings finds the roundabout's value. The reference is a local
+// solve from every drone of the triangle turning left at full rate, built here by hand.
+TEST(Phi3Test, AConvergingTriangleEscapesByARoundabout) {
+  DroneProblem s(4, 35, 27.5);
+  const Eigen::VectorXd zeta = ConvergingTriangle();
+  Phi3Solver solver(s.fleet, s.grid, s.spec);
+  const int N = s.grid.steps();
+  Eigen::VectorXd left = Eigen::VectorXd::Zero(s.fleet.total_control_dim(N));
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < N; ++k) {
+      left(s.fleet.control_offset(i, N) + 2 * k + 1) = s.fleet.model(i).InputUpper()(1);
+    }
+  }
+  const MinimaxResult roundabout = solver.SolveLocal(zeta, left);
+  ASSERT_LE(roundabout.max_violation, 1e-6);
+  const double reference = -roundabout.objective;
+  EXPECT_NEAR(std::sqrt(reference), 5.7234, 1e-4);
+  const Phi3Result res = solver.Solve(zeta);
+  ExpectVerified(s, zeta, res);
+  EXPECT_GE(res.phi3, reference * (1.0 - 1e-6)) << res.message;
+}
+
 // Statuses never overclaim: optimal only with an upper bound within the gap, local with the
 // bound found (if any) above it; the bound is never below the value.
 TEST(Phi3Test, OptimalOnlyWithAProvingBound) {
