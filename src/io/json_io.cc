@@ -417,7 +417,12 @@ json CertificateToJson(const Fleet& fleet, int steps, const CertifyResult& c,
                          {"refuted", ok && r.refuted},
                          {"verified", r.verification.verified},
                          {"phi3_evaluations", r.evaluations},
-                         {"time_s", r.time_s}});
+                         {"time_s", r.time_s},
+                         // What keeps the verdict, re-checkable with phi3 and challenge.
+                         {"worst_zeta", ok && r.worst.zeta.size() > 0
+                                            ? InitialStatesToJson(fleet, r.worst.zeta, r.r)
+                                            : json(nullptr)},
+                         {"worst_status", ok ? json(ToString(r.worst.status)) : json(nullptr)}});
   }
   doc["evaluated"] = evaluated;
   // Each attack on an r* (CertifyOptions::attack_samples), as it was run.

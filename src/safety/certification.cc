@@ -133,7 +133,18 @@ CertifyResult CertifySeparation(PsiSearch& search, const CertifyOptions& options
       << (high.refuted ? "refuted: proven below rho_min"
                        : (high.unresolved > 0 ? "unresolved evaluations" : "below rho_min = "))
       << (high.refuted || high.unresolved > 0 ? "" : std::to_string(rho) + " m")
-      << "): no r <= r_max is certified; raise --r-max";
+      << "), so there is no certified end to bisect from; only r_max was evaluated (psi is "
+         "not monotone in r, so this does not rule out a smaller r)";
+    if (high.worst.status == Phi3Status::kInfeasible) {
+      // The terminal conditions cannot be met from there: a larger r does not make them easier.
+      m << ". Its worst case has no feasible control (phi3 = 0, (42)): from there no control "
+           "keeps every vehicle in S and every pair r apart at Delta (a vehicle on S's edge "
+           "that cannot turn back within Delta, or a pair that cannot open its distance to r "
+           "again); a larger r only makes the second harder. Check Delta, S and the vehicles' "
+           "limits, or try another --r-max";
+    } else {
+      m << "; try a larger --r-max";
+    }
     out.message = m.str();
     return out;
   }

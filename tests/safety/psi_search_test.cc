@@ -735,6 +735,34 @@ TEST(CertifyTest, BisectionBracketsTheSmallestCertifiedR) {
   }
 }
 
+// Drones turning at most 5 deg/s cannot come back into S within Delta = 7 s from its edge,
+// whatever r: certify says that r_max is not certified because its worst case has no
+// feasible control, and does not claim that no smaller r is certified.
+TEST(CertifyTest, AnRMaxWithoutAnyFeasibleControlSaysWhy) {
+  UnicycleParams sluggish;
+  sluggish.yaw_rate_max = 5.0 * M_PI / 180.0;
+  const Fleet fleet(std::vector<std::shared_ptr<const VehicleModel>>(
+      2, std::make_shared<UnicycleModel>(sluggish)));
+  DroneProblem p(2, 35);
+  PsiOptions o = SmallSearch(PsiMethod::kDescent, 12, 2);
+  o.edge_starts = 4;
+  o.stop_when_refuted = true;
+  PsiSearch search(fleet, p.grid, p.spec, o);
+  MemoryEvaluationStore store;
+  CertifyOptions options;
+  options.r_min = 4.0;
+  options.r_max = 30.0;
+  options.verify = false;
+  options.attack_samples = 0;
+  const CertifyResult c = CertifySeparation(search, options, &store);
+  EXPECT_FALSE(c.found);
+  ASSERT_EQ(c.evaluated.size(), 1u) << c.message;
+  EXPECT_EQ(c.evaluated[0].worst.status, Phi3Status::kInfeasible);
+  EXPECT_TRUE(test::Contains(c.message, "no feasible control")) << c.message;
+  EXPECT_TRUE(test::Contains(c.message, "does not rule out a smaller r")) << c.message;
+  EXPECT_FALSE(test::Contains(c.message, "no r <= r_max is certified")) << c.message;
+}
+
 // A search without structured stages certifies 25 m for three drones (its random vectors
 // miss the converging triangle); the attack on that r* refutes it, and certify reports a
 // larger r*, itself attacked, never the refuted one.
