@@ -13,8 +13,10 @@ structured and with 256 random starts; the least of those is the attack's value.
 Usage:
   scripts/attack_triangles.py CONFIG R [--samples 600] [--seed 1] [--cli build/apps/fleetrhc/fleetrhc]
       [--out ATTACK.json] [--jobs 2] [--refine 3] [--separation grid|continuous] [--vehicles 3]
-The first K = --vehicles vehicles form the polygon (their model: the config's first fleet entry);
-any others are put far out, on S's edge. Under a disturbance bound (safety.disturbance) the
+      [--members I,J,K]
+K = --vehicles vehicles form the polygon: the first K, or those --members names (indices in the
+fleet's order, entries expanded by their count), each with its own entry's speed range; any
+others are put far out, on S's edge. Every vehicle must be a unicycle ([x, y, v, heading]). Under a disturbance bound (safety.disturbance) the
 states are measurements, and their pairs may be 2 eta closer than r (docs/robust.md): the
 triangle's sides are then at least r - 2 eta. ATTACK.json is a ZETA.json for `fleetrhc phi3`,
 `rollout` and `challenge`.
@@ -47,32 +49,51 @@ def parse():
     p.add_argument("--refine", type=int, default=3, help="pattern searches from the best samples")
     p.add_argument("--separation", default=None, help="grid | continuous (default: the config's)")
     p.add_argument("--vehicles", type=int, default=3, help="vehicles converging (3 or 4)")
+    p.add_argument("--members", default=None,
+                   help="comma-separated indices of the converging vehicles (default: the first K)")
     return p.parse_args()
 
 
 def setup(args):
     cfg = yaml.safe_load(open(args.config))
     entries = cfg["fleet"]
-    first = entries[0]
-    count = sum(int(e.get("count", 1)) for e in entries)
+    vehicles = [e for e in entries for _ in range(int(e.get("count", 1)))]
+    count = len(vehicles)
     if args.vehicles not in (3, 4):
         sys.exit(f"--vehicles: found {args.vehicles}, expected 3 or 4")
     if count < args.vehicles:
         sys.exit(f"{args.config}: fleet has {count} vehicles; the attack needs {args.vehicles}")
+    for i, e in enumerate(vehicles):
+        if e.get("model") != "unicycle":
+            sys.exit(f"{args.config}: vehicle {i} is a {e.get('model')!r}; the attack needs unicycles")
+    members = list(range(args.vehicles))
+    if args.members is not None:
+        try:
+            members = [int(m) for m in args.members.split(",")]
+        except ValueError:
+            sys.exit(f"--members: found {args.members!r}, expected comma-separated vehicle indices")
+        if (len(members) != args.vehicles or len(set(members)) != len(members)
+                or any(m < 0 or m >= count for m in members)):
+            sys.exit(f"--members: found {args.members!r}, expected {args.vehicles} distinct "
+                     f"indices in 0..{count - 1}")
     ts = cfg["safety"]["terminal_set"]
     centre = [float(c) for c in ts.get("center", [0.0, 0.0])]
     radius = float(ts["radius"])
     grid = cfg["grid"]
     sigma = float(grid["horizon"]) / int(grid["steps"])
-    vlo, vhi = float(first["v_min"]), float(first["v_max"])
-    others = []
-    for k in range(count - args.vehicles):  # far out, evenly on the far side of S, at their lowest speed
-        a = math.pi + (k + 1) * 2 * math.pi / (4 * (count - args.vehicles + 1))
-        others.append([centre[0] + 0.95 * radius * math.cos(a),
-                       centre[1] + 0.95 * radius * math.sin(a), vlo, a + math.pi / 2])
+    vlo = [float(vehicles[m]["v_min"]) for m in members]
+    vhi = [float(vehicles[m]["v_max"]) for m in members]
+    rest = [i for i in range(count) if i not in members]
+    others = {}
+    for k, i in enumerate(rest):  # far out, evenly on the far side of S, at their lowest speed
+        a = math.pi + (k + 1) * 2 * math.pi / (4 * (len(rest) + 1))
+        others[i] = [centre[0] + 0.95 * radius * math.cos(a),
+                     centre[1] + 0.95 * radius * math.sin(a), float(vehicles[i]["v_min"]),
+                     a + math.pi / 2]
     eta = float(cfg["safety"].get("disturbance", {}).get("position_error", 0.0))
-    return dict(vlo=vlo, vhi=vhi, centre=centre, others=others, side=args.r - 2 * eta,
-                extra=2 * vhi * sigma / 2)  # up to half a step of head-on closure
+    return dict(vlo=vlo, vhi=vhi, centre=centre, others=others, members=members, count=count,
+                side=args.r - 2 * eta,
+                extra=2 * max(vhi) * sigma / 2)  # up to half a step of head-on closure
 
 
 # x = [d01, d02, a2, d03, a3, ..., twist_0 .. twist_K-1, speed_0 .. speed_K-1]: vertex i >= 1 at
@@ -95,12 +116,13 @@ def states(x):
     cx = sum(q[0] for q in p) / k
     cy = sum(q[1] for q in p) / k
     twists, speeds = x[2 * k - 3:3 * k - 3], x[3 * k - 3:]
-    out = []
-    for (px, py), t, s in zip(p, twists, speeds):
+    out = dict(SETUP["others"])
+    for m, (px, py), t, s, lo, hi in zip(SETUP["members"], p, twists, speeds, SETUP["vlo"],
+                                         SETUP["vhi"]):
         h = math.atan2(cy - py, cx - px) + t
-        out.append([px - cx + SETUP["centre"][0], py - cy + SETUP["centre"][1],
-                    min(SETUP["vhi"], max(SETUP["vlo"], s)), h])
-    return out + SETUP["others"]
+        out[m] = [px - cx + SETUP["centre"][0], py - cy + SETUP["centre"][1], min(hi, max(lo, s)),
+                  h]
+    return [out[i] for i in range(SETUP["count"])]
 
 
 def phi3(x, extra_args=()):
@@ -138,10 +160,10 @@ def init(args, s):
 def sample(rng):
     r, extra = SETUP["side"], SETUP["extra"]
     vlo, vhi = SETUP["vlo"], SETUP["vhi"]
-    speed = lambda: vhi if rng.random() < 0.5 else rng.uniform(vlo, vhi)
+    speed = lambda i: vhi[i] if rng.random() < 0.5 else rng.uniform(vlo[i], vhi[i])
     side = lambda: r + (rng.uniform(0, extra) if rng.random() < 0.7 else 0.0)
     k = ARGS.vehicles
-    motion = lambda: [rng.uniform(-0.3, 0.3) for _ in range(k)] + [speed() for _ in range(k)]
+    motion = lambda: [rng.uniform(-0.3, 0.3) for _ in range(k)] + [speed(i) for i in range(k)]
     if k == 3:
         return [side(), side(), rng.uniform(math.pi / 3 - 0.3, math.pi / 3 + 0.3)] + motion()
     # A parallelogram 0-1-2-3 (sides near r, angle 60..95 deg at vertex 0) and squeezed or
@@ -156,7 +178,7 @@ def sample(rng):
 def refine(pool, x, v):
     vlo, vhi, k = SETUP["vlo"], SETUP["vhi"], ARGS.vehicles
     shape = [0.5] + [0.5, 0.03] * (k - 2)  # distances and angles alternate after d01
-    step = shape + [0.04] * k + [(vhi - vlo) / 6] * k
+    step = shape + [0.04] * k + [(hi - lo) / 6 for lo, hi in zip(vlo, vhi)]
     twist = range(2 * k - 3, 3 * k - 3)
     for _ in range(60):
         probes = []
@@ -167,7 +189,8 @@ def refine(pool, x, v):
                 if c < 2 * k - 3 and (c == 0 or c % 2 == 1):  # a distance from vertex 0
                     y[c] = max(SETUP["side"], y[c])
                 if c >= 3 * k - 3:
-                    y[c] = min(vhi, max(vlo, y[c]))
+                    i = c - (3 * k - 3)
+                    y[c] = min(vhi[i], max(vlo[i], y[c]))
                 if y != x:
                     probes.append(y)
         values = pool.map(phi3, probes)
