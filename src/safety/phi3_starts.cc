@@ -293,6 +293,7 @@ void StartLibrary::Build(const Eigen::VectorXd& zeta, const ProblemSpec& spec, d
   }
   // Pair tables for the pairs that can come within the bound.
   const double r2 = spec.safety.r * spec.safety.r;
+  r2_ = r2;
   pairs_.clear();
   for (int i = 0; i < nv; ++i) {
     for (int j = i + 1; j < nv; ++j) {
@@ -673,12 +674,26 @@ std::vector<Combination> StartLibrary::Best(int count, int max_visits, int* visi
 
 std::vector<Combination> StartLibrary::Rotations(const std::vector<Combination>& known) const {
   std::vector<Combination> out;
-  if (order_.size() < 3) return out;
+  if (known.empty()) return out;
+  // The cluster: the vehicles of the pairs that come within r of each other under the best
+  // combination (pairs start at least r apart, so these are converging), and its critical ones.
+  const Combination& best = known.front();
+  std::vector<char> cluster = best.critical;
+  cluster.resize(fleet_->size(), 0);
+  for (const PairTable& t : pairs_) {
+    if (!t.in_play) continue;
+    const size_t e = t.Entry(t.i, best.manoeuvre[t.i], best.manoeuvre[t.j]);
+    if (t.separation[e] <= r2_) cluster[t.i] = cluster[t.j] = 1;
+  }
+  if (std::count(cluster.begin(), cluster.end(), 1) < 3) return out;  // a pair's senses are
+                                                                      // the combinations'
   for (int sense : {1, -1}) {
     Combination c;
-    c.manoeuvre = choice_;  // Best's choice for the vehicles not in play
+    c.manoeuvre = best.manoeuvre;
+    c.critical = best.critical;
     bool complete = true;
-    for (int i : order_) {
+    for (int i = 0; i < fleet_->size() && complete; ++i) {
+      if (!cluster[i]) continue;
       const Vehicle& v = vehicles_[i];
       int pick = -1;
       for (int x = 0; x < static_cast<int>(v.manoeuvres.size()); ++x) {
@@ -696,11 +711,8 @@ std::vector<Combination> StartLibrary::Rotations(const std::vector<Combination>&
           pick = x;
         }
       }
-      if (pick < 0) {
-        complete = false;  // a vehicle that cannot turn this way
-        break;
-      }
-      c.manoeuvre[i] = pick;
+      complete = pick >= 0;  // false: a vehicle that cannot turn this way
+      if (complete) c.manoeuvre[i] = pick;
     }
     if (!complete) continue;
     const bool seen = std::any_of(known.begin(), known.end(), [&](const Combination& o) {

@@ -73,13 +73,14 @@ class StartLibrary {
   // at most max_visits search nodes (the number visited in *visits).
   std::vector<Combination> Best(int count, int max_visits, int* visits);
 
-  // After Best: the roundabouts, when three or more vehicles are in play. In each, every
-  // vehicle in play turns the same way (first left, then right, as seen from above: its
-  // longest feasible hold of that lateral side, else the least violating one), the others
-  // as in Best.
-  // A converging cluster's best escape is often such a rotation, which the pair tables score
-  // poorly (their constant turns meet again late in the horizon) and a local solve from it
-  // reaches in a few dozen iterations. Those equal to one of `known` are left out.
+  // After Best: the roundabouts of the best combination (the first of `known`) when three or
+  // more vehicles converge under it (their pairs come within r, or are critical). In each,
+  // every converging vehicle turns the same way
+  // (first left, then right, as seen from above: its longest feasible hold of that lateral
+  // side, else the least violating one), the others as in the best combination. A converging
+  // cluster's best escape is often such a rotation, which the pair tables score poorly (their
+  // constant turns meet again late in the horizon) and a local solve from it reaches in a few
+  // dozen iterations. Those equal to one of `known` are left out.
   std::vector<Combination> Rotations(const std::vector<Combination>& known) const;
 
   // The stacked controls of a combination, and per vehicle the steps to hold fixed while a
@@ -139,6 +140,7 @@ class StartLibrary {
   std::pair<const ProblemSpec*, double> functions_for_{nullptr, 0.0};  // Vehicle::functions'
   SeparationKind kind_ = SeparationKind::kGrid;
   double tolerance_ = 1e-6;
+  double r2_ = 0.0;  // m^2, the terminal separation's r^2
   // Search state.
   std::vector<int> order_;                 // vehicles in play, most connected first
   std::vector<std::vector<int>> partners_; // per depth: pair indices to vehicles already placed
