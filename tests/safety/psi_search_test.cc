@@ -782,7 +782,7 @@ TEST(CertifyTest, TheAttackRefutesAWeakSearchsRStarAndTheBisectionGoesOnAbove) {
   ASSERT_EQ(weak.r_star, 25.0) << "the search alone certifies r_min";
   EXPECT_TRUE(weak.attacks.empty());
   options.attack_samples = 200;
-  options.attack_walks = 1;
+  options.attack_walks = 2;  // one walk ends in the valley of its best sample, not always this
   const CertifyResult c = CertifySeparation(search, options, nullptr);
   ASSERT_GE(c.attacks.size(), 2u) << "the first attack refutes 25 m";
   EXPECT_EQ(c.attacks[0].r, 25.0);
