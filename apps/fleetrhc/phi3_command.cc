@@ -30,8 +30,9 @@ Runner RegisterPhi3(CLI::App& app) {
                  "grid | continuous (default: the config's safety.separation)");
   app.add_option("--starts", args->starts,
                  "Exactly N local solves from the best distinct combinations of evasive "
-                 "manoeuvres (default: adaptive, at most 6, stopping once a bound is met or "
-                 "two distinct starts agree)");
+                 "manoeuvres, and a converging cluster's two roundabouts (default: adaptive, at "
+                 "most 6 and the roundabouts, stopping once a bound is met or two distinct "
+                 "starts agree)");
   app.add_option("--random-starts", args->random_starts,
                  "Instead: N local solves from seeded random piecewise-constant controls (a start "
                  "family independent of the structured one)");

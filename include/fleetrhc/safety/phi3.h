@@ -61,10 +61,11 @@ struct Phi3Options {
   PolakHeOptions polak_he;  // the paper's parameters by default
   IpoptOptions ipopt;
   // Local solves: at most local_solves, from the best distinct combinations of evasive
-  // manoeuvres. With `adaptive` the multi-start stops early once the a-priori upper bound is
-  // met or, after min_local_solves, when two distinct starts reached the best value within
-  // `agreement` (relative); otherwise all local_solves run (when that many distinct
-  // combinations exist).
+  // manoeuvres, and after the first of them a converging cluster's two roundabouts (every
+  // vehicle of the cluster turning the same way; phi3_starts.h). With `adaptive` the
+  // multi-start stops early once the a-priori upper bound is met or, after min_local_solves,
+  // when two distinct starts reached the best value within `agreement` (relative); otherwise
+  // all of them run (when that many distinct combinations exist).
   int local_solves = 6;
   int min_local_solves = 3;
   bool adaptive = true;
