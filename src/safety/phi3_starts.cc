@@ -41,6 +41,15 @@ void InputLevels(const VehicleModel& model, std::vector<Eigen::VectorXd>* levels
   }
 }
 
+// The score a combination must beat to enter `list` (-inf while it is not full).
+double EntryThreshold(const std::vector<Combination>& list, double Combination::*score,
+                      int capacity) {
+  if (static_cast<int>(list.size()) < capacity) return -kInf;
+  double worst = kInf;
+  for (const Combination& c : list) worst = std::min(worst, c.*score);
+  return worst;
+}
+
 // Squared closest approach over the segment q0 -> q1 (d entries each).
 double SegmentDistanceSq(const double* q0, const double* q1, int d) {
   double dot = 0.0, len2 = 0.0;
@@ -384,10 +393,7 @@ void StartLibrary::Search(int depth, double separation, double committed, double
   }
   // A completion can enter a list only if it beats that list's worst (a full list).
   auto threshold = [&](const std::vector<Combination>& list, double Combination::*score) {
-    if (static_cast<int>(list.size()) < capacity_) return -kInf;
-    double worst = kInf;
-    for (const Combination& c : list) worst = std::min(worst, c.*score);
-    return worst;
+    return EntryThreshold(list, score, capacity_);
   };
   const double all_threshold = threshold(all_, &Combination::separation);
   const double feasible_threshold = threshold(feasible_, &Combination::separation);
@@ -458,11 +464,7 @@ void StartLibrary::Offer(const Combination& offered) {
   // A combination no better than a full list's worst changes nothing in it (neither a new
   // entry nor a replacement of one with the same sides): checked before the sides are.
   auto below = [&](const std::vector<Combination>& list, double Combination::*score) {
-    if (static_cast<int>(list.size()) < capacity_) return false;
-    for (const Combination& o : list) {
-      if (offered.*score > o.*score) return false;
-    }
-    return true;
+    return offered.*score <= EntryThreshold(list, score, capacity_);
   };
   if (below(all_, &Combination::separation) && below(committed_, &Combination::committed) &&
       (!offered.feasible || below(feasible_, &Combination::separation))) {
@@ -685,8 +687,8 @@ std::vector<Combination> StartLibrary::Rotations(const std::vector<Combination>&
     const size_t e = t.Entry(t.i, best.manoeuvre[t.i], best.manoeuvre[t.j]);
     if (t.separation[e] <= r2_) cluster[t.i] = cluster[t.j] = 1;
   }
-  if (std::count(cluster.begin(), cluster.end(), 1) < 3) return out;  // a pair's senses are
-                                                                      // the combinations'
+  // A pair's two senses are the combinations' own business.
+  if (std::count(cluster.begin(), cluster.end(), 1) < 3) return out;
   for (int sense : {1, -1}) {
     Combination c;
     c.manoeuvre = best.manoeuvre;
